@@ -1,0 +1,303 @@
+#include "shadowless/AmbientField.h"
+
+#include "Parallel.h"
+#include "SweepInternal.h"
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/packing.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace shadowless
+{
+const char* precisionName(FieldPrecision p)
+{
+  return p == FieldPrecision::Float32 ? "float32" : "float16";
+}
+
+FieldPrecision precisionFromName(const std::string& name)
+{
+  if (name == "float32")
+  {
+    return FieldPrecision::Float32;
+  }
+  if (name == "float16")
+  {
+    return FieldPrecision::Float16;
+  }
+  throw std::invalid_argument("unknown field precision '" + name + "'; known: float32, float16");
+}
+
+double EnergyAudit::relativeClosureError() const
+{
+  return this->emitted > 0.0 ? std::abs(this->emitted - this->accounted()) / this->emitted : 0.0;
+}
+
+FieldGrid FieldGrid::forVolume(const VolumeView& volume, int divisor)
+{
+  if (divisor != 1 && divisor != 2 && divisor != 4)
+  {
+    std::ostringstream msg;
+    msg << "field resolution divisor is " << divisor << "; it must be 1, 2 or 4 (scale 1, 1/2, 1/4)";
+    throw std::invalid_argument(msg.str());
+  }
+  // Eq 7: isotropic cells of the in-plane pixel spacing, times the divisor.
+  const double ps = std::min(volume.spacing.x, volume.spacing.y);
+  const double h = ps * divisor;
+  const Box box = volume.cellBox();
+  FieldGrid g;
+  g.origin = box.min;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double extent = box.max[a] - box.min[a];
+    const double n = std::max(1.0, std::round(extent / h));
+    if (n > 1 << 20)
+    {
+      std::ostringstream msg;
+      msg << "field axis " << "xyz"[a] << " would have " << n << " cells; the limit is " << (1 << 20);
+      throw std::invalid_argument(msg.str());
+    }
+    g.dims[a] = static_cast<int>(n);
+    g.spacing[a] = extent / n;
+  }
+  return g;
+}
+
+namespace
+{
+template <typename T>
+void checkRange(const char* name, T value, T lo, T hi)
+{
+  if (!(value >= lo && value <= hi))
+  {
+    std::ostringstream msg;
+    msg << name << " is " << value << "; it must be in [" << lo << ", " << hi << "]";
+    throw std::invalid_argument(msg.str());
+  }
+}
+} // namespace
+
+void AmbientFieldParams::validate() const
+{
+  using namespace limits;
+  checkRange("NumberOfLights", this->numberOfLights, NumberOfLightsMin, NumberOfLightsMax);
+  checkRange("DiscRadiusScale", this->discRadiusScale, DiscRadiusScaleMin, DiscRadiusScaleMax);
+  checkRange("F0", this->f0, F0Min, F0Max);
+  checkRange("Epsilon", this->epsilon, EpsilonMin, EpsilonMax);
+  checkRange("SpawnEpsilon", this->spawnEpsilon, SpawnEpsilonMin, SpawnEpsilonMax);
+  checkRange("ReflectionGenerations", this->reflectionGenerations, ReflectionGenerationsMin,
+    ReflectionGenerationsMax);
+  if (this->resolutionDivisor != 1 && this->resolutionDivisor != 2 && this->resolutionDivisor != 4)
+  {
+    std::ostringstream msg;
+    msg << "FieldResolutionDivisor is " << this->resolutionDivisor << "; it must be 1, 2 or 4";
+    throw std::invalid_argument(msg.str());
+  }
+  if (!(this->memoryLimitBytes > 0.0))
+  {
+    throw std::invalid_argument("memory limit must be positive");
+  }
+}
+
+float AmbientField::at(std::size_t idx) const
+{
+  return this->Precision == FieldPrecision::Float32 ? this->F32[idx] : glm::unpackHalf1x16(this->F16[idx]);
+}
+
+std::vector<float> AmbientField::toFloat32() const
+{
+  if (this->Precision == FieldPrecision::Float32)
+  {
+    return this->F32;
+  }
+  std::vector<float> out(this->F16.size());
+  for (std::size_t i = 0; i < out.size(); ++i)
+  {
+    out[i] = glm::unpackHalf1x16(this->F16[i]);
+  }
+  return out;
+}
+
+std::size_t AmbientField::bytes() const
+{
+  return this->F32.size() * sizeof(float) + this->F16.size() * sizeof(std::uint16_t);
+}
+
+AmbientField AmbientField::fromValues(const FieldGrid& grid, std::vector<float> values, FieldPrecision p)
+{
+  if (values.size() != grid.cellCount())
+  {
+    throw std::invalid_argument("field values do not match the grid size");
+  }
+  AmbientField f;
+  f.Grid = grid;
+  f.Precision = p;
+  if (p == FieldPrecision::Float32)
+  {
+    f.F32 = std::move(values);
+  }
+  else
+  {
+    // Values live in [0, ~1]; half keeps 11 significant bits there and saturates at
+    // 65504, far above any field value, so clamp only guards against overflow.
+    f.F16.resize(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i)
+    {
+      const float v = std::min(values[i], 65504.0f);
+      f.F16[i] = glm::packHalf1x16(v);
+    }
+  }
+  return f;
+}
+
+double sampleScalar(const VolumeView& volume, const glm::dvec3& p)
+{
+  return dispatchScalars(volume, [&](const auto* d) { return detail::makeSampler(volume, d)(p); });
+}
+
+double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
+{
+  int a = 0;
+  for (int k = 1; k < 3; ++k)
+  {
+    if (std::abs(omega[k]) > std::abs(omega[a]))
+    {
+      a = k;
+    }
+  }
+  return grid.spacing[a] / std::abs(omega[a]);
+}
+
+ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
+  const FieldGrid& grid, int divisor, int threads)
+{
+  ClassifiedMedium m;
+  m.grid = grid;
+  const std::size_t n = grid.cellCount();
+  m.logTransmittance.assign(n, 0.0f);
+  m.mask.assign(n, 0);
+  const int k = std::max(1, divisor);
+  const double invUnit = 1.0 / table.unitDistance();
+  dispatchScalars(volume,
+    [&](const auto* data)
+    {
+      const auto sampler = detail::makeSampler(volume, data);
+      detail::parallelFor(detail::resolveThreads(threads), static_cast<std::size_t>(grid.dims[2]) * grid.dims[1], 16,
+        [&](std::size_t b, std::size_t e)
+        {
+          for (std::size_t row = b; row < e; ++row)
+          {
+            const int jy = static_cast<int>(row % grid.dims[1]);
+            const int kz = static_cast<int>(row / grid.dims[1]);
+            for (int ix = 0; ix < grid.dims[0]; ++ix)
+            {
+              const glm::dvec3 c = grid.cellCenter(ix, jy, kz);
+              double sum = 0.0;
+              bool any = false;
+              for (int sz = 0; sz < k; ++sz)
+                for (int sy = 0; sy < k; ++sy)
+                  for (int sx = 0; sx < k; ++sx)
+                  {
+                    const glm::dvec3 o = (glm::dvec3(sx, sy, sz) + 0.5) / double(k) - 0.5;
+                    const double s = sampler(c + o * grid.spacing);
+                    const double a = table.opacity(s);
+                    if (a > 0.0)
+                    {
+                      any = true;
+                      sum += a >= 1.0 ? -std::numeric_limits<double>::infinity() : std::log1p(-a) * invUnit;
+                    }
+                  }
+              const std::size_t idx = row * grid.dims[0] + ix;
+              m.logTransmittance[idx] = static_cast<float>(sum / (k * k * k));
+              m.mask[idx] = any ? 1 : 0;
+            }
+          }
+        });
+    });
+  return m;
+}
+
+double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+{
+  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  const double cells = static_cast<double>(g.cellCount());
+  // Accumulator, medium (log transmittance + mask) and their transposed copies for the
+  // x-dominant lights, the stored field, plus slice buffers.
+  double bytes = cells * (4.0 + 5.0) * 2.0 + cells * 4.0;
+  if (params.f0 > 0.0)
+  {
+    bytes += cells * (16.0 + 8.0); // interfaces + fixed-point fluence
+  }
+  const double slice = static_cast<double>(std::max({ g.dims[0], g.dims[1], g.dims[2] }));
+  bytes += 2.0 * params.numberOfLights * (slice + 4.0) * (slice + 4.0) * 4.0 / 3.0;
+  return bytes;
+}
+
+AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& table,
+  const AmbientFieldParams& params)
+{
+  const auto start = std::chrono::steady_clock::now();
+  volume.validate();
+  params.validate();
+  if (table.width() < 2)
+  {
+    throw std::invalid_argument("transfer table is empty");
+  }
+  const double need = estimatePrecomputeBytes(volume, params);
+  if (need > params.memoryLimitBytes)
+  {
+    const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "volume " << volume.dims[0] << "x" << volume.dims[1] << "x" << volume.dims[2] << " "
+        << scalarTypeName(volume.type) << " needs " << need / (1024.0 * 1024.0 * 1024.0)
+        << " GiB for the ambient field (" << g.dims[0] << "x" << g.dims[1] << "x" << g.dims[2]
+        << " at divisor " << params.resolutionDivisor << "); the limit is "
+        << params.memoryLimitBytes / (1024.0 * 1024.0 * 1024.0)
+        << " GiB: raise the field resolution divisor (lower FieldResolutionScale)";
+    throw std::invalid_argument(msg.str());
+  }
+  const int threads = detail::resolveThreads(params.threads);
+  const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads);
+  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
+
+  detail::InterfaceField interfaces;
+  std::vector<std::int64_t> fluence;
+  const bool reflect = params.f0 > 0.0;
+  if (reflect)
+  {
+    interfaces = detail::computeInterfaces(volume, grid, threads);
+    fluence.assign(grid.cellCount(), 0);
+  }
+  std::vector<float> incident(grid.cellCount(), 0.0f);
+  EnergyAudit audit;
+  if (!detail::sweepLights(medium, rig, params, reflect ? &interfaces : nullptr, incident,
+        reflect ? &fluence : nullptr, audit, threads))
+  {
+    throw Cancelled();
+  }
+  // Eq 12 with the mask of 2.2.4: mean over lights, zero where the opacity is zero.
+  const float invN = 1.0f / static_cast<float>(rig.count());
+  for (std::size_t i = 0; i < incident.size(); ++i)
+  {
+    float v = incident[i];
+    if (reflect)
+    {
+      v += static_cast<float>(static_cast<double>(fluence[i]) / detail::FluenceFixedPointScale);
+    }
+    incident[i] = medium.mask[i] ? v * invN : 0.0f;
+  }
+  AmbientField field = AmbientField::fromValues(grid, std::move(incident), params.precision);
+  field.lights = rig.count();
+  field.voxelLightUpdates = static_cast<std::uint64_t>(grid.cellCount()) * rig.count();
+  field.audit = audit;
+  field.peakWorkingBytes = need;
+  field.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return field;
+}
+} // namespace shadowless

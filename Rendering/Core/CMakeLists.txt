@@ -1,0 +1,23 @@
+# Shadowless::Core: the VTK-free algorithm library (C++17 + GLM, no VTK include).
+add_library(shadowless_core SHARED
+  Limits.cpp
+  Volume.cpp
+  TransferFunction.cpp
+  LightRig.cpp
+  AmbientField.cpp
+  Sweep.cpp
+  Reflection.cpp
+  Interpolation.cpp
+  FusionRayCaster.cpp
+)
+add_library(Shadowless::Core ALIAS shadowless_core)
+target_include_directories(shadowless_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(shadowless_core PUBLIC glm::glm PRIVATE Threads::Threads)
+target_compile_options(shadowless_core PRIVATE -Wall -Wextra -O3)
+set_target_properties(shadowless_core PROPERTIES
+  OUTPUT_NAME shadowlessCore VERSION ${PROJECT_VERSION} SOVERSION 0)
+install(TARGETS shadowless_core EXPORT ShadowlessCore
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY shadowless DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")

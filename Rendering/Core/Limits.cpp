@@ -1,0 +1,49 @@
+#include "shadowless/Limits.h"
+
+#include <stdexcept>
+
+namespace shadowless
+{
+const std::vector<ParameterSpec>& parameterSpecs()
+{
+  using namespace limits;
+  static const std::vector<ParameterSpec> specs = {
+    { "NumberOfLights", NumberOfLightsMin, NumberOfLightsMax, NumberOfLightsDefault, true, true,
+      "Number of disc lights on the sphere around the volume (Eq 6)." },
+    { "DiscRadiusScale", DiscRadiusScaleMin, DiscRadiusScaleMax, DiscRadiusScaleDefault, false, true,
+      "Disc radius relative to the bounding-sphere radius; below 1 leaves the rim unlit." },
+    { "F0", F0Min, F0Max, F0Default, false, true,
+      "Schlick reflectance at normal incidence; 0 disables reflected rays." },
+    { "Epsilon", EpsilonMin, EpsilonMax, EpsilonDefault, false, true,
+      "Intensity below which a reflected ray stops." },
+    { "SpawnEpsilon", SpawnEpsilonMin, SpawnEpsilonMax, SpawnEpsilonDefault, false, true,
+      "Reflected intensity below which no secondary ray is spawned." },
+    { "ReflectionGenerations", ReflectionGenerationsMin, ReflectionGenerationsMax,
+      ReflectionGenerationsDefault, true, true, "Generations of reflected rays." },
+    { "FieldResolutionDivisor", FieldResolutionDivisorMin, FieldResolutionDivisorMax,
+      FieldResolutionDivisorDefault, true, true,
+      "Field grid divisor of the Eq 7 grid: 1 full, 2 half, 4 quarter resolution." },
+    { "Dim1", DimMin, DimMax, Dim1Default, false, false, "Weight of the ambient term (Eq 15)." },
+    { "Dim2", DimMin, DimMax, Dim2Default, false, false,
+      "Weight of the light transmitted from the camera (Eq 15)." },
+    { "SampleDistance", SampleDistanceMin, SampleDistanceMax, SampleDistanceDefault, false, false,
+      "Ray-casting step in dataset units; 0 chooses half the in-plane pixel spacing." },
+    { "EarlyTerminationThreshold", EarlyTerminationThresholdMin, EarlyTerminationThresholdMax,
+      EarlyTerminationThresholdDefault, false, false,
+      "Accumulated opacity at which a ray stops." },
+  };
+  return specs;
+}
+
+const ParameterSpec& parameterSpec(const std::string& name)
+{
+  for (const auto& s : parameterSpecs())
+  {
+    if (s.name == name)
+    {
+      return s;
+    }
+  }
+  throw std::out_of_range("unknown Shadowless parameter '" + name + "'");
+}
+} // namespace shadowless

@@ -1,0 +1,116 @@
+// Shadowless internal: what the field precompute's stages share (not installed).
+#pragma once
+
+#include "shadowless/AmbientField.h"
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace shadowless
+{
+namespace detail
+{
+/// Per-cell interface data for reflected rays (only built when F0 > 0): unit gradient
+/// normal and the interface weight g = smoothstep(tau0, tau1, |grad s|) (A6).
+struct InterfaceField
+{
+  std::vector<float> nx, ny, nz, g;
+};
+InterfaceField computeInterfaces(const VolumeView& volume, const FieldGrid& grid, int threads);
+
+/// Reflectance of a cell for a photon travelling along d (Eq 9 with A6/A7).
+inline float cellReflectance(const InterfaceField& f, std::size_t cell, const glm::dvec3& d, double f0)
+{
+  const float g = f.g[cell];
+  if (g <= 0.0f)
+  {
+    return 0.0f;
+  }
+  double c = f.nx[cell] * d.x + f.ny[cell] * d.y + f.nz[cell] * d.z;
+  c = c < 0.0 ? -c : c;
+  c = c > 1.0 ? 1.0 : c;
+  return static_cast<float>(g * schlick(f0, c));
+}
+
+/// A reflected ray: start point (dataset coordinates), direction, flux, generation.
+struct ReflectedRay
+{
+  glm::dvec3 origin;
+  glm::dvec3 direction;
+  double flux;
+  int generation;
+};
+
+/// Trace reflected rays through the classified medium (Eqs 8 to 11), splatting their
+/// fluence into `fluence` (fixed point, 2^-32 units, so the sum is order independent)
+/// and adding their fate to the audit. Children are traced breadth-first.
+void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& medium,
+  const InterfaceField& interfaces, const AmbientFieldParams& params,
+  std::vector<std::int64_t>& fluence, EnergyAudit& audit, int threads);
+
+constexpr double FluenceFixedPointScale = 4294967296.0; // 2^32
+} // namespace detail
+} // namespace shadowless
+
+namespace shadowless
+{
+namespace detail
+{
+/// Sweep every light through the medium (algorithm.md 2.2.2). Adds sum_j of the
+/// incident intensity into `incident` (native layout, one float per cell), reflected
+/// fluence into `fluence` when F0 > 0, and the energy balance into `audit`.
+/// Returns false when the progress callback cancelled.
+bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const AmbientFieldParams& params,
+  const InterfaceField* interfaces, std::vector<float>& incident, std::vector<std::int64_t>* fluence,
+  EnergyAudit& audit, int threads);
+
+/// Trilinear scalar sampler with VTK's clamp-to-edge, specialised per scalar type.
+template <typename T>
+struct ScalarSampler
+{
+  const T* data;
+  int nx, ny, nz;
+  glm::dvec3 origin, invSpacing;
+
+  double operator()(const glm::dvec3& p) const
+  {
+    const glm::dvec3 q = (p - origin) * invSpacing;
+    int i[3];
+    double f[3];
+    const int n[3] = { nx, ny, nz };
+    for (int a = 0; a < 3; ++a)
+    {
+      double c = q[a];
+      const double hi = n[a] - 1;
+      c = c < 0.0 ? 0.0 : (c > hi ? hi : c);
+      int i0 = static_cast<int>(c);
+      if (i0 > n[a] - 2)
+      {
+        i0 = n[a] >= 2 ? n[a] - 2 : 0;
+      }
+      i[a] = i0;
+      f[a] = n[a] >= 2 ? c - i0 : 0.0;
+    }
+    const std::size_t sx = 1, sy = static_cast<std::size_t>(nx), sz = static_cast<std::size_t>(nx) * ny;
+    const std::size_t dx = nx >= 2 ? sx : 0, dy = ny >= 2 ? sy : 0, dz = nz >= 2 ? sz : 0;
+    const std::size_t b = i[0] * sx + i[1] * sy + i[2] * sz;
+    auto v = [&](std::size_t o) { return static_cast<double>(data[b + o]); };
+    const double c00 = v(0) + f[0] * (v(dx) - v(0));
+    const double c10 = v(dy) + f[0] * (v(dy + dx) - v(dy));
+    const double c01 = v(dz) + f[0] * (v(dz + dx) - v(dz));
+    const double c11 = v(dz + dy) + f[0] * (v(dz + dy + dx) - v(dz + dy));
+    const double c0 = c00 + f[1] * (c10 - c00);
+    const double c1 = c01 + f[1] * (c11 - c01);
+    return c0 + f[2] * (c1 - c0);
+  }
+};
+
+template <typename T>
+ScalarSampler<T> makeSampler(const VolumeView& v, const T* data)
+{
+  return ScalarSampler<T>{ data, v.dims[0], v.dims[1], v.dims[2], v.origin, 1.0 / v.spacing };
+}
+} // namespace detail
+} // namespace shadowless

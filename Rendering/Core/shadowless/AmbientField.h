@@ -1,0 +1,182 @@
+// Shadowless: the precomputed ambient light field (Eqs 7 to 12, algorithm.md 2.2).
+#pragma once
+
+#include "shadowless/LightRig.h"
+#include "shadowless/Limits.h"
+#include "shadowless/TransferFunction.h"
+#include "shadowless/Volume.h"
+
+#include <glm/vec3.hpp>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace shadowless
+{
+enum class FieldPrecision
+{
+  Float32,
+  Float16
+};
+const char* precisionName(FieldPrecision p);
+FieldPrecision precisionFromName(const std::string& name);
+
+/**
+ * The field grid: Eq 7 times a resolution divisor. Isotropic cells of size
+ * h = Ps * divisor (Ps the smallest in-plane spacing) cover the volume's cell box,
+ * V_a = max(1, round(extent_a / h)) cells per axis, so at divisor 1 the field of a
+ * 512 x 512 x 48 CT with 0.57 mm pixels and 5 mm slices is 512 x 512 x 421 and its
+ * cell centres coincide with the CT's in-plane points. The spacing per axis is
+ * extent_a / V_a (isotropic to rounding).
+ */
+struct FieldGrid
+{
+  std::array<int, 3> dims{ 0, 0, 0 };
+  glm::dvec3 spacing{ 1.0 };
+  glm::dvec3 origin{ 0.0 }; ///< min corner of the grid (not the first cell centre)
+
+  static FieldGrid forVolume(const VolumeView& volume, int divisor);
+  std::size_t cellCount() const
+  {
+    return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+  }
+  glm::dvec3 cellCenter(int i, int j, int k) const
+  {
+    return origin + (glm::dvec3(i, j, k) + 0.5) * spacing;
+  }
+  Box box() const { return Box{ origin, origin + glm::dvec3(dims[0], dims[1], dims[2]) * spacing }; }
+  /// Continuous cell index of a point: cell centres at integers.
+  glm::dvec3 continuousIndex(const glm::dvec3& p) const { return (p - origin) / spacing - 0.5; }
+};
+
+/// Where the energy of all beams went (algorithm.md 2.2.2, "energy audit"); flux units
+/// (intensity x area). For the sweep it closes to float precision: bilinear resampling
+/// of a slice conserves flux exactly inside the grid, and the grid's borders are counted.
+struct EnergyAudit
+{
+  double emitted = 0.0;    ///< entering the grid inside the discs
+  double absorbed = 0.0;   ///< taken out of beams and not reflected (L_abs)
+  double exited = 0.0;     ///< leaving the grid
+  double clipped = 0.0;    ///< crossing a disc's rim sideways (radius scale < 1 only)
+  double terminated = 0.0; ///< reflected flux below the spawn or cut-off thresholds
+  double capped = 0.0;     ///< reflected flux above threshold at the generation cap
+  std::uint64_t reflectedRays = 0;
+  double accounted() const { return absorbed + exited + clipped + terminated + capped; }
+  /// |emitted - accounted| / emitted.
+  double relativeClosureError() const;
+};
+
+using ProgressCallback = std::function<bool(double fraction)>; ///< return false to cancel
+
+struct AmbientFieldParams
+{
+  int numberOfLights = limits::NumberOfLightsDefault;
+  LightSet lightSet = LightSet::Antipodal;
+  double discRadiusScale = limits::DiscRadiusScaleDefault;
+  double f0 = limits::F0Default;
+  double epsilon = limits::EpsilonDefault;
+  double spawnEpsilon = limits::SpawnEpsilonDefault;
+  int reflectionGenerations = limits::ReflectionGenerationsDefault;
+  int resolutionDivisor = limits::FieldResolutionDivisorDefault;
+  FieldPrecision precision = FieldPrecision::Float32;
+  int threads = 0; ///< 0: all hardware threads
+  bool energyAudit = false;
+  double memoryLimitBytes = limits::MemoryLimitGiBDefault * 1024.0 * 1024.0 * 1024.0;
+  ProgressCallback progress;
+
+  /// Throws std::invalid_argument naming the parameter, the value and its range.
+  void validate() const;
+};
+
+class Cancelled : public std::exception
+{
+public:
+  const char* what() const noexcept override { return "ambient field precompute cancelled"; }
+};
+
+/**
+ * The ambient light field V (Eq 12): at every field cell whose classified opacity is
+ * non-zero, the mean over the N lights of the light intensity incident on the cell
+ * (the beam's transmittance from its disc to the cell's upstream face, Eq 11), plus the
+ * reflected share when F0 > 0; 0 where the opacity is 0 (the mask of 2.2.4).
+ * With F0 = 0, 0 <= V <= 1.
+ */
+class AmbientField
+{
+public:
+  AmbientField() = default;
+
+  const FieldGrid& grid() const { return this->Grid; }
+  FieldPrecision precision() const { return this->Precision; }
+  float at(int i, int j, int k) const { return this->at(this->index(i, j, k)); }
+  float at(std::size_t idx) const;
+  std::size_t index(int i, int j, int k) const
+  {
+    return (static_cast<std::size_t>(k) * Grid.dims[1] + j) * Grid.dims[0] + i;
+  }
+  /// All values as float32 (a copy when stored as float16).
+  std::vector<float> toFloat32() const;
+  /// Raw storage: float32 values, or IEEE half bit patterns.
+  const std::vector<float>& float32Data() const { return this->F32; }
+  const std::vector<std::uint16_t>& float16Data() const { return this->F16; }
+  std::size_t bytes() const;
+
+  double seconds = 0.0;                 ///< precompute wall time
+  std::uint64_t voxelLightUpdates = 0;  ///< cells x lights swept
+  double peakWorkingBytes = 0.0;        ///< memory the precompute held at its peak
+  EnergyAudit audit;                    ///< filled when params.energyAudit
+  int lights = 0;
+
+  /// Build from float32 values (used by the precompute, dilation and tests).
+  static AmbientField fromValues(const FieldGrid& grid, std::vector<float> values, FieldPrecision p);
+
+private:
+  FieldGrid Grid;
+  FieldPrecision Precision = FieldPrecision::Float32;
+  std::vector<float> F32;
+  std::vector<std::uint16_t> F16;
+};
+
+/// Precompute the field with the per-light slice sweep (algorithm.md 2.2.2).
+/// Throws std::invalid_argument for bad inputs, shadowless::Cancelled on cancellation.
+AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& table,
+  const AmbientFieldParams& params);
+
+/// Bytes a precompute would need at its peak, for the memory check and the bench.
+double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params);
+
+// ---- pieces shared by the sweep and the reference implementations -------------------
+
+/**
+ * The classified medium on the field grid: for every cell, log transmittance per unit
+ * length l = ln(1 - alpha_tf) / unitDistance (<= 0; -inf for alpha 1), averaged over
+ * divisor^3 sub-samples of the scalars (trilinear, clamped to the volume), and the mask
+ * alpha > 0.
+ */
+struct ClassifiedMedium
+{
+  FieldGrid grid;
+  std::vector<float> logTransmittance;
+  std::vector<std::uint8_t> mask;
+};
+ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
+  const FieldGrid& grid, int divisor, int threads);
+
+/// Trilinear sample of the scalars at a dataset point, clamped to the volume (VTK's
+/// clamp-to-edge); NaN propagates.
+double sampleScalar(const VolumeView& volume, const glm::dvec3& p);
+
+/// The sweep's slab thickness along light j: t = h_a / |omega_a| for the dominant axis a.
+double slabStep(const FieldGrid& grid, const glm::dvec3& omega);
+
+/// Schlick's approximation (Eq 9): F0 + (1 - F0)(1 - cos)^5.
+inline double schlick(double f0, double cosTheta)
+{
+  const double m = 1.0 - cosTheta;
+  const double m2 = m * m;
+  return f0 + (1.0 - f0) * m2 * m2 * m;
+}
+} // namespace shadowless

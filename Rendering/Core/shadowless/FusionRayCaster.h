@@ -1,0 +1,98 @@
+// Shadowless: the CPU reference of the fusion ray caster (Eqs 13 to 16, algorithm.md 2.3).
+//
+// It follows VTK 9.2's vtkGPUVolumeRayCastMapper conventions (vtk-volume-conventions.md):
+// rays through pixel centres, the first sample one step inside the box, a step of
+// SampleDistance in dataset units, TF tables over the data range with texel-centre
+// lookup, opacity corrected against the unit distance, premultiplied front-to-back
+// compositing, early termination. It is the reference the GPU shader is checked against.
+#pragma once
+
+#include "shadowless/AmbientField.h"
+#include "shadowless/Interpolation.h"
+#include "shadowless/TransferFunction.h"
+#include "shadowless/Volume.h"
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec3.hpp>
+
+#include <string>
+#include <vector>
+
+namespace shadowless
+{
+/// A VTK-style camera, in dataset coordinates.
+struct Camera
+{
+  glm::dvec3 position{ 0.0, 0.0, 1.0 };
+  glm::dvec3 focalPoint{ 0.0 };
+  glm::dvec3 viewUp{ 0.0, 1.0, 0.0 };
+  double viewAngle = 30.0; ///< vertical, degrees (perspective)
+  bool parallel = false;
+  double parallelScale = 1.0; ///< half the viewport height (orthographic)
+  double nearPlane = 0.0;     ///< both 0: fitted to the box
+  double farPlane = 0.0;
+
+  /// A camera looking at the box's centre like vtkRenderer::ResetCamera, then
+  /// vtkCamera::Azimuth and Elevation (degrees) about the focal point.
+  static Camera framing(const Box& box, double azimuth, double elevation, double viewAngle = 30.0);
+  glm::dmat4 viewMatrix() const;
+  glm::dmat4 projectionMatrix(double aspect, double nearZ, double farZ) const;
+};
+
+enum class ShadingMode
+{
+  Fusion,          ///< Eq 15: c (dim1 Ahat + dim2 L_I)
+  AmbientOnly,     ///< dim2 treated as 0 (Fig 11 ablation)
+  TransmittedOnly, ///< dim1 treated as 0 (Fig 11 ablation)
+  PlainDVR         ///< emission-absorption: c alone (L_I held at 1, no ambient)
+};
+const char* shadingModeName(ShadingMode m);
+ShadingMode shadingModeFromName(const std::string& name);
+
+struct RenderParams
+{
+  int width = 256;
+  int height = 256;
+  double dim1 = limits::Dim1Default;
+  double dim2 = limits::Dim2Default;
+  double sampleDistance = limits::SampleDistanceDefault; ///< 0: half the in-plane spacing
+  double earlyTermination = limits::EarlyTerminationThresholdDefault;
+  ShadingMode mode = ShadingMode::Fusion;
+  AmbientInterpolation interpolation = AmbientInterpolation::InverseDistance;
+  bool linearScalars = true; ///< vtkVolumeProperty InterpolationType linear (else nearest)
+  glm::dvec3 background{ 0.0 };
+  int threads = 0;
+  /// World to dataset transform (inverse of the vtkVolume matrix); identity by default.
+  glm::dmat4 worldToData{ 1.0 };
+
+  void validate() const;
+};
+
+/// Float RGBA image, rows bottom to top (OpenGL order), composited over the
+/// background: rgb = C + (1 - A) bg, a = A.
+struct Image
+{
+  int width = 0;
+  int height = 0;
+  std::vector<float> rgba;
+  float* pixel(int x, int y) { return &rgba[4 * (static_cast<std::size_t>(y) * width + x)]; }
+  const float* pixel(int x, int y) const { return &rgba[4 * (static_cast<std::size_t>(y) * width + x)]; }
+};
+
+struct RenderStats
+{
+  double seconds = 0.0;
+  std::uint64_t samples = 0;
+  double sampleDistance = 0.0;
+};
+
+/// Resolve the automatic sample distance: half the smallest in-plane spacing (Dr = h/2).
+double resolveSampleDistance(const VolumeView& volume, double requested);
+
+/**
+ * Render. field may be null only for ShadingMode::PlainDVR and TransmittedOnly.
+ * Throws std::invalid_argument on bad inputs.
+ */
+Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
+  const Camera& camera, const RenderParams& params, RenderStats* stats = nullptr);
+} // namespace shadowless

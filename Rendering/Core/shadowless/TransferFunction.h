@@ -1,0 +1,113 @@
+// Shadowless: transfer functions and their sampled tables (post-classification, A21).
+#pragma once
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace shadowless
+{
+struct OpacityPoint
+{
+  double x; ///< scalar value
+  double a; ///< opacity per unit distance, in [0, 1]
+};
+
+struct ColorPoint
+{
+  double x;
+  double r, g, b; ///< in [0, 1]
+};
+
+/**
+ * Piecewise-linear scalar opacity and RGB colour, with the semantics of
+ * vtkPiecewiseFunction and vtkColorTransferFunction with clamping on: values below the
+ * first node take the first node's value, above the last the last's. An empty opacity
+ * function is transparent everywhere, an empty colour function white.
+ *
+ * Opacity is per unit distance (vtkVolumeProperty's ScalarOpacityUnitDistance, in
+ * dataset units; 1 mm for CT): a step of length d has opacity 1 - (1 - a)^(d / unit)
+ * (algorithm.md A9).
+ */
+struct TransferFunction
+{
+  std::vector<OpacityPoint> opacity;
+  std::vector<ColorPoint> color;
+  double unitDistance = 1.0;
+
+  /// Sorts the nodes and checks them; throws std::invalid_argument naming the bad node.
+  void validate() const;
+  double opacityAt(double x) const;
+  glm::dvec3 colorAt(double x) const;
+
+  /// Parse "x:a,x:a,..." and "x:r:g:b,..." (the command line's syntax).
+  static std::vector<OpacityPoint> parseOpacity(const std::string& text);
+  static std::vector<ColorPoint> parseColor(const std::string& text);
+};
+
+/**
+ * The transfer function sampled into tables over a scalar range [r0, r1] (by default
+ * the volume's finite data range), exactly as VTK's GPU ray caster builds them
+ * (vtk-volume-conventions.md section 2): W entries at r0 + i (r1 - r0) / (W - 1),
+ * W = max(1024, next power of two of the TF's own resolution), looked up with GL
+ * texel-centre addressing at s W - 0.5 for normalised s = (v - r0) / (r1 - r0).
+ *
+ * Non-finite scalars classify as transparent.
+ */
+class TransferTable
+{
+public:
+  TransferTable() = default;
+  /// width 0 chooses VTK's rule.
+  TransferTable(const TransferFunction& tf, double r0, double r1, int width = 0);
+
+  int width() const { return static_cast<int>(this->Opacity.size()); }
+  double rangeMin() const { return this->R0; }
+  double rangeMax() const { return this->R1; }
+  double unitDistance() const { return this->UnitDistance; }
+
+  /// Normalised scalar s in [0, 1] (clamped) for a data value.
+  float normalized(double v) const
+  {
+    return static_cast<float>((v - this->R0) * this->InvRange);
+  }
+  /// Opacity per unit distance for a data value (linear table lookup); 0 for NaN/Inf.
+  float opacity(double v) const;
+  /// Colour for a data value (linear table lookup); black for NaN/Inf.
+  glm::vec3 color(double v) const;
+  /// Opacity of a step of length `step` for a data value (A9 step correction).
+  float stepOpacity(double v, double step) const;
+
+  /// Raw tables, as uploaded to the GPU: opacity per unit distance (W) and RGB (3 W).
+  const std::vector<float>& opacityTable() const { return this->Opacity; }
+  const std::vector<float>& colorTable() const { return this->Color; }
+  /// The opacity table corrected for a step: 1 - (1 - a)^(step / unitDistance).
+  std::vector<float> correctedOpacityTable(double step) const;
+
+  /// Hashes of what the field depends on (opacity table, unit distance, range) and of
+  /// the colour table alone; used by the field cache.
+  std::uint64_t opacityHash() const;
+  std::uint64_t colorHash() const;
+
+  /// True when every entry of the opacity table is 0.
+  bool fullyTransparent() const;
+
+private:
+  double R0 = 0.0;
+  double R1 = 1.0;
+  double InvRange = 1.0;
+  double UnitDistance = 1.0;
+  std::vector<float> Opacity;
+  std::vector<float> Color;
+  int lookupIndex(double v, float& frac) const;
+};
+
+/// Named presets for the command line, examples and plugin: ct-bone, ct-skin, ct-lung,
+/// ct-soft-tissue (Hounsfield units) and mr-default (relative to the data range).
+std::vector<std::string> presetNames();
+/// Build a preset; dataRange is used by relative presets. Throws std::invalid_argument
+/// naming the unknown preset and listing the known ones.
+TransferFunction preset(const std::string& name, double dataMin, double dataMax);
+} // namespace shadowless

@@ -1,0 +1,89 @@
+// Shadowless: a non-owning view of a scalar volume (point data on a regular grid).
+#pragma once
+
+#include <glm/vec3.hpp>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace shadowless
+{
+enum class ScalarType
+{
+  UInt8,
+  Int16,
+  UInt16,
+  Int32,
+  Float32,
+  Float64
+};
+
+const char* scalarTypeName(ScalarType type);
+
+/// An axis-aligned box in dataset coordinates.
+struct Box
+{
+  glm::dvec3 min{ 0.0 };
+  glm::dvec3 max{ 0.0 };
+  glm::dvec3 center() const { return 0.5 * (min + max); }
+  glm::dvec3 size() const { return max - min; }
+  /// Radius of the circumscribed sphere (R_radius of Eq 6).
+  double radius() const;
+};
+
+/**
+ * A view of a single-component scalar volume: dims, anisotropic spacing and origin, as
+ * vtkImageData point data (x fastest). The data are not copied and must outlive the view.
+ *
+ * Non-finite scalars (NaN, Inf) are allowed: every classification treats them as
+ * transparent.
+ */
+struct VolumeView
+{
+  const void* data = nullptr;
+  ScalarType type = ScalarType::Float32;
+  std::array<int, 3> dims{ 0, 0, 0 };
+  glm::dvec3 spacing{ 1.0 };
+  glm::dvec3 origin{ 0.0 };
+
+  std::size_t pointCount() const
+  {
+    return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+  }
+  /// Throws std::invalid_argument naming the field, the value and the limit.
+  void validate() const;
+  /// Value at a linear point index, as double.
+  double value(std::size_t index) const;
+  /// Range of the finite values; {0, 0} when there are none.
+  std::array<double, 2> finiteRange() const;
+  /// The box the point samples span (first to last point), the ray caster's domain.
+  /// An axis with a single point gets a slab one spacing thick, centred on it.
+  Box pointBox() const;
+  /// The box of the voxels as cells centred on the points (Eq 7's domain, the field's).
+  Box cellBox() const;
+};
+
+/// Call f(const T* ptr) with the view's data cast to its element type.
+template <typename F>
+decltype(auto) dispatchScalars(const VolumeView& v, F&& f)
+{
+  switch (v.type)
+  {
+    case ScalarType::UInt8:
+      return f(static_cast<const std::uint8_t*>(v.data));
+    case ScalarType::Int16:
+      return f(static_cast<const std::int16_t*>(v.data));
+    case ScalarType::UInt16:
+      return f(static_cast<const std::uint16_t*>(v.data));
+    case ScalarType::Int32:
+      return f(static_cast<const std::int32_t*>(v.data));
+    case ScalarType::Float32:
+      return f(static_cast<const float*>(v.data));
+    case ScalarType::Float64:
+    default:
+      return f(static_cast<const double*>(v.data));
+  }
+}
+} // namespace shadowless

@@ -1,0 +1,1 @@
+# Benchmarks are programs run on demand (bench/README.md), never tests.
