@@ -11,6 +11,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace shadowless
 {
@@ -181,39 +182,105 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   m.logTransmittance.assign(n, 0.0f);
   m.mask.assign(n, 0);
   const int k = std::max(1, divisor);
-  const double invUnit = 1.0 / table.unitDistance();
+  // Log transmittance per unit length for every table entry, interpolated like the
+  // opacity table (ln(1 - a) is monotone in a, so a > 0 exactly where l < 0).
+  const std::vector<float>& alpha = table.opacityTable();
+  const int w = table.width();
+  std::vector<float> logTable(w);
+  for (int i = 0; i < w; ++i)
+  {
+    const double a = alpha[i];
+    logTable[i] = a <= 0.0 ? 0.0f
+      : (a >= 1.0 ? -std::numeric_limits<float>::infinity()
+                  : static_cast<float>(std::log1p(-a) / table.unitDistance()));
+  }
+  const double r0 = table.rangeMin();
+  const double scale = w / (table.rangeMax() - table.rangeMin());
+  const float invSamples = 1.0f / static_cast<float>(k * k * k);
+  // Trilinear sampling factored per field row: the (y, z) weights are shared by a row,
+  // so each sub-sample row first blends four image rows (clamp-to-edge, as VTK samples)
+  // into one line along x, then every cell interpolates along x only.
+  const int vx = volume.dims[0], vy = volume.dims[1], vz = volume.dims[2];
+  auto axisWeights = [&](double p, int a, int& i0, int& i1, float& f)
+  {
+    const int n = volume.dims[a];
+    double c = (p - volume.origin[a]) / volume.spacing[a];
+    c = c < 0.0 ? 0.0 : (c > n - 1 ? n - 1 : c);
+    i0 = static_cast<int>(c);
+    i0 = i0 > n - 2 ? (n >= 2 ? n - 2 : 0) : i0;
+    i1 = n >= 2 ? i0 + 1 : 0;
+    f = n >= 2 ? static_cast<float>(c - i0) : 0.0f;
+  };
+  // Per cell and x sub-sample: image x index and weight (shared by every row).
+  std::vector<int> xi0(static_cast<std::size_t>(grid.dims[0]) * k), xi1(xi0.size());
+  std::vector<float> xf(xi0.size());
+  for (int ix = 0; ix < grid.dims[0]; ++ix)
+    for (int sx = 0; sx < k; ++sx)
+    {
+      const double px = grid.origin.x + (ix + (sx + 0.5) / k) * grid.spacing.x;
+      const std::size_t q = static_cast<std::size_t>(ix) * k + sx;
+      axisWeights(px, 0, xi0[q], xi1[q], xf[q]);
+    }
   dispatchScalars(volume,
     [&](const auto* data)
     {
-      const auto sampler = detail::makeSampler(volume, data);
-      detail::parallelFor(detail::resolveThreads(threads), static_cast<std::size_t>(grid.dims[2]) * grid.dims[1], 16,
+      // float keeps the row blend fast; double data keep double (huge ranges).
+      using Sample = std::conditional_t<std::is_same_v<std::decay_t<decltype(*data)>, double>, double, float>;
+      detail::parallelFor(detail::resolveThreads(threads), static_cast<std::size_t>(grid.dims[2]) * grid.dims[1], 8,
         [&](std::size_t b, std::size_t e)
         {
+          std::vector<Sample> line(vx);
+          std::vector<float> sums(grid.dims[0]);
           for (std::size_t row = b; row < e; ++row)
           {
             const int jy = static_cast<int>(row % grid.dims[1]);
             const int kz = static_cast<int>(row / grid.dims[1]);
-            for (int ix = 0; ix < grid.dims[0]; ++ix)
-            {
-              const glm::dvec3 c = grid.cellCenter(ix, jy, kz);
-              double sum = 0.0;
-              bool any = false;
-              for (int sz = 0; sz < k; ++sz)
-                for (int sy = 0; sy < k; ++sy)
+            std::fill(sums.begin(), sums.end(), 0.0f);
+            for (int sz = 0; sz < k; ++sz)
+              for (int sy = 0; sy < k; ++sy)
+              {
+                int y0, y1, z0, z1;
+                float fy, fz;
+                axisWeights(grid.origin.y + (jy + (sy + 0.5) / k) * grid.spacing.y, 1, y0, y1, fy);
+                axisWeights(grid.origin.z + (kz + (sz + 0.5) / k) * grid.spacing.z, 2, z0, z1, fz);
+                const auto* r00 = data + (static_cast<std::size_t>(z0) * vy + y0) * vx;
+                const auto* r10 = data + (static_cast<std::size_t>(z0) * vy + y1) * vx;
+                const auto* r01 = data + (static_cast<std::size_t>(z1) * vy + y0) * vx;
+                const auto* r11 = data + (static_cast<std::size_t>(z1) * vy + y1) * vx;
+                for (int x = 0; x < vx; ++x)
+                {
+                  const Sample a = static_cast<Sample>(r00[x]) + fy * (static_cast<Sample>(r10[x]) - static_cast<Sample>(r00[x]));
+                  const Sample c = static_cast<Sample>(r01[x]) + fy * (static_cast<Sample>(r11[x]) - static_cast<Sample>(r01[x]));
+                  line[x] = a + fz * (c - a);
+                }
+                for (int ix = 0; ix < grid.dims[0]; ++ix)
+                {
+                  float acc = 0.0f;
                   for (int sx = 0; sx < k; ++sx)
                   {
-                    const glm::dvec3 o = (glm::dvec3(sx, sy, sz) + 0.5) / double(k) - 0.5;
-                    const double s = sampler(c + o * grid.spacing);
-                    const double a = table.opacity(s);
-                    if (a > 0.0)
+                    const std::size_t q = static_cast<std::size_t>(ix) * k + sx;
+                    const Sample sv = line[xi0[q]] + xf[q] * (line[xi1[q]] - line[xi0[q]]);
+                    if (!std::isfinite(sv))
                     {
-                      any = true;
-                      sum += a >= 1.0 ? -std::numeric_limits<double>::infinity() : std::log1p(-a) * invUnit;
+                      continue; // NaN and Inf scalars are transparent
                     }
+                    double x = (sv - r0) * scale - 0.5;
+                    x = x < 0.0 ? 0.0 : (x > w - 1 ? w - 1 : x);
+                    const int i0 = static_cast<int>(x);
+                    const int i1 = i0 + 1 < w ? i0 + 1 : w - 1;
+                    const float f = static_cast<float>(x - i0);
+                    const float l0 = logTable[i0], l1 = logTable[i1];
+                    // Avoid -inf * 0 = NaN at the edge of a fully opaque range.
+                    acc += (l0 == l1 || f == 0.0f) ? l0 : (f == 1.0f ? l1 : l0 + f * (l1 - l0));
                   }
+                  sums[ix] += acc;
+                }
+              }
+            for (int ix = 0; ix < grid.dims[0]; ++ix)
+            {
               const std::size_t idx = row * grid.dims[0] + ix;
-              m.logTransmittance[idx] = static_cast<float>(sum / (k * k * k));
-              m.mask[idx] = any ? 1 : 0;
+              m.logTransmittance[idx] = sums[ix] * invSamples;
+              m.mask[idx] = sums[ix] < 0.0f ? 1 : 0;
             }
           }
         });

@@ -15,7 +15,9 @@ target_include_directories(shadowless_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(shadowless_core PUBLIC glm::glm PRIVATE Threads::Threads)
-target_compile_options(shadowless_core PRIVATE -Wall -Wextra -O3)
+# -fno-trapping-math lets GCC if-convert the branch-free selects of the sweep kernel
+# so that it vectorises (no code here relies on floating-point traps).
+target_compile_options(shadowless_core PRIVATE -Wall -Wextra -O3 -fno-trapping-math)
 set_target_properties(shadowless_core PROPERTIES
   OUTPUT_NAME shadowlessCore VERSION ${PROJECT_VERSION} SOVERSION 0)
 install(TARGETS shadowless_core EXPORT ShadowlessCore

@@ -21,6 +21,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -37,8 +38,7 @@ constexpr int Halo = 2;
 // row loop vectorises. Rounding uses the 1.5 * 2^23 trick (no fast-math needed).
 inline float expNonPositive(float x)
 {
-  const bool underflow = x < -87.0f;
-  const float xc = underflow ? -87.0f : x;
+  const float xc = std::max(x, -87.0f);
   const float n = (xc * 1.44269504088896341f + 12582912.0f) - 12582912.0f;
   const float r = xc - n * 0.693359375f + n * 2.12194440e-4f;
   float p = 1.9875691500e-4f;
@@ -51,7 +51,9 @@ inline float expNonPositive(float x)
   const std::int32_t bits = (static_cast<std::int32_t>(n) + 127) << 23;
   float scale;
   std::memcpy(&scale, &bits, sizeof(scale));
-  return underflow ? 0.0f : p * scale;
+  // Below e^-87 (and for -inf, fully opaque) the beam is extinguished.
+  const float keep = static_cast<float>(x >= -87.0f);
+  return p * scale * keep;
 }
 
 struct Stencil
@@ -269,20 +271,22 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
             const int slice = sgn ? L.slices - 1 - step : step;
             const int parity = step & 1;
             const std::size_t sliceOff = slice * L.sliceStride;
-            for (int l = 0; l < nl; ++l)
+            // Rows outside, lights inside: the accumulator and medium rows stay in L1
+            // while every light of the group updates them.
+            for (std::size_t r = rows.first; r < rows.second; ++r)
             {
-              const GroupLight& gl = lights[l];
-              const float* prev = buf(l, parity);
-              float* cur = buf(l, parity ^ 1);
-              const Stencil& s = gl.stencil;
-              const glm::dvec3 d = -gl.omega;
-              for (std::size_t r = rows.first; r < rows.second; ++r)
+              const float* lt = logT + sliceOff + r * L.rowStride;
+              float* ac = acc + sliceOff + r * L.rowStride;
+              for (int l = 0; l < nl; ++l)
               {
+                const GroupLight& gl = lights[l];
+                const float* prev = buf(l, parity);
+                float* cur = buf(l, parity ^ 1);
+                const Stencil& s = gl.stencil;
+                const glm::dvec3 d = -gl.omega;
                 const float* p0 = prev + (r + Halo + s.orow) * pitch + Halo + s.ocol;
                 const float* p1 = p0 + pitch;
                 float* out = cur + (r + Halo) * pitch + Halo;
-                const float* lt = logT + sliceOff + r * L.rowStride;
-                float* ac = acc + sliceOff + r * L.rowStride;
                 if (!rim && !reflect)
                 {
                   rowPlain(p0, p1, s, lt, gl.t, out, ac, C);
