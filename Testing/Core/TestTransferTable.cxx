@@ -1,1 +1,185 @@
-int main(){return 0;}
+// Transfer-function tables with VTK's conventions (vtk-volume-conventions.md section 2),
+// the A9 step correction, parsing and presets, and the Eq 7 field grid.
+
+#include "Phantoms.h"
+#include "TestHarness.h"
+
+#include "shadowless/AmbientField.h"
+#include "shadowless/Limits.h"
+#include "shadowless/TransferFunction.h"
+
+#include <cmath>
+#include <limits>
+
+using namespace shadowless;
+using namespace shadowless_test;
+
+namespace
+{
+void piecewiseSemantics()
+{
+  TransferFunction tf;
+  tf.opacity = { { 100, 0.2 }, { 0, 0.0 }, { 200, 0.6 } }; // unsorted on purpose
+  tf.color = { { 0, 1, 0, 0 }, { 100, 0, 1, 0 } };
+  check(std::abs(tf.opacityAt(50) - 0.1) < 1e-12, "linear between nodes (nodes sorted first)");
+  check(tf.opacityAt(-5) == 0.0 && tf.opacityAt(500) == 0.6, "clamped to the end values outside the nodes");
+  check(std::abs(tf.colorAt(25).r - 0.75) < 1e-12 && tf.colorAt(1000).g == 1.0, "colour: linear, clamped");
+  check(tf.opacityAt(std::nan("")) == 0.0, "NaN is transparent");
+  TransferFunction empty;
+  check(empty.opacityAt(3) == 0.0 && empty.colorAt(3) == glm::dvec3(1.0), "empty TF: transparent and white");
+}
+
+void vtkTableRule()
+{
+  TransferFunction tf;
+  tf.opacity = { { 0, 0 }, { 500, 0.5 }, { 4095, 1.0 } };
+  tf.color = { { 0, 0, 0, 1 }, { 4095, 1, 0, 0 } };
+  const TransferTable t(tf, 0, 4095);
+  check(t.width() == 1024, fmt("nodes 500 apart over [0, 4095]: W = 1024 (got %d)", t.width()));
+  double worst = 0.0;
+  for (int i = 0; i < t.width(); ++i)
+  {
+    const double x = 4095.0 * i / (t.width() - 1);
+    worst = std::max(worst, std::abs(t.opacityTable()[i] - tf.opacityAt(x)));
+  }
+  check(worst < 1e-6, fmt("entry i is TF(r0 + i (r1 - r0) / (W - 1)) (max error %.1e)", worst));
+  TransferFunction fine;
+  fine.opacity = { { 0, 0 }, { 0.2, 1 } , { 255, 1 } };
+  const TransferTable tw(fine, 0, 255);
+  check(tw.width() == 2048, fmt("nodes 0.2 apart over [0, 255]: W = 2048 (got %d)", tw.width()));
+  // Texel-centre lookup: s W - 0.5, so the value at s = (i + 0.5) / W is entry i exactly.
+  const int i = 300;
+  const double v = (i + 0.5) / t.width() * 4095.0;
+  check(std::abs(t.opacity(v) - t.opacityTable()[i]) < 1e-6, "lookup at texel centre i returns entry i (GL addressing)");
+  check(t.opacity(-100) == t.opacityTable()[0] && t.opacity(1e9) == t.opacityTable().back(), "lookup clamps to edge");
+  check(t.opacity(std::numeric_limits<double>::infinity()) == 0.0f && t.opacity(std::nan("")) == 0.0f,
+    "Inf and NaN scalars are transparent");
+}
+
+void stepCorrection()
+{
+  TransferFunction tf;
+  tf.opacity = { { 0, 0.3 }, { 1, 0.3 } };
+  tf.unitDistance = 2.0;
+  const TransferTable t(tf, 0, 1);
+  const auto c = t.correctedOpacityTable(0.5);
+  const double expect = 1.0 - std::pow(0.7, 0.5 / 2.0);
+  check(std::abs(c[10] - expect) < 1e-7, fmt("alpha_step = 1 - (1 - a)^(step / unit) (%.6f vs %.6f)", c[10], expect));
+  // Two half steps compose to one full step.
+  const double half = t.stepOpacity(0.5, 1.0), full = t.stepOpacity(0.5, 2.0);
+  check(std::abs((1 - half) * (1 - half) - (1 - full)) < 1e-6, "two half steps transmit what one full step does");
+}
+
+void hashes()
+{
+  TransferFunction tf = preset("ct-bone", -1024, 3071);
+  const TransferTable a(tf, -1024, 3071);
+  TransferFunction colourOnly = tf;
+  colourOnly.color[2].r = 0.1;
+  const TransferTable b(colourOnly, -1024, 3071);
+  TransferFunction opacityEdit = tf;
+  opacityEdit.opacity[2].a = 0.2;
+  const TransferTable c(opacityEdit, -1024, 3071);
+  TransferFunction unit = tf;
+  unit.unitDistance = 0.5;
+  const TransferTable d(unit, -1024, 3071);
+  check(a.opacityHash() == b.opacityHash() && a.colorHash() != b.colorHash(), "a colour edit changes only the colour hash");
+  check(a.opacityHash() != c.opacityHash(), "an opacity edit changes the opacity hash");
+  check(a.opacityHash() != d.opacityHash(), "the unit distance is part of the opacity hash");
+}
+
+void parsingAndPresets()
+{
+  const auto o = TransferFunction::parseOpacity("-1000:0,300:0.5");
+  check(o.size() == 2 && o[1].x == 300 && o[1].a == 0.5, "parse \"x:a,x:a\"");
+  const auto c = TransferFunction::parseColor("0:1:0.5:0.25");
+  check(c.size() == 1 && c[0].g == 0.5, "parse \"x:r:g:b\"");
+  expectInvalid([] { TransferFunction::parseOpacity("0:0,300"); }, "\"300\"", "a malformed opacity item is named");
+  expectInvalid([] { TransferFunction::parseOpacity("0:1.5"); }, "[0, 1]", "opacity above 1 names the limit");
+  expectInvalid([] { TransferFunction::parseColor("0:1:x:0"); }, "\"x\" is not a number", "a bad number is named");
+  expectInvalid([] { preset("ct-brain", 0, 1); }, "ct-bone", "an unknown preset lists the known ones");
+  for (const auto& n : presetNames())
+  {
+    const TransferFunction tf = preset(n, -1024, 3071);
+    bool ok = true;
+    try
+    {
+      tf.validate();
+    }
+    catch (const std::exception&)
+    {
+      ok = false;
+    }
+    check(ok && !tf.opacity.empty() && !tf.color.empty(), "preset " + n + " is valid");
+  }
+  TransferFunction bad;
+  bad.unitDistance = 0.0;
+  expectInvalid([&] { TransferTable(bad, 0, 1); }, "unit distance is 0", "unit distance 0 is refused");
+  expectInvalid([&] { TransferTable(TransferFunction{}, 0, std::nan("")); }, "must be finite", "a NaN range is refused");
+}
+
+void constantAndDegenerateRanges()
+{
+  TransferFunction tf;
+  tf.opacity = { { 5, 0.4 }, { 6, 0.4 } };
+  const TransferTable t(tf, 5, 5);
+  check(t.rangeMax() > t.rangeMin() && std::abs(t.opacity(5) - 0.4) < 1e-6, "a constant range is widened, lookups work");
+  const TransferTable huge(preset("mr-default", 0, 1e30), 0, 1e30);
+  check(std::abs(huge.opacity(1e30) - 0.4) < 1e-5, "range [0, 1e30]: lookups are well conditioned");
+  const TransferTable tiny(preset("mr-default", 0, 1e-30), 0, 1e-30);
+  check(std::abs(tiny.opacity(1e-30) - 0.4) < 1e-5, "range [0, 1e-30]: lookups are well conditioned");
+}
+
+void eq7Grid()
+{
+  // The real CT: 512 x 512 x 48, 0.5703 mm pixels, 5 mm slices.
+  Phantom ct(512, 512, 48, glm::dvec3(0.5703, 0.5703, 5.0));
+  const FieldGrid g1 = FieldGrid::forVolume(ct.view, 1);
+  check(g1.dims[0] == 512 && g1.dims[1] == 512 && g1.dims[2] == static_cast<int>(std::lround(48 * 5.0 / 0.5703)),
+    fmt("Eq 7: 512 x 512 x 48 at 0.5703/5 mm -> %d x %d x %d (V_z = round(N_z dz / Ps) = 421)", g1.dims[0], g1.dims[1], g1.dims[2]));
+  check(std::abs(g1.cellCenter(0, 0, 0).x - ct.view.origin.x) < 1e-9, "full-resolution cell centres sit on the CT's in-plane points");
+  const FieldGrid g2 = FieldGrid::forVolume(ct.view, 2), g4 = FieldGrid::forVolume(ct.view, 4);
+  check(g2.dims[0] == 256 && g2.dims[2] == 210 && g4.dims[0] == 128 && g4.dims[2] == 105,
+    fmt("divisors 2 and 4: %dx%dx%d and %dx%dx%d", g2.dims[0], g2.dims[1], g2.dims[2], g4.dims[0], g4.dims[1], g4.dims[2]));
+  const double aniso = std::max({ g2.spacing.x, g2.spacing.y, g2.spacing.z }) / std::min({ g2.spacing.x, g2.spacing.y, g2.spacing.z });
+  check(aniso < 1.01, fmt("field cells are isotropic to rounding (ratio %.4f)", aniso));
+  expectInvalid([&] { FieldGrid::forVolume(ct.view, 3); }, "1, 2 or 4", "divisor 3 is refused");
+}
+
+void parameterTable()
+{
+  check(parameterSpec("NumberOfLights").defaultValue == limits::NumberOfLightsDefault &&
+      parameterSpec("NumberOfLights").max == limits::NumberOfLightsMax,
+    "the parameter table reads the limits constants");
+  bool defaultsInRange = true;
+  for (const auto& s : parameterSpecs())
+  {
+    defaultsInRange = defaultsInRange && s.defaultValue >= s.min && s.defaultValue <= s.max;
+  }
+  check(defaultsInRange, "every default lies in its range");
+  const AmbientFieldParams p;
+  check(p.numberOfLights == parameterSpec("NumberOfLights").defaultValue &&
+      p.discRadiusScale == parameterSpec("DiscRadiusScale").defaultValue && p.f0 == parameterSpec("F0").defaultValue &&
+      p.resolutionDivisor == parameterSpec("FieldResolutionDivisor").defaultValue,
+    "AmbientFieldParams defaults equal the table");
+  bool threw = false;
+  try
+  {
+    parameterSpec("NoSuchThing");
+  }
+  catch (const std::out_of_range&)
+  {
+    threw = true;
+  }
+  check(threw, "unknown parameter names throw");
+}
+} // namespace
+
+int main()
+{
+  return runTests("TestTransferTable",
+    { { "piecewise-linear semantics", piecewiseSemantics }, { "VTK table rule and lookup", vtkTableRule },
+      { "step correction (A9)", stepCorrection }, { "cache hashes", hashes },
+      { "parsing and presets", parsingAndPresets }, { "constant and extreme ranges", constantAndDegenerateRanges },
+      { "Eq 7 field grid", eq7Grid }, { "parameter table", parameterTable } });
+}
