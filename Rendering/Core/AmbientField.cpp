@@ -43,7 +43,7 @@ FieldGrid FieldGrid::forVolume(const VolumeView& volume, int divisor)
   if (divisor != 1 && divisor != 2 && divisor != 4)
   {
     std::ostringstream msg;
-    msg << "field resolution divisor is " << divisor << "; it must be 1, 2 or 4 (scale 1, 1/2, 1/4)";
+    msg << "field resolution divisor is " << divisor << "; it must be 1, 2 or 4 (FieldResolutionScale 1, 0.5, 0.25)";
     throw std::invalid_argument(msg.str());
   }
   // Eq 7: isotropic cells of the in-plane pixel spacing, times the divisor.
@@ -95,7 +95,8 @@ void AmbientFieldParams::validate() const
   if (this->resolutionDivisor != 1 && this->resolutionDivisor != 2 && this->resolutionDivisor != 4)
   {
     std::ostringstream msg;
-    msg << "FieldResolutionDivisor is " << this->resolutionDivisor << "; it must be 1, 2 or 4";
+    msg << "field resolution divisor is " << this->resolutionDivisor
+        << "; it must be 1, 2 or 4 (FieldResolutionScale 1, 0.5, 0.25)";
     throw std::invalid_argument(msg.str());
   }
   if (!(this->memoryLimitBytes > 0.0))
@@ -200,7 +201,7 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   // Trilinear sampling factored per field row: the (y, z) weights are shared by a row,
   // so each sub-sample row first blends four image rows (clamp-to-edge, as VTK samples)
   // into one line along x, then every cell interpolates along x only.
-  const int vx = volume.dims[0], vy = volume.dims[1], vz = volume.dims[2];
+  const int vx = volume.dims[0], vy = volume.dims[1];
   auto axisWeights = [&](double p, int a, int& i0, int& i1, float& f)
   {
     const int n = volume.dims[a];
@@ -325,12 +326,13 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
         << " GiB for the ambient field (" << g.dims[0] << "x" << g.dims[1] << "x" << g.dims[2]
         << " at divisor " << params.resolutionDivisor << "); the limit is "
         << params.memoryLimitBytes / (1024.0 * 1024.0 * 1024.0)
-        << " GiB: raise the field resolution divisor (lower FieldResolutionScale)";
+        << " GiB: lower FieldResolutionScale (0.5 or 0.25)";
     throw std::invalid_argument(msg.str());
   }
   const int threads = detail::resolveThreads(params.threads);
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
   ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads);
+  const auto classified = std::chrono::steady_clock::now();
   const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
 
   detail::InterfaceField interfaces;
@@ -343,11 +345,14 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   }
   std::vector<float> incident(grid.cellCount(), 0.0f);
   EnergyAudit audit;
+  double reflectSeconds = 0.0;
+  const auto sweepStart = std::chrono::steady_clock::now();
   if (!detail::sweepLights(medium, rig, params, reflect ? &interfaces : nullptr, incident,
-        reflect ? &fluence : nullptr, audit, threads))
+        reflect ? &fluence : nullptr, audit, threads, &reflectSeconds))
   {
     throw Cancelled();
   }
+  const auto swept = std::chrono::steady_clock::now();
   // Eq 12 with the mask of 2.2.4: mean over lights, zero where the opacity is zero.
   const float invN = 1.0f / static_cast<float>(rig.count());
   for (std::size_t i = 0; i < incident.size(); ++i)
@@ -365,6 +370,9 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   field.audit = audit;
   field.peakWorkingBytes = need;
   field.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  field.classifySeconds = std::chrono::duration<double>(classified - start).count();
+  field.sweepSeconds = std::chrono::duration<double>(swept - sweepStart).count();
+  field.reflectSeconds = reflectSeconds;
   return field;
 }
 } // namespace shadowless

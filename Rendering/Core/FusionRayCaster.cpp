@@ -78,16 +78,16 @@ Camera Camera::framing(const Box& box, double azimuth, double elevation, double 
   c.parallelScale = radius;
   // vtkCamera::Azimuth: rotate the position about the view up through the focal point.
   c.position = c.focalPoint + rotate(c.position - c.focalPoint, c.viewUp, azimuth);
-  // vtkCamera::Elevation: rotate about the axis (view up x direction of projection).
+  // vtkCamera::Elevation: rotate about the axis (direction of projection x view up)
+  // through the focal point. The view up turns with the position, so that +-90 degrees
+  // (looking straight down the up axis) stays well defined; this equals VTK's Elevation
+  // followed by OrthogonalizeViewUp wherever that is defined.
   const glm::dvec3 dop = glm::normalize(c.focalPoint - c.position);
   const glm::dvec3 axis = glm::cross(dop, c.viewUp);
   if (glm::length(axis) > 1e-12)
   {
     c.position = c.focalPoint + rotate(c.position - c.focalPoint, -axis, elevation);
-    // vtkCamera::OrthogonalizeViewUp.
-    const glm::dvec3 d2 = glm::normalize(c.focalPoint - c.position);
-    const glm::dvec3 right = glm::normalize(glm::cross(d2, c.viewUp));
-    c.viewUp = glm::normalize(glm::cross(right, d2));
+    c.viewUp = glm::normalize(rotate(c.viewUp, -axis, elevation));
   }
   return c;
 }

@@ -20,9 +20,10 @@ const std::vector<ParameterSpec>& parameterSpecs()
       "Reflected intensity below which no secondary ray is spawned." },
     { "ReflectionGenerations", ReflectionGenerationsMin, ReflectionGenerationsMax,
       ReflectionGenerationsDefault, true, true, "Generations of reflected rays." },
-    { "FieldResolutionDivisor", FieldResolutionDivisorMin, FieldResolutionDivisorMax,
-      FieldResolutionDivisorDefault, true, true,
-      "Field grid divisor of the Eq 7 grid: 1 full, 2 half, 4 quarter resolution." },
+    // Exposed as a scale (1, 0.5, 0.25); the core works with its divisor (1, 2, 4).
+    { "FieldResolutionScale", 1.0 / FieldResolutionDivisorMax, 1.0 / FieldResolutionDivisorMin,
+      1.0 / FieldResolutionDivisorDefault, false, true,
+      "Resolution of the field relative to the Eq 7 grid: 1, 0.5 or 0.25." },
     { "Dim1", DimMin, DimMax, Dim1Default, false, false, "Weight of the ambient term (Eq 15)." },
     { "Dim2", DimMin, DimMax, Dim2Default, false, false,
       "Weight of the light transmitted from the camera (Eq 15)." },

@@ -23,8 +23,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace shadowless
 {
@@ -146,7 +148,7 @@ struct RowGeometry
 
 bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const AmbientFieldParams& params,
   const InterfaceField* interfaces, std::vector<float>& incident, std::vector<std::int64_t>* fluence,
-  EnergyAudit& audit, int threads)
+  EnergyAudit& audit, int threads, double* reflectSeconds)
 {
   const FieldGrid& grid = medium.grid;
   const int nx = grid.dims[0], ny = grid.dims[1];
@@ -212,7 +214,12 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
     {
       totalWork += groups[a][s].size() * static_cast<std::size_t>(layoutFor(a, grid).slices);
     }
-  std::atomic<bool> cancelled{ false };
+  // Cancellation is requested by thread 0 for a given slice step and honoured by every
+  // thread after that step's last barrier: a thread that reads the flag late (after an
+  // earlier barrier) must not leave one step before the others, or they would wait at a
+  // barrier forever.
+  constexpr int NotCancelled = std::numeric_limits<int>::max();
+  std::atomic<int> cancelStep{ NotCancelled };
 
   for (int a = 2; a >= 0; --a)
   {
@@ -337,7 +344,7 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
               doneWork += nl;
               if (!params.progress(static_cast<double>(doneWork) / totalWork))
               {
-                cancelled = true;
+                cancelStep = step;
               }
             }
             barrier.wait();
@@ -446,19 +453,19 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
                   doneWork += nl;
                   if (!params.progress(static_cast<double>(doneWork) / totalWork))
                   {
-                    cancelled = true;
+                    cancelStep = step;
                   }
                 }
               }
               barrier.wait();
             }
-            if (cancelled)
+            if (cancelStep.load() <= step)
             {
               return;
             }
           }
         });
-      if (cancelled)
+      if (cancelStep.load() != NotCancelled)
       {
         return false;
       }
@@ -470,7 +477,12 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
           rays.insert(rays.end(), v.begin(), v.end());
           std::vector<ReflectedRay>().swap(v);
         }
+        const auto t0 = std::chrono::steady_clock::now();
         traceReflectedRays(std::move(rays), medium, *interfaces, params, *fluence, audit, threads);
+        if (reflectSeconds)
+        {
+          *reflectSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        }
       }
     }
   }

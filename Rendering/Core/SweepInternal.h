@@ -64,7 +64,7 @@ namespace detail
 /// Returns false when the progress callback cancelled.
 bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const AmbientFieldParams& params,
   const InterfaceField* interfaces, std::vector<float>& incident, std::vector<std::int64_t>* fluence,
-  EnergyAudit& audit, int threads);
+  EnergyAudit& audit, int threads, double* reflectSeconds = nullptr);
 
 /// Trilinear scalar sampler with VTK's clamp-to-edge, specialised per scalar type.
 template <typename T>

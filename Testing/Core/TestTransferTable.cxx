@@ -160,7 +160,7 @@ void parameterTable()
   const AmbientFieldParams p;
   check(p.numberOfLights == parameterSpec("NumberOfLights").defaultValue &&
       p.discRadiusScale == parameterSpec("DiscRadiusScale").defaultValue && p.f0 == parameterSpec("F0").defaultValue &&
-      p.resolutionDivisor == parameterSpec("FieldResolutionDivisor").defaultValue,
+      1.0 / p.resolutionDivisor == parameterSpec("FieldResolutionScale").defaultValue,
     "AmbientFieldParams defaults equal the table");
   bool threw = false;
   try

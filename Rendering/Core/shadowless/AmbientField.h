@@ -124,7 +124,10 @@ public:
   const std::vector<std::uint16_t>& float16Data() const { return this->F16; }
   std::size_t bytes() const;
 
-  double seconds = 0.0;                 ///< precompute wall time
+  double seconds = 0.0;                 ///< precompute wall time, of which:
+  double classifySeconds = 0.0;         ///<   classifying the medium on the field grid
+  double sweepSeconds = 0.0;            ///<   sweeping the lights (includes reflectSeconds)
+  double reflectSeconds = 0.0;          ///<   tracing reflected rays (F0 > 0)
   std::uint64_t voxelLightUpdates = 0;  ///< cells x lights swept
   double peakWorkingBytes = 0.0;        ///< memory the precompute held at its peak
   EnergyAudit audit;                    ///< filled when params.energyAudit

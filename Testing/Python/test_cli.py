@@ -1,0 +1,413 @@
+"""The shadowless command line (python -m shadowless.cli), run as a subprocess."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ball, run_cli
+
+from shadowless import core  # noqa: E402  (a missing build must fail, not skip)
+vtk_np = pytest.importorskip("vtkmodules.util.numpy_support", reason="vtkmodules not importable")
+
+from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
+from vtkmodules.vtkIOImage import vtkMetaImageWriter, vtkPNGReader  # noqa: E402
+from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLImageDataWriter  # noqa: E402
+
+SPACING = (0.8, 0.8, 1.5)
+ORIGIN = (-10.0, 5.0, 2.0)
+# A CT-like int16 ball: air -1000 HU, bone 1200 HU (ct-bone makes it opaque).
+SHAPE = (16, 28, 24)  # [z, y, x]
+FAST = ["--lights", "8"]
+
+
+def ct_ball():
+    return ball(shape=SHAPE, radius=0.3, inside=1200, outside=-1000, dtype=np.int16)
+
+
+def _image(volume):
+    img = vtkImageData()
+    nz, ny, nx = volume.shape
+    img.SetDimensions(nx, ny, nz)
+    img.SetSpacing(*SPACING)
+    img.SetOrigin(*ORIGIN)
+    arr = vtk_np.numpy_to_vtk(np.ascontiguousarray(volume).reshape(-1), deep=True)
+    arr.SetName("CT")
+    img.GetPointData().SetScalars(arr)
+    return img
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("inputs")
+    vol = ct_ball()
+    vti = d / "ball.vti"
+    w = vtkXMLImageDataWriter()
+    w.SetFileName(str(vti))
+    w.SetInputData(_image(vol))
+    assert w.Write() == 1
+    mha = d / "ball.mha"
+    m = vtkMetaImageWriter()
+    m.SetFileName(str(mha))
+    m.SetCompression(False)
+    m.SetInputData(_image(vol))
+    m.Write()
+    assert mha.is_file()
+    return dict(vti=vti, mha=mha, volume=vol, dir=d)
+
+
+def _read_vti(path):
+    r = vtkXMLImageDataReader()
+    r.SetFileName(str(path))
+    r.Update()
+    return r.GetOutput()
+
+
+def _read_png(path):
+    r = vtkPNGReader()
+    r.SetFileName(str(path))
+    r.Update()
+    out = r.GetOutput()
+    w, h, _ = out.GetDimensions()
+    c = out.GetPointData().GetScalars().GetNumberOfComponents()
+    a = vtk_np.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, c)
+    return a[::-1]  # top row first
+
+
+def _ok(r):
+    assert r.returncode == 0, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
+    assert "Traceback" not in r.stderr
+
+
+# ---- io ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["vti", "mha"])
+def test_read_volume(inputs, kind):
+    from shadowless import io
+
+    vol, spacing, origin = io.read_volume(inputs[kind])
+    assert vol.shape == SHAPE and vol.dtype == np.int16
+    np.testing.assert_array_equal(vol, inputs["volume"])
+    np.testing.assert_allclose(spacing, SPACING)
+    np.testing.assert_allclose(origin, ORIGIN)
+
+
+def _nrrd(path, volume, big_endian=False):
+    nz, ny, nx = volume.shape
+    header = (
+        "NRRD0004\ntype: short\ndimension: 3\n"
+        f"sizes: {nx} {ny} {nz}\nspace: left-posterior-superior\n"
+        f"space directions: ({SPACING[0]},0,0) (0,{SPACING[1]},0) (0,0,{SPACING[2]})\n"
+        f"space origin: ({ORIGIN[0]},{ORIGIN[1]},{ORIGIN[2]})\n"
+        f"encoding: raw\nendian: {'big' if big_endian else 'little'}\n\n"
+    )
+    data = volume.astype(">i2" if big_endian else "<i2").tobytes()
+    path.write_bytes(header.encode() + data)
+    return path
+
+
+@pytest.mark.parametrize("big_endian", [False, True])
+def test_read_nrrd(tmp_path, big_endian):
+    from shadowless import io
+
+    vol = ct_ball()
+    vol2, spacing, origin = io.read_volume(_nrrd(tmp_path / "v.nrrd", vol, big_endian))
+    np.testing.assert_array_equal(vol2, vol)
+    np.testing.assert_allclose(spacing, SPACING)
+    np.testing.assert_allclose(origin, ORIGIN)
+
+
+@pytest.mark.parametrize("name", ["v.nii", "v.nii.gz"])
+def test_read_nifti_applies_rescale(tmp_path, name):
+    from vtkmodules.vtkIOImage import vtkNIFTIImageWriter
+
+    from shadowless import io
+
+    raw = (ct_ball() + 1000).astype(np.int16)  # 0 .. 2200
+    w = vtkNIFTIImageWriter()
+    w.SetFileName(str(tmp_path / name))
+    w.SetInputData(_image(raw))
+    w.SetRescaleSlope(1.0)
+    w.SetRescaleIntercept(-1000.0)
+    w.Write()
+    vol, spacing, _ = io.read_volume(tmp_path / name)
+    assert vol.dtype == np.int16
+    np.testing.assert_array_equal(vol, ct_ball())
+    np.testing.assert_allclose(spacing, SPACING, rtol=1e-6)
+
+
+def test_read_volume_errors(tmp_path):
+    from shadowless import io
+
+    with pytest.raises(FileNotFoundError, match="nope.nrrd"):
+        io.read_volume(tmp_path / "nope.nrrd")
+    bad = tmp_path / "x.xyz"
+    bad.write_text("hello")
+    with pytest.raises(ValueError, match=r"x\.xyz.*\.nrrd.*\.mha.*\.vti.*\.nii"):
+        io.read_volume(bad)
+    junk = tmp_path / "junk.vti"
+    junk.write_text("not xml")
+    with pytest.raises(ValueError, match="junk.vti"):
+        io.read_volume(junk)
+    # multi-component scalars
+    img = vtkImageData()
+    img.SetDimensions(3, 3, 3)
+    arr = vtk_np.numpy_to_vtk(np.zeros((27, 3), np.float32), deep=True)
+    img.GetPointData().SetScalars(arr)
+    multi = tmp_path / "multi.vti"
+    w = vtkXMLImageDataWriter()
+    w.SetFileName(str(multi))
+    w.SetInputData(img)
+    w.Write()
+    with pytest.raises(ValueError, match="3 components"):
+        io.read_volume(multi)
+    # no scalars
+    empty = vtkImageData()
+    empty.SetDimensions(3, 3, 3)
+    nos = tmp_path / "noscalars.vti"
+    w.SetFileName(str(nos))
+    w.SetInputData(empty)
+    w.Write()
+    with pytest.raises(ValueError, match="no point scalars"):
+        io.read_volume(nos)
+    # a truncated file: VTK only warns ("File operation failed"); read_volume raises
+    full = _nrrd(tmp_path / "full.nrrd", ct_ball()).read_bytes()
+    (tmp_path / "cut.nrrd").write_bytes(full[: len(full) // 2])
+    with pytest.raises(ValueError, match="cut.nrrd.*fail"):
+        io.read_volume(tmp_path / "cut.nrrd")
+    (tmp_path / "garbage.nrrd").write_text("hello")
+    with pytest.raises(ValueError, match="garbage.nrrd.*NRRD"):
+        io.read_volume(tmp_path / "garbage.nrrd")
+    # a directory without DICOM files
+    (tmp_path / "dicom").mkdir()
+    with pytest.raises(ValueError, match="no DICOM series"):
+        io.read_volume(tmp_path / "dicom")
+
+
+def test_png_orientation(tmp_path):
+    from shadowless import io
+
+    rgba = np.zeros((6, 4, 4), np.float32)
+    rgba[0, :, 0] = 1.0  # top row red
+    rgba[-1, :, 2] = 0.5  # bottom row half blue
+    io.write_png(tmp_path / "o.png", rgba)
+    a = _read_png(tmp_path / "o.png")
+    assert a.shape == (6, 4, 3)
+    assert (a[0, :, 0] == 255).all() and (a[-1, :, 2] == 128).all() and a[0, :, 2].max() == 0
+
+
+# ---- field ---------------------------------------------------------------------------
+
+
+def test_field_command(inputs, tmp_path):
+    out = tmp_path / "field.vti"
+    stats = tmp_path / "field.json"
+    r = run_cli("field", inputs["vti"], "-o", out, "--field-scale", "0.5", "--stats", stats,
+                *FAST)
+    _ok(r)
+    assert r.stdout.count("\n") == 1 and r.stdout.startswith("shadowless:")
+    img = _read_vti(out)
+    expected = core.compute_field(inputs["volume"], spacing=SPACING, origin=ORIGIN,
+                                  opacity=core.preset("ct-bone", -1000, 1200)[0],
+                                  lights=8, field_scale=0.5)
+    assert img.GetDimensions() == expected.dims
+    np.testing.assert_allclose(img.GetSpacing(), expected.spacing)
+    np.testing.assert_allclose(img.GetOrigin(), expected.first_cell_center)
+    arr = img.GetPointData().GetArray("AmbientField")
+    assert arr is not None and arr.GetNumberOfComponents() == 1
+    values = vtk_np.vtk_to_numpy(arr)
+    assert values.dtype == np.float32
+    nx, ny, nz = expected.dims
+    np.testing.assert_allclose(values.reshape(nz, ny, nx), expected.values, atol=1e-6)
+    s = json.loads(stats.read_text())
+    assert s["field_dims"] == list(expected.dims)
+    assert s["render_ms"] is None and s["backend"] == "cpu"
+
+
+# ---- render --------------------------------------------------------------------------
+
+REQUIRED_STATS = ("precompute_seconds", "field_dims", "field_bytes", "lights",
+                  "voxel_light_updates_per_second", "render_ms", "backend", "parameters",
+                  "input_dims", "input_spacing", "load_seconds")
+
+
+def test_render_command(inputs, tmp_path):
+    png = tmp_path / "img.png"
+    exr = tmp_path / "img.exr"
+    stats = tmp_path / "stats.json"
+    r = run_cli("render", inputs["vti"], "-o", png, "--exr", exr, "--stats", stats,
+                "--size", "40x30", "--azimuth", "30", "--elevation", "10", *FAST)
+    _ok(r)
+    line = r.stdout.strip()
+    assert "\n" not in line and "render 40x30" in line and "ms" in line
+    # The progress bar: one line redrawn with '\r', ended by one newline.
+    assert r.stderr.startswith("\rprecompute [") and "100.0%" in r.stderr
+    assert r.stderr.count("\n") == 1 and r.stderr.endswith("\n")
+
+    a = _read_png(png)
+    assert a.shape == (30, 40, 3) and a.dtype == np.uint8
+    assert a.max() > 50  # the ball is visible
+
+    s = json.loads(stats.read_text())
+    for key in REQUIRED_STATS:
+        assert key in s, key
+    assert s["backend"] == "cpu"
+    assert s["field_dims"] and s["field_bytes"] > 0 and s["lights"] == 8
+    assert s["precompute_seconds"] >= 0 and s["render_ms"] > 0
+    assert s["voxel_light_updates_per_second"] > 0
+    assert s["input_dims"] == [SHAPE[2], SHAPE[1], SHAPE[0]]
+    np.testing.assert_allclose(s["input_spacing"], SPACING)
+    assert s["parameters"]["preset"] == "ct-bone"  # auto: Hounsfield-like data
+    assert s["parameters"]["size"] == [40, 30] and s["parameters"]["lights"] == 8
+
+    assert exr.stat().st_size > 0
+    try:
+        import OpenEXR
+    except ImportError:
+        pytest.skip("the OpenEXR pip package is not importable (pip install 'openexr>=3.3,<4'); "
+                    "EXR contents not checked")
+    with OpenEXR.File(str(exr)) as f:
+        pixels = f.channels()["RGBA"].pixels
+    assert pixels.dtype == np.float32 and pixels.shape == (30, 40, 4)
+    # The PNG is the EXR's RGB, clipped and rounded, with the same top row.
+    expect = np.rint(np.clip(pixels[..., :3].astype(np.float64), 0, 1) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(a, expect)
+
+
+def test_render_mha_dvr_default_size(inputs, tmp_path):
+    png = tmp_path / "dvr.png"
+    r = run_cli("render", inputs["mha"], "-o", png, "--mode", "dvr", "--preset", "ct-skin")
+    _ok(r)
+    assert _read_png(png).shape == (SHAPE[1], SHAPE[2], 3)  # axial x by y
+    assert "field" not in r.stdout.split("|")[1]  # no precompute for dvr
+
+
+def test_render_with_precomputed_field(inputs, tmp_path):
+    field = tmp_path / "f.vti"
+    _ok(run_cli("field", inputs["vti"], "-o", field, "--no-progress", *FAST))
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    _ok(run_cli("render", inputs["vti"], "-o", a, "--size", "24x24", "--no-progress", *FAST))
+    r = run_cli("render", inputs["vti"], "-o", b, "--size", "24x24", "--field", field)
+    _ok(r)
+    assert "\r" not in r.stderr and "warning" not in r.stderr
+    np.testing.assert_array_equal(_read_png(a), _read_png(b))
+    # A field computed for another opacity still renders, with a one-line warning.
+    r = run_cli("render", inputs["vti"], "-o", b, "--size", "24x24", "--field", field,
+                "--opacity", "-1000:0,0:0.5")
+    _ok(r)
+    assert r.stderr.startswith("shadowless: warning: render: the field was computed for another")
+    assert r.stderr.count("\n") == 1
+
+
+def test_negative_values(inputs, tmp_path):
+    # CT transfer functions start below zero: '--opacity -1000:0,...' must not look like
+    # an option to argparse.
+    stats = tmp_path / "s.json"
+    r = run_cli("render", inputs["vti"], "-o", tmp_path / "n.png", "--mode", "dvr",
+                "--opacity", "-1000:0,0:0.5", "--color", "-1000:1:1:1", "--scalar-range",
+                "-1000,1200", "--azimuth", "-30", "--elevation", "-20.5", "--stats", stats)
+    _ok(r)
+    p = json.loads(stats.read_text())["parameters"]
+    assert p["opacity"] == [[-1000, 0], [0, 0.5]] and p["color"] == [[-1000, 1, 1, 1]]
+    assert p["scalar_range"] == [-1000, 1200] and p["azimuth"] == -30 and p["elevation"] == -20.5
+
+
+def test_help_and_version():
+    r = run_cli("--help")
+    assert r.returncode == 0 and "render" in r.stdout and "field" in r.stdout
+    r = run_cli("render", "--help")
+    assert r.returncode == 0
+    spec = {s["name"]: s for s in core.parameter_specs()}
+    assert f"default {spec['NumberOfLights']['default']:g}" in r.stdout
+    assert "--backend" in r.stdout and "--exr" in r.stdout
+    r = run_cli("--version")
+    assert r.returncode == 0 and core.__version__ in r.stdout
+
+
+# ---- bad input -----------------------------------------------------------------------
+
+
+def _bad(r, *needles):
+    assert r.returncode == 2, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
+    assert "Traceback" not in r.stderr
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("shadowless: error: "), lines[0]
+    for n in needles:
+        assert str(n) in lines[0], (n, lines[0])
+
+
+def test_missing_input(tmp_path):
+    missing = tmp_path / "does-not-exist.nrrd"
+    _bad(run_cli("render", missing, "-o", tmp_path / "x.png"), missing)
+    _bad(run_cli("field", missing, "-o", tmp_path / "x.vti"), missing)
+
+
+def test_bad_size(inputs, tmp_path):
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--size", "12by5"),
+         "--size", "12by5")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--size", "0x10"),
+         "--size", "0x10")
+
+
+def test_unknown_preset(inputs, tmp_path):
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--preset", "nope"),
+         "--preset", "nope", "ct-bone")
+
+
+def test_bad_opacity(inputs, tmp_path):
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--opacity", "abc"),
+         "--opacity", "abc")
+    _bad(run_cli("field", inputs["vti"], "-o", tmp_path / "x.vti", "--color", "0:1:2"),
+         "--color", "0:1:2")
+
+
+def test_other_bad_inputs(inputs, tmp_path):
+    spec = {s["name"]: s for s in core.parameter_specs()}["NumberOfLights"]
+    _bad(run_cli("field", inputs["vti"], "-o", tmp_path / "x.vti", "--lights", "0"),
+         "--lights", f"{spec['max']:g}")
+    _bad(run_cli("field", inputs["vti"], "-o", tmp_path / "x.vti", "--field-scale", "0.3"),
+         "--field-scale", "0.3", "0.25")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.jpg"), "x.jpg", ".png")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "no" / "x.png"), "does not exist")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--backend", "gpu"),
+         "--backend", "gpu")
+    bad = tmp_path / "volume.xyz"
+    bad.write_text("x")
+    _bad(run_cli("render", bad, "-o", tmp_path / "x.png"), "volume.xyz", ".nrrd")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--field", inputs["mha"]),
+         "ball.mha")
+    _bad(run_cli("render"), "INPUT")
+    _bad(run_cli("frobnicate"), "frobnicate")
+
+
+def test_ctrl_c_cancels(tmp_path):
+    # A precompute long enough to interrupt: 48^3, many lights, full resolution.
+    vol = ball(48, radius=0.4, inside=1200, outside=-1000, dtype=np.int16)
+    path = tmp_path / "big.vti"
+    w = vtkXMLImageDataWriter()
+    w.SetFileName(str(path))
+    w.SetInputData(_image(vol))
+    w.Write()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "shadowless.cli", "field", str(path), "-o", str(tmp_path / "f.vti"),
+         "--lights", "4096", "--field-scale", "1", "--threads", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    # Wait for the progress bar, then interrupt.
+    first = proc.stderr.read(1)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    err = first + err
+    if proc.returncode == 0:
+        pytest.skip("the precompute finished before SIGINT arrived")
+    assert proc.returncode == 130, err
+    assert "shadowless: cancelled" in err and "Traceback" not in err
+    assert not (tmp_path / "f.vti").exists()

@@ -1,0 +1,1101 @@
+// Shadowless: the pybind11 module shadowless.core, exposing the VTK-free core to numpy.
+//
+//   compute_field(volume, ...) -> Field      precompute the ambient light field (Eqs 7-12)
+//   render(volume, ...) -> (image, stats)    CPU fusion ray caster (Eqs 13-16)
+//   presets(), preset(), parameter_specs(), parse_opacity(), parse_color(),
+//   finite_range(), write_exr()
+//
+// Volumes are 3-D numpy arrays indexed [z, y, x] (C order, i.e. VTK's x-fastest point
+// order), used in place when C-contiguous. Every default below is taken from
+// shadowless::limits (Limits.h), never re-typed. std::invalid_argument from the core
+// becomes ValueError (pybind11's default translation).
+#include "shadowless/AmbientField.h"
+#include "shadowless/FusionRayCaster.h"
+#include "shadowless/Interpolation.h"
+#include "shadowless/LightRig.h"
+#include "shadowless/Limits.h"
+#include "shadowless/TransferFunction.h"
+#include "shadowless/Volume.h"
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#ifndef SHADOWLESS_VERSION
+#define SHADOWLESS_VERSION "0.1.0"
+#endif
+
+namespace py = pybind11;
+using namespace shadowless;
+
+namespace
+{
+// ---- small helpers --------------------------------------------------------------------
+
+std::string reprOf(py::handle h)
+{
+  return py::repr(h).cast<std::string>();
+}
+
+std::string strOf(py::handle h)
+{
+  return py::str(h).cast<std::string>();
+}
+
+std::string num(double v)
+{
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+[[noreturn]] void valueError(const std::string& msg)
+{
+  throw py::value_error(msg);
+}
+
+[[noreturn]] void raise(PyObject* type, const std::string& msg)
+{
+  PyErr_SetString(type, msg.c_str());
+  throw py::error_already_set();
+}
+
+bool isSequence(py::handle obj)
+{
+  return PySequence_Check(obj.ptr()) && !py::isinstance<py::str>(obj) &&
+    !py::isinstance<py::bytes>(obj);
+}
+
+double toDouble(py::handle obj, const std::string& what)
+{
+  if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
+  {
+    valueError(what);
+  }
+  try
+  {
+    return obj.cast<double>();
+  }
+  catch (const py::cast_error&)
+  {
+    valueError(what);
+  }
+}
+
+/// n numbers from a Python sequence (tuple, list, 1-D array); ValueError otherwise.
+std::vector<double> numbers(py::handle obj, std::size_t n, const std::string& what)
+{
+  if (!isSequence(obj))
+  {
+    valueError(what + ", got " + reprOf(obj));
+  }
+  py::sequence s = py::reinterpret_borrow<py::sequence>(obj);
+  if (s.size() != n)
+  {
+    valueError(what + ", got " + reprOf(obj));
+  }
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    out[i] = toDouble(s[i], what + ", got " + reprOf(obj));
+  }
+  return out;
+}
+
+glm::dvec3 vec3Arg(const std::string& fn, const char* name, py::handle obj)
+{
+  const auto v = numbers(obj, 3, fn + ": " + name + " must be 3 numbers (x, y, z)");
+  return glm::dvec3(v[0], v[1], v[2]);
+}
+
+py::tuple tuple3(const glm::dvec3& v)
+{
+  return py::make_tuple(v.x, v.y, v.z);
+}
+
+/// Range check against the one table of limits (Limits.h), naming the Python argument.
+void checkRange(const std::string& fn, const char* arg, const char* specName, double value)
+{
+  const ParameterSpec& s = parameterSpec(specName);
+  if (!(std::isfinite(value) && value >= s.min && value <= s.max))
+  {
+    valueError(fn + ": " + arg + "=" + num(value) + " is out of range [" + num(s.min) + ", " +
+      num(s.max) + "] (" + s.name + ")");
+  }
+}
+
+// ---- volumes ----------------------------------------------------------------------------
+
+struct VolumeArg
+{
+  py::array array; ///< keeps the (possibly copied) data alive while the view is used
+  VolumeView view;
+};
+
+const char* const AllowedDtypes = "uint8, int16, uint16, int32, float32, float64";
+
+VolumeArg volumeArg(const std::string& fn, py::handle obj, py::handle spacing, py::handle origin)
+{
+  if (!py::isinstance<py::array>(obj))
+  {
+    throw py::type_error(fn + ": volume must be a 3-D numpy array indexed [z, y, x], got " +
+      strOf(py::type::handle_of(obj).attr("__name__")));
+  }
+  VolumeArg out;
+  out.array = py::reinterpret_borrow<py::array>(obj);
+  py::array& a = out.array;
+  if (a.ndim() != 3)
+  {
+    valueError(fn + ": volume must be a 3-D array indexed [z, y, x], got ndim=" +
+      std::to_string(a.ndim()) + " (shape " + reprOf(py::getattr(a, "shape")) + ")");
+  }
+  if (a.size() == 0)
+  {
+    valueError(fn + ": volume is empty (shape " + reprOf(py::getattr(a, "shape")) +
+      "); every axis needs at least one point");
+  }
+  for (int d = 0; d < 3; ++d)
+  {
+    if (a.shape(d) > INT_MAX)
+    {
+      valueError(fn + ": volume axis " + std::to_string(d) + " has " +
+        std::to_string(a.shape(d)) + " points, more than " + std::to_string(INT_MAX));
+    }
+  }
+  const py::dtype dt = a.dtype();
+  const char kind = dt.kind();
+  const auto size = dt.itemsize();
+  ScalarType type;
+  if (kind == 'u' && size == 1)
+    type = ScalarType::UInt8;
+  else if (kind == 'i' && size == 2)
+    type = ScalarType::Int16;
+  else if (kind == 'u' && size == 2)
+    type = ScalarType::UInt16;
+  else if (kind == 'i' && size == 4)
+    type = ScalarType::Int32;
+  else if (kind == 'f' && size == 4)
+    type = ScalarType::Float32;
+  else if (kind == 'f' && size == 8)
+    type = ScalarType::Float64;
+  else
+  {
+    valueError(fn + ": volume has dtype " + strOf(dt) +
+      ", which is not supported; allowed dtypes: " + AllowedDtypes);
+  }
+  if (!py::getattr(dt, "isnative").cast<bool>())
+  {
+    // Byte-swapped data (e.g. '>i2'): one native copy.
+    a = a.attr("astype")(dt.attr("newbyteorder")("="));
+  }
+  if (!(a.flags() & py::array::c_style) ||
+    !(a.flags() & py::detail::npy_api::NPY_ARRAY_ALIGNED_))
+  {
+    // Strided views, Fortran order, misaligned buffers: one contiguous copy.
+    a = py::module_::import("numpy").attr("ascontiguousarray")(a);
+  }
+  out.view.data = a.data();
+  out.view.type = type;
+  out.view.dims = { static_cast<int>(a.shape(2)), static_cast<int>(a.shape(1)),
+    static_cast<int>(a.shape(0)) };
+  out.view.spacing = vec3Arg(fn, "spacing", spacing);
+  out.view.origin = vec3Arg(fn, "origin", origin);
+  for (int i = 0; i < 3; ++i)
+  {
+    if (!(std::isfinite(out.view.spacing[i]) && out.view.spacing[i] > 0.0))
+    {
+      valueError(fn + ": spacing must be 3 finite numbers > 0, got " + reprOf(spacing));
+    }
+    if (!std::isfinite(out.view.origin[i]))
+    {
+      valueError(fn + ": origin must be 3 finite numbers, got " + reprOf(origin));
+    }
+  }
+  out.view.validate();
+  return out;
+}
+
+// ---- transfer functions -----------------------------------------------------------------
+
+std::vector<OpacityPoint> opacityArg(const std::string& fn, py::handle obj)
+{
+  std::vector<OpacityPoint> out;
+  if (obj.is_none())
+  {
+    return out;
+  }
+  if (py::isinstance<py::str>(obj))
+  {
+    return TransferFunction::parseOpacity(obj.cast<std::string>());
+  }
+  const std::string what = fn + ": opacity must be a sequence of (x, a) pairs or a string \"x:a,...\"";
+  if (!isSequence(obj))
+  {
+    valueError(what + ", got " + reprOf(obj));
+  }
+  for (py::handle item : py::reinterpret_borrow<py::sequence>(obj))
+  {
+    const auto v = numbers(item, 2, what + "; bad item");
+    out.push_back({ v[0], v[1] });
+  }
+  return out;
+}
+
+std::vector<ColorPoint> colorArg(const std::string& fn, py::handle obj)
+{
+  std::vector<ColorPoint> out;
+  if (obj.is_none())
+  {
+    return out;
+  }
+  if (py::isinstance<py::str>(obj))
+  {
+    return TransferFunction::parseColor(obj.cast<std::string>());
+  }
+  const std::string what =
+    fn + ": color must be a sequence of (x, r, g, b) tuples or a string \"x:r:g:b,...\"";
+  if (!isSequence(obj))
+  {
+    valueError(what + ", got " + reprOf(obj));
+  }
+  for (py::handle item : py::reinterpret_borrow<py::sequence>(obj))
+  {
+    const auto v = numbers(item, 4, what + "; bad item");
+    out.push_back({ v[0], v[1], v[2], v[3] });
+  }
+  return out;
+}
+
+TransferFunction tfArg(const std::string& fn, py::handle opacity, py::handle color, double unitDistance)
+{
+  TransferFunction tf;
+  tf.opacity = opacityArg(fn, opacity);
+  tf.color = colorArg(fn, color);
+  if (!(std::isfinite(unitDistance) && unitDistance > 0.0))
+  {
+    valueError(fn + ": unit_distance must be a finite number > 0, got " + num(unitDistance));
+  }
+  tf.unitDistance = unitDistance;
+  tf.validate();
+  return tf;
+}
+
+/// The scalar range the tables span: scalar_range, or the volume's finite range; an
+/// empty range [r, r] is widened to [r, r + 1].
+std::array<double, 2> rangeArg(const std::string& fn, py::handle scalarRange, const VolumeView& v)
+{
+  std::array<double, 2> r;
+  if (scalarRange.is_none())
+  {
+    py::gil_scoped_release release;
+    r = v.finiteRange();
+  }
+  else
+  {
+    const auto s = numbers(scalarRange, 2, fn + ": scalar_range must be None or (min, max)");
+    if (!(std::isfinite(s[0]) && std::isfinite(s[1]) && s[0] <= s[1]))
+    {
+      valueError(fn + ": scalar_range must be finite with min <= max, got " + reprOf(scalarRange));
+    }
+    r = { s[0], s[1] };
+  }
+  if (r[0] == r[1])
+  {
+    r[1] = r[0] + 1.0;
+  }
+  return r;
+}
+
+// ---- enumerations, with the Python spellings ------------------------------------------
+
+template <typename E>
+E choiceArg(const std::string& fn, const char* arg, const std::string& value,
+  const std::vector<std::pair<const char*, E>>& choices)
+{
+  std::string allowed;
+  for (const auto& c : choices)
+  {
+    if (value == c.first)
+    {
+      return c.second;
+    }
+    allowed += (allowed.empty() ? "" : ", ") + std::string(c.first);
+  }
+  valueError(fn + ": " + arg + "='" + value + "' is not allowed; allowed: " + allowed);
+}
+
+const std::vector<std::pair<const char*, LightSet>> LightSets = { { "antipodal", LightSet::Antipodal },
+  { "fibonacci", LightSet::Fibonacci } };
+const std::vector<std::pair<const char*, FieldPrecision>> Precisions = {
+  { "float32", FieldPrecision::Float32 }, { "float16", FieldPrecision::Float16 }
+};
+const std::vector<std::pair<const char*, ShadingMode>> Modes = { { "fusion", ShadingMode::Fusion },
+  { "ambient", ShadingMode::AmbientOnly }, { "transmitted", ShadingMode::TransmittedOnly },
+  { "dvr", ShadingMode::PlainDVR } };
+const std::vector<std::pair<const char*, AmbientInterpolation>> Interpolations = {
+  { "idw", AmbientInterpolation::InverseDistance },
+  { "masked-trilinear", AmbientInterpolation::MaskedTrilinear },
+  { "trilinear", AmbientInterpolation::Trilinear }
+};
+
+std::string precisionPyName(FieldPrecision p)
+{
+  return p == FieldPrecision::Float16 ? "float16" : "float32";
+}
+
+/// The field scales allowed: 1/d for the powers of two d in the divisor's range.
+std::vector<int> allowedDivisors()
+{
+  std::vector<int> out;
+  for (int d = limits::FieldResolutionDivisorMin; d <= limits::FieldResolutionDivisorMax; d *= 2)
+  {
+    out.push_back(d);
+  }
+  return out;
+}
+
+int divisorArg(const std::string& fn, double fieldScale)
+{
+  std::string allowed;
+  for (int d : allowedDivisors())
+  {
+    if (std::abs(fieldScale * d - 1.0) < 1e-9)
+    {
+      return d;
+    }
+    allowed += (allowed.empty() ? "" : ", ") + num(1.0 / d);
+  }
+  valueError(fn + ": field_scale=" + num(fieldScale) + " is not allowed; allowed: " + allowed);
+}
+
+// ---- the Field object -------------------------------------------------------------------
+
+struct FieldHandle
+{
+  AmbientField field;
+  int divisor = 0;          ///< 0 when unknown (from_values)
+  py::dict parameters;      ///< the arguments it was computed with
+  std::uint64_t opacityHash = 0;
+};
+
+py::object auditDict(const FieldHandle& h)
+{
+  if (!h.parameters.contains("audit") || !h.parameters["audit"].cast<bool>())
+  {
+    return py::none();
+  }
+  const EnergyAudit& a = h.field.audit;
+  py::dict d;
+  d["emitted"] = a.emitted;
+  d["absorbed"] = a.absorbed;
+  d["exited"] = a.exited;
+  d["clipped"] = a.clipped;
+  d["terminated"] = a.terminated;
+  d["capped"] = a.capped;
+  d["reflected_rays"] = a.reflectedRays;
+  d["relative_closure_error"] = a.relativeClosureError();
+  return std::move(d);
+}
+
+py::array fieldValues(py::object self)
+{
+  auto& h = self.cast<FieldHandle&>();
+  const FieldGrid& g = h.field.grid();
+  const std::vector<py::ssize_t> shape = { g.dims[2], g.dims[1], g.dims[0] };
+  py::array_t<float> a;
+  if (h.field.precision() == FieldPrecision::Float32)
+  {
+    a = py::array_t<float>(shape, h.field.float32Data().data(), self); // a view, no copy
+  }
+  else
+  {
+    auto* v = new std::vector<float>(h.field.toFloat32());
+    py::capsule owner(v, [](void* p) { delete static_cast<std::vector<float>*>(p); });
+    a = py::array_t<float>(shape, v->data(), owner);
+  }
+  a.attr("setflags")(py::arg("write") = false);
+  return std::move(a);
+}
+
+FieldHandle fieldFromValues(py::object values, py::object spacing, py::object origin,
+  const std::string& precision, int lights, std::uint64_t opacityHash)
+{
+  const std::string fn = "Field.from_values";
+  if (!py::isinstance<py::array>(values))
+  {
+    throw py::type_error(fn + ": values must be a 3-D numpy array indexed [z, y, x]");
+  }
+  auto arr = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(values);
+  if (!arr || arr.ndim() != 3 || arr.size() == 0)
+  {
+    valueError(fn + ": values must be a non-empty 3-D array indexed [z, y, x], got shape " +
+      reprOf(py::getattr(values, "shape")));
+  }
+  FieldGrid g;
+  g.dims = { static_cast<int>(arr.shape(2)), static_cast<int>(arr.shape(1)),
+    static_cast<int>(arr.shape(0)) };
+  g.spacing = vec3Arg(fn, "spacing", spacing);
+  g.origin = vec3Arg(fn, "origin", origin);
+  for (int i = 0; i < 3; ++i)
+  {
+    if (!(std::isfinite(g.spacing[i]) && g.spacing[i] > 0.0) || !std::isfinite(g.origin[i]))
+    {
+      valueError(fn + ": spacing must be finite and > 0 and origin finite, got spacing " +
+        reprOf(spacing) + ", origin " + reprOf(origin));
+    }
+  }
+  std::vector<float> v(arr.data(), arr.data() + arr.size());
+  FieldHandle h;
+  h.field = AmbientField::fromValues(g, std::move(v), choiceArg(fn, "precision", precision, Precisions));
+  h.field.lights = lights;
+  h.opacityHash = opacityHash;
+  h.parameters["precision"] = precision;
+  return h;
+}
+
+// ---- progress and cancellation ------------------------------------------------------------
+
+/// Holds a Python exception raised inside the progress callback (or a pending signal
+/// such as Ctrl-C), to re-raise once the core has unwound. Used with the GIL held.
+struct PendingError
+{
+  PyObject* type = nullptr;
+  PyObject* value = nullptr;
+  PyObject* traceback = nullptr;
+  bool set() const { return this->type != nullptr; }
+  void fetch() { PyErr_Fetch(&this->type, &this->value, &this->traceback); }
+  [[noreturn]] void restoreAndThrow()
+  {
+    PyErr_Restore(this->type, this->value, this->traceback);
+    this->type = this->value = this->traceback = nullptr;
+    throw py::error_already_set();
+  }
+  ~PendingError()
+  {
+    Py_XDECREF(this->type);
+    Py_XDECREF(this->value);
+    Py_XDECREF(this->traceback);
+  }
+};
+
+// ---- compute_field ------------------------------------------------------------------------
+
+FieldHandle computeField(py::object volume, py::object spacing, py::object origin,
+  py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
+  const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
+  double f0, double epsilon, double spawnEpsilon, int generations, int threads, bool audit,
+  py::object progress, double memoryLimitGiB)
+{
+  const std::string fn = "compute_field";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+
+  checkRange(fn, "lights", "NumberOfLights", lights);
+  checkRange(fn, "radius_scale", "DiscRadiusScale", radiusScale);
+  checkRange(fn, "f0", "F0", f0);
+  checkRange(fn, "epsilon", "Epsilon", epsilon);
+  checkRange(fn, "spawn_epsilon", "SpawnEpsilon", spawnEpsilon);
+  checkRange(fn, "generations", "ReflectionGenerations", generations);
+  if (threads < 0)
+  {
+    valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
+  }
+  if (!(std::isfinite(memoryLimitGiB) && memoryLimitGiB > 0.0))
+  {
+    valueError(fn + ": memory_limit_gib must be a finite number > 0, got " + num(memoryLimitGiB));
+  }
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+  {
+    throw py::type_error(fn + ": progress must be None or a callable(fraction), got " + reprOf(progress));
+  }
+
+  AmbientFieldParams params;
+  params.numberOfLights = lights;
+  params.lightSet = choiceArg(fn, "light_set", lightSet, LightSets);
+  params.discRadiusScale = radiusScale;
+  params.f0 = f0;
+  params.epsilon = epsilon;
+  params.spawnEpsilon = spawnEpsilon;
+  params.reflectionGenerations = generations;
+  params.resolutionDivisor = divisorArg(fn, fieldScale);
+  params.precision = choiceArg(fn, "precision", precision, Precisions);
+  params.threads = threads;
+  params.energyAudit = audit;
+  params.memoryLimitBytes = memoryLimitGiB * 1024.0 * 1024.0 * 1024.0;
+  params.validate();
+
+  // The core calls progress from this thread; the GIL is released around the
+  // computation and taken back here. Pending signals (Ctrl-C) cancel too.
+  PendingError pending;
+  params.progress = [&pending, &progress](double fraction) -> bool {
+    py::gil_scoped_acquire gil;
+    if (pending.set())
+    {
+      return false;
+    }
+    if (PyErr_CheckSignals() != 0)
+    {
+      pending.fetch();
+      return false;
+    }
+    if (progress.is_none())
+    {
+      return true;
+    }
+    PyObject* r = PyObject_CallFunction(progress.ptr(), "d", fraction);
+    if (!r)
+    {
+      pending.fetch();
+      return false;
+    }
+    int keep = 1;
+    if (r != Py_None)
+    {
+      keep = PyObject_IsTrue(r);
+    }
+    Py_DECREF(r);
+    if (keep < 0)
+    {
+      pending.fetch();
+      return false;
+    }
+    return keep != 0;
+  };
+
+  FieldHandle h;
+  try
+  {
+    py::gil_scoped_release release;
+    const TransferTable table(tf, range[0], range[1]);
+    h.opacityHash = table.opacityHash();
+    h.field = computeAmbientField(vol.view, table, params);
+  }
+  catch (const Cancelled&)
+  {
+    if (pending.set())
+    {
+      pending.restoreAndThrow(); // the callback's own exception, or KeyboardInterrupt
+    }
+    throw;
+  }
+  if (pending.set())
+  {
+    pending.restoreAndThrow();
+  }
+  h.divisor = params.resolutionDivisor;
+  py::dict& p = h.parameters;
+  p["lights"] = lights;
+  p["light_set"] = lightSet;
+  p["radius_scale"] = radiusScale;
+  p["field_scale"] = 1.0 / params.resolutionDivisor;
+  p["precision"] = precision;
+  p["f0"] = f0;
+  p["epsilon"] = epsilon;
+  p["spawn_epsilon"] = spawnEpsilon;
+  p["generations"] = generations;
+  p["unit_distance"] = unitDistance;
+  p["scalar_range"] = py::make_tuple(range[0], range[1]);
+  p["threads"] = threads;
+  p["audit"] = audit;
+  return h;
+}
+
+// ---- render -----------------------------------------------------------------------------
+
+Camera cameraArg(const std::string& fn, py::handle obj, Camera cam)
+{
+  if (obj.is_none())
+  {
+    return cam;
+  }
+  if (!py::isinstance<py::dict>(obj))
+  {
+    valueError(fn + ": camera must be None or a dict, got " + reprOf(obj));
+  }
+  const char* const keys =
+    "position, focal_point, view_up, view_angle, parallel, parallel_scale, clipping_range";
+  for (auto item : py::reinterpret_borrow<py::dict>(obj))
+  {
+    const std::string key = strOf(item.first);
+    py::handle v = item.second;
+    if (key == "position")
+      cam.position = vec3Arg(fn, "camera['position']", v);
+    else if (key == "focal_point")
+      cam.focalPoint = vec3Arg(fn, "camera['focal_point']", v);
+    else if (key == "view_up")
+      cam.viewUp = vec3Arg(fn, "camera['view_up']", v);
+    else if (key == "view_angle")
+      cam.viewAngle = toDouble(v, fn + ": camera['view_angle'] must be a number");
+    else if (key == "parallel")
+      cam.parallel = PyObject_IsTrue(v.ptr()) == 1;
+    else if (key == "parallel_scale")
+      cam.parallelScale = toDouble(v, fn + ": camera['parallel_scale'] must be a number");
+    else if (key == "clipping_range")
+    {
+      const auto r = numbers(v, 2, fn + ": camera['clipping_range'] must be (near, far)");
+      cam.nearPlane = r[0];
+      cam.farPlane = r[1];
+    }
+    else
+      valueError(fn + ": unknown camera key '" + key + "'; allowed: " + keys);
+  }
+  return cam;
+}
+
+/// Camera::framing, made well defined at elevation +-90 degrees: there the core's
+/// OrthogonalizeViewUp step meets a view-up parallel to the view direction (NaN). The
+/// fallback rotates the whole camera frame rigidly, which equals VTK's Elevation plus
+/// OrthogonalizeViewUp wherever that is defined.
+Camera framingCamera(const Box& box, double azimuth, double elevation, double viewAngle)
+{
+  Camera c = Camera::framing(box, azimuth, elevation, viewAngle);
+  const glm::dvec3 d = c.focalPoint - c.position;
+  const bool finite = std::isfinite(c.viewUp.x) && std::isfinite(c.viewUp.y) &&
+    std::isfinite(c.viewUp.z) && std::isfinite(c.position.x) && std::isfinite(c.position.y) &&
+    std::isfinite(c.position.z);
+  const double len = glm::length(d);
+  if (finite && len > 0.0 && glm::length(glm::cross(d / len, c.viewUp)) > 1e-9)
+  {
+    return c;
+  }
+  const Camera c0 = Camera::framing(box, azimuth, 0.0, viewAngle);
+  const glm::dvec3 offset0 = c0.position - c0.focalPoint;
+  const double dist = glm::length(offset0);
+  const glm::dvec3 e1 = offset0 / dist; // towards the camera
+  const glm::dvec3 e2 = glm::normalize(c0.viewUp - glm::dot(c0.viewUp, e1) * e1);
+  glm::dvec3 offset1 = c.position - c.focalPoint;
+  if (!(std::isfinite(offset1.x) && std::isfinite(offset1.y) && std::isfinite(offset1.z)))
+  {
+    const double r = elevation * 3.14159265358979323846 / 180.0;
+    offset1 = dist * (std::cos(r) * e1 + std::sin(r) * e2);
+  }
+  const double cs = glm::dot(offset1, e1) / dist;
+  const double sn = glm::dot(offset1, e2) / dist;
+  c.position = c0.focalPoint + offset1;
+  c.focalPoint = c0.focalPoint;
+  c.viewUp = glm::normalize(-sn * e1 + cs * e2);
+  return c;
+}
+
+py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
+  py::object color, double unitDistance, py::object scalarRange, py::object field, int width,
+  int height, double azimuth, double elevation, double viewAngle, double dim1, double dim2,
+  const std::string& mode, const std::string& interpolation, double sampleDistance,
+  double earlyTermination, bool linear, py::object background, int threads, py::object camera)
+{
+  const std::string fn = "render";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+
+  RenderParams rp;
+  if (width < 1 || height < 1 || width > 16384 || height > 16384)
+  {
+    valueError(fn + ": width and height must be in [1, 16384], got " + std::to_string(width) +
+      " x " + std::to_string(height));
+  }
+  rp.width = width;
+  rp.height = height;
+  checkRange(fn, "dim1", "Dim1", dim1);
+  checkRange(fn, "dim2", "Dim2", dim2);
+  checkRange(fn, "sample_distance", "SampleDistance", sampleDistance);
+  checkRange(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
+  if (!(std::isfinite(viewAngle) && viewAngle > 0.0 && viewAngle < 180.0))
+  {
+    valueError(fn + ": view_angle=" + num(viewAngle) + " must be in (0, 180) degrees");
+  }
+  if (!(std::isfinite(azimuth) && std::isfinite(elevation)))
+  {
+    valueError(fn + ": azimuth and elevation must be finite, got " + num(azimuth) + ", " +
+      num(elevation));
+  }
+  if (threads < 0)
+  {
+    valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
+  }
+  rp.dim1 = dim1;
+  rp.dim2 = dim2;
+  rp.sampleDistance = sampleDistance;
+  rp.earlyTermination = earlyTermination;
+  rp.mode = choiceArg(fn, "mode", mode, Modes);
+  rp.interpolation = choiceArg(fn, "interpolation", interpolation, Interpolations);
+  rp.linearScalars = linear;
+  rp.background = vec3Arg(fn, "background", background);
+  rp.threads = threads;
+  rp.validate();
+
+  const AmbientField* f = nullptr;
+  std::uint64_t fieldOpacityHash = 0;
+  if (!field.is_none())
+  {
+    try
+    {
+      const FieldHandle& fh = field.cast<FieldHandle&>();
+      f = &fh.field;
+      fieldOpacityHash = fh.opacityHash;
+    }
+    catch (const py::cast_error&)
+    {
+      throw py::type_error(fn + ": field must be None or a shadowless.core.Field, got " + reprOf(field));
+    }
+    // A field belongs to one volume geometry: its grid covers the volume's cell box.
+    const Box fb = f->grid().box();
+    const Box vb = vol.view.cellBox();
+    const double tol = 1e-4 * glm::length(vb.size());
+    const glm::dvec3 d0 = glm::abs(fb.min - vb.min);
+    const glm::dvec3 d1 = glm::abs(fb.max - vb.max);
+    if (std::max({ d0.x, d0.y, d0.z, d1.x, d1.y, d1.z }) > tol)
+    {
+      std::ostringstream s;
+      s << fn << ": field was computed for another volume geometry: its box is [" << fb.min.x
+        << ", " << fb.min.y << ", " << fb.min.z << "] - [" << fb.max.x << ", " << fb.max.y << ", "
+        << fb.max.z << "], the volume's cell box is [" << vb.min.x << ", " << vb.min.y << ", "
+        << vb.min.z << "] - [" << vb.max.x << ", " << vb.max.y << ", " << vb.max.z << "]";
+      valueError(s.str());
+    }
+  }
+  else if (rp.mode == ShadingMode::Fusion || rp.mode == ShadingMode::AmbientOnly)
+  {
+    valueError(fn + ": mode='" + mode +
+      "' needs the ambient field: pass field=compute_field(...) (modes 'transmitted' and 'dvr' "
+      "need none)");
+  }
+
+  const Camera cam = cameraArg(fn, camera,
+    framingCamera(vol.view.pointBox(), azimuth, elevation, viewAngle));
+
+  Image image;
+  RenderStats stats;
+  std::uint64_t opacityHash = 0;
+  {
+    py::gil_scoped_release release;
+    const TransferTable table(tf, range[0], range[1]);
+    opacityHash = table.opacityHash();
+    image = renderFusion(vol.view, table, f, cam, rp, &stats);
+  }
+  if (fieldOpacityHash != 0 && opacityHash != fieldOpacityHash &&
+    (rp.mode == ShadingMode::Fusion || rp.mode == ShadingMode::AmbientOnly))
+  {
+    // What the field depends on (opacity, unit distance, range) differs: a stale field.
+    if (PyErr_WarnEx(PyExc_RuntimeWarning,
+          "render: the field was computed for another opacity transfer function, unit "
+          "distance or scalar range; compute it again for this one",
+          1) != 0)
+    {
+      throw py::error_already_set();
+    }
+  }
+  if (image.width != width || image.height != height ||
+    image.rgba.size() != 4 * static_cast<std::size_t>(width) * height)
+  {
+    raise(PyExc_RuntimeError, fn + ": the core returned a " + std::to_string(image.width) + " x " +
+      std::to_string(image.height) + " image for a " + std::to_string(width) + " x " +
+      std::to_string(height) + " request");
+  }
+  // The core's rows run bottom to top (OpenGL); numpy images run top to bottom.
+  py::array_t<float> out({ static_cast<py::ssize_t>(height), static_cast<py::ssize_t>(width),
+    static_cast<py::ssize_t>(4) });
+  float* dst = out.mutable_data();
+  const std::size_t row = 4 * static_cast<std::size_t>(width);
+  for (int y = 0; y < height; ++y)
+  {
+    std::memcpy(dst + static_cast<std::size_t>(height - 1 - y) * row,
+      image.rgba.data() + static_cast<std::size_t>(y) * row, row * sizeof(float));
+  }
+  py::dict s;
+  s["seconds"] = stats.seconds;
+  s["samples"] = stats.samples;
+  s["sample_distance"] = stats.sampleDistance;
+  return py::make_tuple(out, s);
+}
+
+// ---- EXR output ---------------------------------------------------------------------------
+
+void writeExr(py::object path, py::object rgba)
+{
+  const std::string fn = "write_exr";
+  const std::string p = strOf(py::module_::import("os").attr("fspath")(path));
+  if (!py::isinstance<py::array>(rgba))
+  {
+    throw py::type_error(fn + ": rgba must be a numpy array of shape (height, width, 4)");
+  }
+  auto in = py::reinterpret_borrow<py::array>(rgba);
+  if (in.ndim() != 3 || in.shape(2) != 4 || in.shape(0) < 1 || in.shape(1) < 1)
+  {
+    valueError(fn + ": rgba must have shape (height, width, 4) with height, width >= 1, got " +
+      reprOf(py::getattr(in, "shape")));
+  }
+  if (in.dtype().kind() != 'f')
+  {
+    valueError(fn + ": rgba must be a floating-point array (float32), got dtype " +
+      strOf(in.dtype()));
+  }
+  if (in.shape(0) > INT_MAX || in.shape(1) > INT_MAX)
+  {
+    valueError(fn + ": rgba is too large");
+  }
+  auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(in);
+  const int h = static_cast<int>(a.shape(0));
+  const int w = static_cast<int>(a.shape(1));
+  std::string error;
+  {
+    py::gil_scoped_release release;
+    try
+    {
+      Imf::Header header(w, h);
+      const char* names[4] = { "R", "G", "B", "A" };
+      for (const char* n : names)
+      {
+        header.channels().insert(n, Imf::Channel(Imf::FLOAT));
+      }
+      // Row 0 of the array is the top scanline (EXR's y = 0, increasing y).
+      char* base = const_cast<char*>(reinterpret_cast<const char*>(a.data()));
+      const std::size_t xStride = 4 * sizeof(float);
+      const std::size_t yStride = xStride * static_cast<std::size_t>(w);
+      Imf::FrameBuffer fb;
+      for (int c = 0; c < 4; ++c)
+      {
+        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xStride, yStride));
+      }
+      Imf::OutputFile file(p.c_str(), header);
+      file.setFrameBuffer(fb);
+      file.writePixels(h);
+    }
+    catch (const std::exception& e)
+    {
+      error = e.what();
+      if (error.empty())
+      {
+        error = "unknown OpenEXR error";
+      }
+    }
+  }
+  if (!error.empty())
+  {
+    raise(PyExc_OSError, fn + ": cannot write '" + p + "': " + error);
+  }
+}
+
+py::list opacityList(const std::vector<OpacityPoint>& pts)
+{
+  py::list l;
+  for (const auto& p : pts)
+  {
+    l.append(py::make_tuple(p.x, p.a));
+  }
+  return l;
+}
+
+py::list colorList(const std::vector<ColorPoint>& pts)
+{
+  py::list l;
+  for (const auto& p : pts)
+  {
+    l.append(py::make_tuple(p.x, p.r, p.g, p.b));
+  }
+  return l;
+}
+} // namespace
+
+PYBIND11_MODULE(core, m)
+{
+  m.doc() = "Shadowless core: precomputed ambient light field and CPU fusion ray caster "
+            "(Yuan et al. 2024) for numpy volumes indexed [z, y, x].";
+  m.attr("__version__") = SHADOWLESS_VERSION;
+
+  // KeyboardInterrupt-like: a generic `except Exception` does not swallow a cancel.
+  py::register_exception<Cancelled>(m, "Cancelled", PyExc_KeyboardInterrupt);
+
+  py::class_<FieldHandle>(m, "Field",
+    "A precomputed ambient light field V (Eq 12) on its own grid; pass it to render().")
+    .def_property_readonly("values", &fieldValues,
+      "Read-only float32 array [z, y, x] of V (decoded when stored as float16).")
+    .def_property_readonly("dims",
+      [](const FieldHandle& h) {
+        const auto& d = h.field.grid().dims;
+        return py::make_tuple(d[0], d[1], d[2]);
+      },
+      "Cells per axis (x, y, z).")
+    .def_property_readonly("spacing",
+      [](const FieldHandle& h) { return tuple3(h.field.grid().spacing); }, "Cell size (x, y, z).")
+    .def_property_readonly("origin", [](const FieldHandle& h) { return tuple3(h.field.grid().origin); },
+      "Min corner of the grid (not the first cell centre).")
+    .def_property_readonly("first_cell_center",
+      [](const FieldHandle& h) { return tuple3(h.field.grid().cellCenter(0, 0, 0)); },
+      "Centre of cell (0, 0, 0): the origin of the field as point data (e.g. in a .vti).")
+    .def_property_readonly("precision",
+      [](const FieldHandle& h) { return precisionPyName(h.field.precision()); },
+      "'float32' or 'float16' (storage).")
+    .def_property_readonly("seconds", [](const FieldHandle& h) { return h.field.seconds; },
+      "Precompute wall time in seconds.")
+    .def_property_readonly("classify_seconds",
+      [](const FieldHandle& h) { return h.field.classifySeconds; },
+      "Part of seconds spent classifying the medium on the field grid.")
+    .def_property_readonly("sweep_seconds", [](const FieldHandle& h) { return h.field.sweepSeconds; },
+      "Part of seconds spent sweeping the lights (includes reflect_seconds).")
+    .def_property_readonly("reflect_seconds",
+      [](const FieldHandle& h) { return h.field.reflectSeconds; },
+      "Part of seconds spent tracing reflected rays (f0 > 0).")
+    .def_property_readonly("voxel_light_updates",
+      [](const FieldHandle& h) { return h.field.voxelLightUpdates; }, "Cells x lights swept.")
+    .def_property_readonly("bytes", [](const FieldHandle& h) { return h.field.bytes(); },
+      "Bytes of field storage.")
+    .def_property_readonly("peak_working_bytes",
+      [](const FieldHandle& h) { return h.field.peakWorkingBytes; },
+      "Memory the precompute held at its peak.")
+    .def_property_readonly("lights", [](const FieldHandle& h) { return h.field.lights; },
+      "Number of lights.")
+    .def_property_readonly("field_scale",
+      [](const FieldHandle& h) -> py::object {
+        if (h.divisor <= 0)
+          return py::none();
+        return py::float_(1.0 / h.divisor);
+      },
+      "1, 0.5 or 0.25 of the Eq 7 grid; None for a field made with from_values.")
+    .def_property_readonly("opacity_hash", [](const FieldHandle& h) { return h.opacityHash; },
+      "Hash of the opacity table, unit distance and range the field depends on (0 if unknown).")
+    .def_property_readonly("audit", &auditDict,
+      "Energy audit dict (emitted, absorbed, exited, clipped, terminated, capped, "
+      "reflected_rays, relative_closure_error) when computed with audit=True, else None.")
+    .def_property_readonly("parameters", [](const FieldHandle& h) { return h.parameters.attr("copy")(); },
+      "The compute_field arguments the field was made with.")
+    .def_static("from_values", &fieldFromValues, py::arg("values"), py::arg("spacing"),
+      py::arg("origin"), py::arg("precision") = "float32",
+      py::arg("lights") = limits::NumberOfLightsDefault, py::arg("opacity_hash") = 0,
+      "Make a Field from values [z, y, x] on a grid with the given cell spacing and min-corner "
+      "origin (e.g. one read back from a .vti: origin = first cell centre - spacing / 2). "
+      "opacity_hash: Field.opacity_hash of the field it copies (0: unknown, not checked).")
+    .def("__repr__", [](const FieldHandle& h) {
+      const auto& d = h.field.grid().dims;
+      std::ostringstream s;
+      s << "<shadowless.core.Field " << d[0] << "x" << d[1] << "x" << d[2] << " "
+        << precisionPyName(h.field.precision()) << ", " << h.field.lights << " lights, "
+        << h.field.seconds << " s>";
+      return s.str();
+    });
+
+  m.def("compute_field", &computeField, py::arg("volume"),
+    py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0),
+    py::arg("origin") = py::make_tuple(0.0, 0.0, 0.0), py::arg("opacity") = py::none(),
+    py::arg("color") = py::none(), py::arg("unit_distance") = 1.0,
+    py::arg("scalar_range") = py::none(), py::arg("lights") = limits::NumberOfLightsDefault,
+    py::arg("light_set") = "antipodal",
+    py::arg("radius_scale") = limits::DiscRadiusScaleDefault,
+    py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault,
+    py::arg("precision") = "float32", py::arg("f0") = limits::F0Default,
+    py::arg("epsilon") = limits::EpsilonDefault,
+    py::arg("spawn_epsilon") = limits::SpawnEpsilonDefault,
+    py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = 0,
+    py::arg("audit") = false, py::arg("progress") = py::none(),
+    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault,
+    R"doc(Precompute the ambient light field of a volume.
+
+volume: 3-D numpy array [z, y, x] of uint8, int16, uint16, int32, float32 or float64
+  (used in place when C-contiguous, else copied once). spacing, origin: (x, y, z) of the
+  point grid. opacity: [(x, a), ...] (opacity per unit_distance) or "x:a,..."; color:
+  [(x, r, g, b), ...] or "x:r:g:b,...". scalar_range: the range the transfer-function
+  tables span (default: the volume's finite range). lights, light_set ('antipodal' or
+  'fibonacci'), radius_scale, field_scale (1, 0.5, 0.25), precision ('float32' or
+  'float16'), f0, epsilon, spawn_epsilon, generations: see parameter_specs().
+  threads: 0 for all cores. audit: fill Field.audit. progress: callable(fraction)
+  returning None/True to continue, False to cancel (raises Cancelled). Ctrl-C cancels
+  too (raises KeyboardInterrupt).)doc");
+
+  m.def("render", &render, py::arg("volume"), py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0),
+    py::arg("origin") = py::make_tuple(0.0, 0.0, 0.0), py::arg("opacity") = py::none(),
+    py::arg("color") = py::none(), py::arg("unit_distance") = 1.0,
+    py::arg("scalar_range") = py::none(), py::arg("field") = py::none(), py::arg("width") = 256,
+    py::arg("height") = 256, py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
+    py::arg("view_angle") = 30.0, py::arg("dim1") = limits::Dim1Default,
+    py::arg("dim2") = limits::Dim2Default, py::arg("mode") = "fusion",
+    py::arg("interpolation") = "idw", py::arg("sample_distance") = limits::SampleDistanceDefault,
+    py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
+    py::arg("linear") = true, py::arg("background") = py::make_tuple(0.0, 0.0, 0.0),
+    py::arg("threads") = 0, py::arg("camera") = py::none(),
+    R"doc(Render a volume with the CPU fusion ray caster; returns (image, stats).
+
+image: float32 array (height, width, 4), rows top to bottom, RGB composited over the
+background (rgb = C + (1 - A) bg) and A. stats: dict(seconds, samples, sample_distance).
+field: a Field from compute_field() on the same volume and opacity (required for modes
+'fusion' and 'ambient'; 'transmitted' and 'dvr' need none). mode: fusion, ambient,
+transmitted, dvr. interpolation: idw (Eq 13), masked-trilinear, trilinear.
+camera: None to frame the volume like vtkRenderer::ResetCamera then Azimuth/Elevation,
+or a dict with any of position, focal_point, view_up, view_angle, parallel,
+parallel_scale, clipping_range (overriding that framing).)doc");
+
+  m.def("presets", []() { return presetNames(); }, "Names of the transfer-function presets.");
+  m.def("preset",
+    [](const std::string& name, double dataMin, double dataMax) {
+      const TransferFunction tf = preset(name, dataMin, dataMax);
+      return py::make_tuple(opacityList(tf.opacity), colorList(tf.color));
+    },
+    py::arg("name"), py::arg("data_min") = 0.0, py::arg("data_max") = 1.0,
+    "(opacity [(x, a)], color [(x, r, g, b)]) of a named preset; data_min/data_max are used "
+    "by the relative presets (mr-default). Opacity is per unit distance 1.");
+  m.def("parameter_specs",
+    []() {
+      py::list l;
+      for (const ParameterSpec& s : parameterSpecs())
+      {
+        py::dict d;
+        d["name"] = s.name;
+        d["min"] = s.min;
+        d["max"] = s.max;
+        d["default"] = s.defaultValue;
+        d["integer"] = s.integer;
+        d["invalidates_field"] = s.invalidatesField;
+        d["doc"] = s.doc;
+        l.append(d);
+      }
+      return l;
+    },
+    "Every user-facing parameter: dicts of name, min, max, default, integer, "
+    "invalidates_field, doc (the one table in Limits.h).");
+  m.def("parse_opacity",
+    [](const std::string& text) { return opacityList(TransferFunction::parseOpacity(text)); },
+    py::arg("text"), "Parse \"x:a,x:a,...\" into [(x, a), ...].");
+  m.def("parse_color",
+    [](const std::string& text) { return colorList(TransferFunction::parseColor(text)); },
+    py::arg("text"), "Parse \"x:r:g:b,...\" into [(x, r, g, b), ...].");
+  m.def("finite_range",
+    [](py::object volume) {
+      VolumeArg v = volumeArg("finite_range", volume, py::make_tuple(1.0, 1.0, 1.0),
+        py::make_tuple(0.0, 0.0, 0.0));
+      std::array<double, 2> r;
+      {
+        py::gil_scoped_release release;
+        r = v.view.finiteRange();
+      }
+      return py::make_tuple(r[0], r[1]);
+    },
+    py::arg("volume"), "(min, max) of the finite values of a volume; (0, 0) when there are none.");
+  m.def("write_exr", &writeExr, py::arg("path"), py::arg("rgba"),
+    "Write a float32 RGBA OpenEXR image from an array (height, width, 4), top row first.");
+  m.def("field_scales",
+    []() {
+      py::list l;
+      for (int d : allowedDivisors())
+      {
+        l.append(1.0 / d);
+      }
+      return l;
+    },
+    "The allowed field_scale values (1, 0.5, 0.25), from the divisor limits.");
+}

@@ -1,0 +1,31 @@
+"""Shadowless: cinematic volume rendering with a precomputed ambient light field.
+
+After Yuan et al., PLoS ONE 2024. ``import shadowless`` is cheap and needs neither VTK
+nor the compiled core; the submodules load on first use:
+
+- ``shadowless.core``: the C++ core for numpy volumes (``compute_field``, ``render``,
+  ``presets``, ``parameter_specs``, ``write_exr``, ...), a pybind11 extension;
+- ``shadowless.io``: reading volumes and writing fields and PNGs through VTK;
+- ``shadowless.cli``: the ``shadowless`` command line (``python -m shadowless.cli``).
+"""
+
+import importlib
+
+__version__ = "0.1.0"
+
+_LAZY_SUBMODULES = ("core", "io", "cli")
+
+__all__ = ["__version__", *_LAZY_SUBMODULES]
+
+
+def __getattr__(name):
+    # PEP 562: import the heavy submodules on first attribute access.
+    if name in _LAZY_SUBMODULES:
+        module = importlib.import_module(f".{name}", __name__)
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY_SUBMODULES))

@@ -1,0 +1,718 @@
+"""The ``shadowless`` command line.
+
+    shadowless field  INPUT -o FIELD.vti   [options]   precompute the ambient light field
+    shadowless render INPUT -o IMAGE.png   [options]   precompute it and render (CPU)
+
+Run as ``python -m shadowless.cli`` (``.venv/bin/shadowless`` after scripts/setup.sh).
+The ranges and defaults of the numeric options come from shadowless.core's
+parameter_specs() (Rendering/Core/shadowless/Limits.h), never from this file.
+
+Bad input gives one line on stderr, ``shadowless: error: ...``, and exit status 2;
+Ctrl-C cancels the precompute cleanly (status 130).
+"""
+
+import argparse
+import json
+import math
+import os
+import pathlib
+import re
+import sys
+import time
+import warnings
+
+PROG = "shadowless"
+EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 1
+EXIT_CANCELLED = 130
+
+#: --preset auto: ct-bone when the data look like Hounsfield units, else mr-default.
+AUTO_PRESET = "auto"
+HOUNSFIELD_AIR_BELOW = -500.0
+
+MAX_IMAGE_SIZE = 16384
+
+# CLI option -> parameter name in core.parameter_specs().
+SPEC_OPTIONS = {
+    "--lights": "NumberOfLights",
+    "--radius-scale": "DiscRadiusScale",
+    "--f0": "F0",
+    "--epsilon": "Epsilon",
+    "--spawn-epsilon": "SpawnEpsilon",
+    "--generations": "ReflectionGenerations",
+    "--dim1": "Dim1",
+    "--dim2": "Dim2",
+    "--sample-distance": "SampleDistance",
+    "--early-termination": "EarlyTerminationThreshold",
+}
+FIELD_SCALE_SPEC = "FieldResolutionScale"
+
+MODES = ("fusion", "ambient", "transmitted", "dvr")
+MODES_NEEDING_FIELD = ("fusion", "ambient")
+INTERPOLATIONS = ("idw", "masked-trilinear", "trilinear")
+LIGHT_SETS = ("antipodal", "fibonacci")
+PRECISIONS = ("float32", "float16")
+BACKENDS = ("cpu",)
+
+
+class CLIError(Exception):
+    """Bad input on the command line: reported on one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but errors become CLIError (one line, no usage block)."""
+
+    def error(self, message):
+        raise CLIError(f"{message} (see '{self.prog} --help')")
+
+
+def _fmt(v):
+    """A number as the user would type it."""
+    if isinstance(v, float) and v.is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    return f"{v:g}"
+
+
+# ---- argument types ---------------------------------------------------------------------
+
+
+def _ranged(spec):
+    kind = int if spec["integer"] else float
+    lo, hi = spec["min"], spec["max"]
+
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"'{text}' is not {'an integer' if kind is int else 'a number'}"
+            ) from None
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise argparse.ArgumentTypeError(
+                f"{text} is out of range [{_fmt(lo)}, {_fmt(hi)}] ({spec['name']})"
+            )
+        return value
+
+    parse.__name__ = spec["name"]
+    return parse
+
+
+def _size(text):
+    m = re.fullmatch(r"\s*(\d+)\s*(?:[xX]\s*(\d+)\s*)?", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"'{text}' is not WxH (e.g. 512x512) or N")
+    w = int(m.group(1))
+    h = int(m.group(2)) if m.group(2) else w
+    if not (1 <= w <= MAX_IMAGE_SIZE and 1 <= h <= MAX_IMAGE_SIZE):
+        raise argparse.ArgumentTypeError(
+            f"'{text}': width and height must be in [1, {MAX_IMAGE_SIZE}]"
+        )
+    return (w, h)
+
+
+def _finite(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"'{text}' is not finite")
+    return value
+
+
+def _positive(text):
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text} must be > 0")
+    return value
+
+
+def _threads(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text} must be >= 0 (0: all cores)")
+    return value
+
+
+def _numbers(count, what):
+    def parse(text):
+        parts = [p for p in re.split(r"[,:\s]+", text.strip()) if p]
+        try:
+            values = tuple(float(p) for p in parts)
+        except ValueError:
+            values = ()
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"'{text}' is not {what}")
+        return values
+
+    return parse
+
+
+def _field_scale(scales):
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            value = None
+        for s in scales:
+            if value is not None and abs(value - s) <= 1e-9:
+                return s
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not one of {', '.join(_fmt(s) for s in scales)}"
+        )
+
+    return parse
+
+
+def _tf_text(parse_fn):
+    def parse(text):
+        try:
+            return parse_fn(text)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+
+    return parse
+
+
+# ---- the parser ---------------------------------------------------------------------------
+
+
+def build_parser(core):
+    specs = {s["name"]: s for s in core.parameter_specs()}
+    missing = sorted((set(SPEC_OPTIONS.values()) | {FIELD_SCALE_SPEC}) - set(specs))
+    if missing:
+        raise RuntimeError(f"shadowless.core.parameter_specs() lacks {', '.join(missing)}")
+    presets = list(core.presets())
+    scales = list(core.field_scales())
+    default_scale = specs[FIELD_SCALE_SPEC]["default"]
+
+    def spec_option(group, flag, **kw):
+        spec = specs[SPEC_OPTIONS[flag]]
+        default = int(spec["default"]) if spec["integer"] else spec["default"]
+        doc = kw.pop("help", None) or spec["doc"]
+        group.add_argument(
+            flag,
+            type=_ranged(spec),
+            default=default,
+            metavar="N" if spec["integer"] else "X",
+            help=f"{doc} [{_fmt(spec['min'])}..{_fmt(spec['max'])}, default {_fmt(default)}]",
+            **kw,
+        )
+
+    parser = _Parser(
+        prog=PROG,
+        description="Shadowless: cinematic volume rendering with a precomputed ambient "
+        "light field (after Yuan et al., PLoS ONE 2024).",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {core.__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="{field,render}", parser_class=_Parser)
+    sub.required = True
+
+    def common(p):
+        p.add_argument(
+            "input",
+            metavar="INPUT",
+            help="volume: .nrrd/.nhdr, .mha/.mhd, .vti, .nii/.nii.gz, or a DICOM directory",
+        )
+        tf = p.add_argument_group("transfer function")
+        tf.add_argument(
+            "--preset",
+            choices=[AUTO_PRESET] + presets,
+            default=AUTO_PRESET,
+            help=f"transfer-function preset (default {AUTO_PRESET}: ct-bone when the data "
+            f"look like Hounsfield units, minimum <= {_fmt(HOUNSFIELD_AIR_BELOW)}, "
+            "else mr-default)",
+        )
+        tf.add_argument(
+            "--opacity",
+            type=_tf_text(core.parse_opacity),
+            metavar="X:A,...",
+            help="scalar opacity nodes (opacity per unit distance), replacing the preset's",
+        )
+        tf.add_argument(
+            "--color",
+            type=_tf_text(core.parse_color),
+            metavar="X:R:G:B,...",
+            help="colour nodes (r, g, b in [0, 1]), replacing the preset's",
+        )
+        tf.add_argument(
+            "--unit-distance",
+            type=_positive,
+            default=1.0,
+            metavar="D",
+            help="scalar opacity unit distance in dataset units (default 1, i.e. 1 mm for CT)",
+        )
+        tf.add_argument(
+            "--scalar-range",
+            type=_numbers(2, "MIN,MAX"),
+            metavar="MIN,MAX",
+            help="scalar range the transfer-function tables span (default: the data's finite range)",
+        )
+        fld = p.add_argument_group("ambient light field")
+        spec_option(fld, "--lights")
+        fld.add_argument(
+            "--light-set",
+            choices=LIGHT_SETS,
+            default=LIGHT_SETS[0],
+            help="light directions (default %(default)s)",
+        )
+        spec_option(fld, "--radius-scale")
+        fld.add_argument(
+            "--field-scale",
+            type=_field_scale(scales),
+            default=default_scale,
+            metavar="{" + ",".join(_fmt(s) for s in scales) + "}",
+            help=f"field resolution relative to the Eq 7 grid (default {_fmt(default_scale)})",
+        )
+        fld.add_argument(
+            "--precision",
+            choices=PRECISIONS,
+            default=PRECISIONS[0],
+            help="field storage (default %(default)s)",
+        )
+        spec_option(fld, "--f0")
+        spec_option(fld, "--epsilon")
+        spec_option(fld, "--spawn-epsilon")
+        spec_option(fld, "--generations")
+        fld.add_argument(
+            "--audit", action="store_true", help="compute the energy audit (in --stats)"
+        )
+        run = p.add_argument_group("run")
+        run.add_argument(
+            "--threads", type=_threads, default=0, metavar="N", help="threads (default 0: all cores)"
+        )
+        run.add_argument(
+            "--backend",
+            choices=BACKENDS,
+            default=BACKENDS[0],
+            help="cpu only for now; the GPU backend comes with the VTK mapper",
+        )
+        run.add_argument("--stats", metavar="FILE.json", help="write timings and parameters as JSON")
+        run.add_argument(
+            "--no-progress", action="store_true", help="do not draw the progress bar on stderr"
+        )
+
+    pf = sub.add_parser(
+        "field", help="precompute the ambient light field and write it as .vti",
+        description="Precompute the ambient light field of a volume and write it as a .vti "
+        "(point array 'AmbientField' at the field's cell centres).",
+    )
+    common(pf)
+    pf.add_argument("-o", "--output", required=True, metavar="FIELD.vti", help="field output (.vti)")
+
+    pr = sub.add_parser(
+        "render", help="render a volume to PNG (and EXR) with the CPU fusion ray caster",
+        description="Precompute the ambient light field (unless --mode needs none, or --field "
+        "gives one) and render the volume with the CPU fusion ray caster.",
+    )
+    common(pr)
+    pr.add_argument("-o", "--output", required=True, metavar="IMAGE.png", help="8-bit PNG output")
+    rnd = pr.add_argument_group("rendering")
+    rnd.add_argument("--exr", metavar="IMAGE.exr", help="also write float32 RGBA OpenEXR")
+    rnd.add_argument(
+        "--field",
+        metavar="FIELD.vti",
+        help="use a field written by 'shadowless field' (same volume and opacity) "
+        "instead of computing one",
+    )
+    spec_option(rnd, "--dim1")
+    spec_option(rnd, "--dim2")
+    rnd.add_argument(
+        "--mode",
+        choices=MODES,
+        default=MODES[0],
+        help="shading; ambient and transmitted are the Fig 11 ablations (default %(default)s)",
+    )
+    rnd.add_argument(
+        "--interpolation",
+        choices=INTERPOLATIONS,
+        default=INTERPOLATIONS[0],
+        help="ambient-field interpolation; idw is Eq 13 (default %(default)s)",
+    )
+    rnd.add_argument(
+        "--size",
+        type=_size,
+        metavar="WxH",
+        help="image size (default: the volume's axial size, x by y points)",
+    )
+    rnd.add_argument("--azimuth", type=_finite, default=0.0, metavar="DEG", help="camera azimuth")
+    rnd.add_argument("--elevation", type=_finite, default=0.0, metavar="DEG", help="camera elevation")
+    rnd.add_argument(
+        "--view-angle", type=_finite, default=30.0, metavar="DEG", help="vertical view angle (default 30)"
+    )
+    spec_option(rnd, "--sample-distance")
+    spec_option(rnd, "--early-termination")
+    rnd.add_argument(
+        "--background",
+        type=_numbers(3, "R,G,B"),
+        default=(0.0, 0.0, 0.0),
+        metavar="R,G,B",
+        help="background colour in [0, 1] (default 0,0,0)",
+    )
+    rnd.add_argument(
+        "--nearest", action="store_true", help="nearest-neighbour scalar sampling (default linear)"
+    )
+    return parser
+
+
+def _value_options(parser):
+    """The option strings (all subcommands) that take a value."""
+    options = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                options |= _value_options(sub)
+        elif action.option_strings and action.nargs != 0:
+            options.update(action.option_strings)
+    return options
+
+
+_NEGATIVE = re.compile(r"-[0-9.]")
+
+
+def join_negative_values(parser, argv):
+    """argparse takes '--opacity -1000:0,300:0.5' for two options (the value starts with
+    '-' and is no plain negative number); join such values: '--opacity=-1000:0,...'."""
+    options = _value_options(parser)
+    out = []
+    i = 0
+    while i < len(argv):
+        token = argv[i]
+        takes_value = token.startswith("--") and token in options
+        if takes_value and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{token}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(token)
+            i += 1
+    return out
+
+
+# ---- progress -------------------------------------------------------------------------------
+
+
+class ProgressBar:
+    """One line on stderr, redrawn with '\\r' at most ~10 times per second."""
+
+    def __init__(self, label, stream=None, enabled=True, width=30, interval=0.1):
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self.width = width
+        self.interval = interval
+        self.start = time.monotonic()
+        self.last = -math.inf
+        self.drawn = False
+        self.finished_drawn = False
+        self.fraction = 0.0
+
+    def __call__(self, fraction):
+        self.fraction = fraction
+        now = time.monotonic()
+        finished = fraction >= 1.0 and not self.finished_drawn
+        if self.enabled and (finished or now - self.last >= self.interval):
+            self.last = now
+            self._draw(fraction, now)
+        return True
+
+    def _draw(self, fraction, now):
+        f = min(max(float(fraction), 0.0), 1.0)
+        filled = int(round(f * self.width))
+        bar = "#" * filled + "." * (self.width - filled)
+        self.stream.write(f"\r{self.label} [{bar}] {100 * f:5.1f}% {now - self.start:6.1f} s")
+        self.stream.flush()
+        self.drawn = True
+        self.finished_drawn = f >= 1.0
+
+    def close(self):
+        if self.drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.drawn = False
+
+
+# ---- the commands ------------------------------------------------------------------------
+
+
+def _check_output(path, suffixes, what):
+    p = pathlib.Path(path)
+    if not p.name.lower().endswith(tuple(suffixes)):
+        raise CLIError(f"{what} '{path}' must end with {' or '.join(suffixes)}")
+    parent = p.parent
+    if not parent.is_dir():
+        raise CLIError(f"{what} '{path}': directory '{parent}' does not exist")
+    if p.is_dir():
+        raise CLIError(f"{what} '{path}' is a directory")
+    return p
+
+
+def _choose_tf(core, args, data_range):
+    preset = args.preset
+    if preset == AUTO_PRESET:
+        preset = "ct-bone" if data_range[0] <= HOUNSFIELD_AIR_BELOW else "mr-default"
+    opacity, color = core.preset(preset, data_range[0], data_range[1])
+    if args.opacity is not None:
+        opacity = args.opacity
+    if args.color is not None:
+        color = args.color
+    return preset, list(opacity), list(color)
+
+
+def _field_kwargs(args):
+    return dict(
+        lights=args.lights,
+        light_set=args.light_set,
+        radius_scale=args.radius_scale,
+        field_scale=args.field_scale,
+        precision=args.precision,
+        f0=args.f0,
+        epsilon=args.epsilon,
+        spawn_epsilon=args.spawn_epsilon,
+        generations=args.generations,
+        threads=args.threads,
+        audit=args.audit,
+    )
+
+
+def _human_bytes(n):
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024.0
+    return f"{n} B"
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        try:
+            return _jsonable(obj.item())
+        except (TypeError, ValueError):
+            pass
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def run(args, core, sio):
+    t_start = time.perf_counter()
+    command = args.command
+    out = _check_output(args.output, (".vti",) if command == "field" else (".png",),
+                        "field output" if command == "field" else "output")
+    exr = None
+    if command == "render" and args.exr:
+        exr = _check_output(args.exr, (".exr",), "--exr output")
+    stats_path = None
+    if args.stats:
+        stats_path = _check_output(args.stats, ("",), "--stats output")
+    if not os.path.exists(args.input):
+        raise CLIError(f"input '{args.input}' does not exist")
+
+    t0 = time.perf_counter()
+    volume, spacing, origin = sio.read_volume(args.input)
+    load_seconds = time.perf_counter() - t0
+    nz, ny, nx = volume.shape
+
+    data_range = tuple(core.finite_range(volume))
+    scalar_range = tuple(args.scalar_range) if args.scalar_range else data_range
+    if scalar_range[0] > scalar_range[1]:
+        raise CLIError(f"--scalar-range {scalar_range[0]:g},{scalar_range[1]:g}: MIN > MAX")
+    preset, opacity, color = _choose_tf(core, args, data_range)
+    tf = dict(
+        spacing=spacing,
+        origin=origin,
+        opacity=opacity,
+        color=color,
+        unit_distance=args.unit_distance,
+        scalar_range=scalar_range,
+    )
+
+    field = None
+    field_source = None
+    needs_field = command == "field" or args.mode in MODES_NEEDING_FIELD
+    if command == "render" and args.field:
+        if not os.path.exists(args.field):
+            raise CLIError(f"--field '{args.field}' does not exist")
+        field = sio.read_field_vti(args.field)
+        field_source = str(args.field)
+    elif needs_field:
+        bar = ProgressBar("precompute", enabled=not args.no_progress)
+        try:
+            field = core.compute_field(volume, progress=bar, **tf, **_field_kwargs(args))
+        finally:
+            bar.close()
+        field_source = "computed"
+
+    image = render_stats = None
+    size = None
+    if command == "render":
+        size = args.size or (nx, ny)
+        image, render_stats = core.render(
+            volume,
+            field=field,
+            width=size[0],
+            height=size[1],
+            azimuth=args.azimuth,
+            elevation=args.elevation,
+            view_angle=args.view_angle,
+            dim1=args.dim1,
+            dim2=args.dim2,
+            mode=args.mode,
+            interpolation=args.interpolation,
+            sample_distance=args.sample_distance,
+            early_termination=args.early_termination,
+            linear=not args.nearest,
+            background=args.background,
+            threads=args.threads,
+            **tf,
+        )
+        sio.write_png(out, image)
+        if exr is not None:
+            core.write_exr(str(exr), image)
+    else:
+        sio.write_field_vti(out, field)
+
+    total_seconds = time.perf_counter() - t_start
+    computed = field is not None and field_source == "computed"
+    precompute_seconds = field.seconds if computed else None
+    vlu = field.voxel_light_updates if computed else None
+    vlu_rate = vlu / precompute_seconds if vlu and precompute_seconds else None
+    render_ms = 1000.0 * render_stats["seconds"] if render_stats is not None else None
+
+    if stats_path is not None:
+        params = dict(
+            preset=preset,
+            opacity=opacity,
+            color=color,
+            unit_distance=args.unit_distance,
+            scalar_range=scalar_range,
+            **_field_kwargs(args),
+        )
+        if command == "render":
+            params.update(
+                mode=args.mode,
+                interpolation=args.interpolation,
+                dim1=args.dim1,
+                dim2=args.dim2,
+                size=size,
+                azimuth=args.azimuth,
+                elevation=args.elevation,
+                view_angle=args.view_angle,
+                sample_distance=args.sample_distance,
+                early_termination=args.early_termination,
+                background=args.background,
+                linear=not args.nearest,
+                field=field_source,
+            )
+        stats = dict(
+            command=command,
+            version=core.__version__,
+            backend=args.backend,
+            input=str(args.input),
+            input_dims=[nx, ny, nz],
+            input_spacing=spacing,
+            input_origin=origin,
+            input_dtype=str(volume.dtype),
+            data_range=data_range,
+            load_seconds=load_seconds,
+            parameters=params,
+            precompute_seconds=precompute_seconds,
+            classify_seconds=field.classify_seconds if computed else None,
+            sweep_seconds=field.sweep_seconds if computed else None,
+            reflect_seconds=field.reflect_seconds if computed else None,
+            field_dims=field.dims if field is not None else None,
+            field_spacing=field.spacing if field is not None else None,
+            field_bytes=field.bytes if field is not None else None,
+            field_precision=field.precision if field is not None else None,
+            peak_working_bytes=field.peak_working_bytes if field is not None else None,
+            lights=field.lights if field is not None else None,
+            voxel_light_updates=vlu,
+            voxel_light_updates_per_second=vlu_rate,
+            audit=field.audit if field is not None else None,
+            render_ms=render_ms,
+            render_samples=render_stats["samples"] if render_stats else None,
+            sample_distance=render_stats["sample_distance"] if render_stats else None,
+            image_size=list(size) if size else None,
+            outputs=dict(
+                output=str(out), exr=str(exr) if exr else None, stats=str(stats_path)
+            ),
+            total_seconds=time.perf_counter() - t_start,
+        )
+        try:
+            with open(stats_path, "w", encoding="utf-8") as f:
+                json.dump(_jsonable(stats), f, indent=2, allow_nan=False)
+                f.write("\n")
+        except OSError as e:
+            raise CLIError(f"--stats output '{stats_path}': {e.strerror or e}") from None
+
+    parts = [f"{nx}x{ny}x{nz} {volume.dtype} loaded in {load_seconds:.3f} s"]
+    if computed:
+        d = field.dims
+        rate = f", {vlu_rate:.3g} voxel-light updates/s" if vlu_rate else ""
+        parts.append(
+            f"field {d[0]}x{d[1]}x{d[2]} {field.precision}, {field.lights} lights, "
+            f"{precompute_seconds:.3f} s{rate}, {_human_bytes(field.bytes)}"
+        )
+    elif field is not None:
+        parts.append(f"field from {field_source}")
+    if render_ms is not None:
+        parts.append(f"render {size[0]}x{size[1]} {args.mode} ({args.backend}) {render_ms:.1f} ms")
+    outputs = [str(out)] + ([str(exr)] if exr else []) + ([str(stats_path)] if stats_path else [])
+    parts.append(f"wrote {', '.join(outputs)}")
+    print(f"{PROG}: " + " | ".join(parts) + f" | total {total_seconds:.3f} s", flush=True)
+    return 0
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    text = " ".join(str(message).split())
+    print(f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
+
+
+def _error(message):
+    message = " ".join(str(message).split())  # one line
+    print(f"{PROG}: error: {message}", file=sys.stderr, flush=True)
+
+
+def main(argv=None):
+    """Entry point; returns the exit status (0, 1 internal error, 2 bad input, 130 cancelled)."""
+    debug = bool(os.environ.get("SHADOWLESS_DEBUG"))
+    warnings.showwarning = _show_warning
+    try:
+        from . import core
+        from . import io as sio
+    except ImportError as e:
+        _error(f"cannot import the compiled core (shadowless.core): {e}; build the project first")
+        return EXIT_INTERNAL
+    try:
+        parser = build_parser(core)
+        argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+        args = parser.parse_args(join_negative_values(parser, argv))
+        return run(args, core, sio)
+    except KeyboardInterrupt:  # Ctrl-C, and core.Cancelled (a KeyboardInterrupt)
+        print(f"{PROG}: cancelled", file=sys.stderr, flush=True)
+        return EXIT_CANCELLED
+    except SystemExit:
+        raise  # --help, --version
+    except CLIError as e:
+        _error(e)
+        return EXIT_BAD_INPUT
+    except (ValueError, TypeError, OSError) as e:
+        if debug:
+            raise
+        _error(e)
+        return EXIT_BAD_INPUT
+    except Exception as e:  # a bug: still one line, unless SHADOWLESS_DEBUG is set
+        if debug:
+            raise
+        _error(f"internal error: {type(e).__name__}: {e} (set SHADOWLESS_DEBUG=1 for a traceback)")
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())
