@@ -21,7 +21,7 @@ rm -f "${OUT}/${NAME}.png" "${OUT}/${NAME}.exr" "${OUT}/${NAME}.json"
 log "rendering ${CT} (preset ct-bone, 512x512, precomputed ambient lighting)"
 run_display "${VENV}/bin/shadowless" render "${CT}" --preset ct-bone \
   -o "${OUT}/${NAME}.png" --exr "${OUT}/${NAME}.exr" --stats "${OUT}/${NAME}.json" \
-  --size 512x512
+  --size 512x512 --elevation -90
 
 for f in "${OUT}/${NAME}.png" "${OUT}/${NAME}.exr" "${OUT}/${NAME}.json"; do
   [[ -s "${f}" ]] || die "the render did not write ${f}"

@@ -311,7 +311,8 @@ def test_defaults_equal_parameter_specs(core):
     assert "light_set: str = 'antipodal'" in core.compute_field.__doc__
     assert "precision: str = 'float32'" in core.compute_field.__doc__
     assert "mode: str = 'fusion'" in core.render.__doc__
-    assert "interpolation: str = 'idw'" in core.render.__doc__
+    assert f"interpolation: str = '{core.render_defaults()['interpolation']}'" in core.render.__doc__
+    assert core.render_defaults()['interpolation'] == 'masked-trilinear'
 
 
 # ---- rendering -----------------------------------------------------------------------

@@ -982,6 +982,14 @@ PYBIND11_MODULE(core, m)
       "Make a Field from values [z, y, x] on a grid with the given cell spacing and min-corner "
       "origin (e.g. one read back from a .vti: origin = first cell centre - spacing / 2). "
       "opacity_hash: Field.opacity_hash of the field it copies (0: unknown, not checked).")
+    .def("dilated", [](const FieldHandle& h) {
+        FieldHandle d = h;
+        d.field = shadowless::dilateField(h.field);
+        return d;
+      },
+      "The dilated render copy (algorithm.md 2.2.4): zero cells next to the field take the "
+      "inverse-distance average of their non-zero neighbours, so plain trilinear sampling "
+      "behaves like Eq 13 near surfaces.")
     .def("__repr__", [](const FieldHandle& h) {
       const auto& d = h.field.grid().dims;
       std::ostringstream s;
@@ -1025,7 +1033,7 @@ volume: 3-D numpy array [z, y, x] of uint8, int16, uint16, int32, float32 or flo
     py::arg("height") = 256, py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
     py::arg("view_angle") = 30.0, py::arg("dim1") = limits::Dim1Default,
     py::arg("dim2") = limits::Dim2Default, py::arg("mode") = "fusion",
-    py::arg("interpolation") = "idw", py::arg("sample_distance") = limits::SampleDistanceDefault,
+    py::arg("interpolation") = std::string(shadowless::interpolationName(RenderParams{}.interpolation)), py::arg("sample_distance") = limits::SampleDistanceDefault,
     py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
     py::arg("linear") = true, py::arg("background") = py::make_tuple(0.0, 0.0, 0.0),
     py::arg("threads") = 0, py::arg("camera") = py::none(),
@@ -1049,6 +1057,16 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     py::arg("name"), py::arg("data_min") = 0.0, py::arg("data_max") = 1.0,
     "(opacity [(x, a)], color [(x, r, g, b)]) of a named preset; data_min/data_max are used "
     "by the relative presets (mr-default). Opacity is per unit distance 1.");
+  m.def("render_defaults",
+    []()
+    {
+      const RenderParams rp;
+      py::dict d;
+      d["interpolation"] = shadowless::interpolationName(rp.interpolation);
+      d["mode"] = shadowless::shadingModeName(rp.mode);
+      return d;
+    },
+    "Defaults of the render options that are not numeric parameters (interpolation, mode).");
   m.def("parameter_specs",
     []() {
       py::list l;

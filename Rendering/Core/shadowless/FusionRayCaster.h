@@ -58,7 +58,9 @@ struct RenderParams
   double sampleDistance = limits::SampleDistanceDefault; ///< 0: half the in-plane spacing
   double earlyTermination = limits::EarlyTerminationThresholdDefault;
   ShadingMode mode = ShadingMode::Fusion;
-  AmbientInterpolation interpolation = AmbientInterpolation::InverseDistance;
+  /// Masked trilinear by default: continuous, where Eq 13 (InverseDistance) shows ring
+  /// artifacts on curved surfaces and a larger view-to-view spread (docs/core.md).
+  AmbientInterpolation interpolation = AmbientInterpolation::MaskedTrilinear;
   bool linearScalars = true; ///< vtkVolumeProperty InterpolationType linear (else nearest)
   glm::dvec3 background{ 0.0 };
   int threads = 0;

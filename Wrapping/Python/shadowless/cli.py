@@ -329,8 +329,9 @@ def build_parser(core):
     rnd.add_argument(
         "--interpolation",
         choices=INTERPOLATIONS,
-        default=INTERPOLATIONS[0],
-        help="ambient-field interpolation; idw is Eq 13 (default %(default)s)",
+        default=core.render_defaults()["interpolation"],
+        help="ambient-field interpolation; idw is Eq 13, masked-trilinear its continuous "
+        "variant (default %(default)s)",
     )
     rnd.add_argument(
         "--size",
