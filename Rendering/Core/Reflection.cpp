@@ -5,7 +5,9 @@
 
 #include <glm/geometric.hpp>
 
+#include <atomic>
 #include <cmath>
+#include <limits>
 
 namespace shadowless
 {
@@ -75,7 +77,8 @@ struct ChunkResult
   std::vector<ReflectedRay> children;
 };
 
-void splat(const FieldGrid& grid, std::vector<std::int64_t>& fluence, const glm::dvec3& p, double value)
+template <bool Atomic>
+void splat(const FieldGrid& grid, std::int64_t* fluence, const glm::dvec3& p, double value)
 {
   const glm::dvec3 g = grid.continuousIndex(p);
   int i0[3];
@@ -103,8 +106,16 @@ void splat(const FieldGrid& grid, std::vector<std::int64_t>& fluence, const glm:
       continue;
     }
     const std::size_t cell = (static_cast<std::size_t>(idx[2]) * grid.dims[1] + idx[1]) * grid.dims[0] + idx[0];
-    const auto q = static_cast<std::int64_t>(std::llround(w * value * FluenceFixedPointScale));
-    __atomic_fetch_add(&fluence[cell], q, __ATOMIC_RELAXED);
+    // value >= 0: truncating x + 0.5 rounds to nearest without a libm call.
+    const auto q = static_cast<std::int64_t>(w * value * FluenceFixedPointScale + 0.5);
+    if (Atomic)
+    {
+      __atomic_fetch_add(&fluence[cell], q, __ATOMIC_RELAXED);
+    }
+    else
+    {
+      fluence[cell] += q;
+    }
   }
 }
 } // namespace
@@ -120,16 +131,47 @@ void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& 
   const double spawnFlux = params.spawnEpsilon * h * h;
   const double cellVolume = grid.spacing.x * grid.spacing.y * grid.spacing.z;
   const Box box = grid.box();
+  const glm::dvec3 invSpacing = 1.0 / grid.spacing;
   constexpr std::size_t ChunkSize = 256;
+
+  // Empty-space skipping: blocks of 8^3 cells with no opacity are crossed in one jump
+  // (nothing interacts there), which is most of a CT under a bone or skin TF.
+  constexpr int B = 8;
+  const int nb[3] = { (grid.dims[0] + B - 1) / B, (grid.dims[1] + B - 1) / B, (grid.dims[2] + B - 1) / B };
+  std::vector<std::uint8_t> occupied(static_cast<std::size_t>(nb[0]) * nb[1] * nb[2], 0);
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i)
+      {
+        if (medium.mask[(static_cast<std::size_t>(k) * grid.dims[1] + j) * grid.dims[0] + i])
+        {
+          occupied[(static_cast<std::size_t>(k / B) * nb[1] + j / B) * nb[0] + i / B] = 1;
+        }
+      }
 
   while (!rays.empty())
   {
     const std::size_t chunks = (rays.size() + ChunkSize - 1) / ChunkSize;
     std::vector<ChunkResult> results(chunks);
-    parallelFor(threads, chunks, 1,
-      [&](std::size_t cb, std::size_t ce)
+    // Each thread splats into its own fixed-point grid (thread 0 into the result) when
+    // memory allows, else all share the result with atomic adds; integer sums do not
+    // depend on the order, so the field is the same either way.
+    const int team = static_cast<int>(std::min<std::size_t>(std::max(threads, 1), chunks));
+    const double privateBytes = static_cast<double>(team - 1) * fluence.size() * sizeof(std::int64_t);
+    const bool privateGrids = team > 1 && privateBytes <= 0.25 * params.memoryLimitBytes;
+    std::vector<std::vector<std::int64_t>> grids(privateGrids ? team - 1 : 0);
+    std::atomic<std::size_t> nextChunk{ 0 };
+    runTeam(team,
+      [&](int thread, int)
       {
-        for (std::size_t ch = cb; ch < ce; ++ch)
+        std::int64_t* target = fluence.data();
+        if (privateGrids && thread > 0)
+        {
+          grids[thread - 1].assign(fluence.size(), 0);
+          target = grids[thread - 1].data();
+        }
+        const bool atomic = team > 1 && !privateGrids;
+        for (std::size_t ch = nextChunk++; ch < chunks; ch = nextChunk++)
         {
           ChunkResult& res = results[ch];
           const std::size_t end = std::min(rays.size(), (ch + 1) * ChunkSize);
@@ -152,8 +194,29 @@ void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& 
               int ijk[3];
               for (int a = 0; a < 3; ++a)
               {
-                int ii = static_cast<int>(std::floor((p[a] - grid.origin[a]) / grid.spacing[a]));
+                int ii = static_cast<int>(std::floor((p[a] - grid.origin[a]) * invSpacing[a]));
                 ijk[a] = ii < 0 ? 0 : (ii >= grid.dims[a] ? grid.dims[a] - 1 : ii);
+              }
+              const std::size_t block =
+                (static_cast<std::size_t>(ijk[2] / B) * nb[1] + ijk[1] / B) * nb[0] + ijk[0] / B;
+              if (!occupied[block])
+              {
+                // Jump to just past the block's exit face, then resume stepping.
+                double tExit = std::numeric_limits<double>::infinity();
+                for (int a = 0; a < 3; ++a)
+                {
+                  const int b0 = (ijk[a] / B) * B;
+                  if (d[a] > 1e-12)
+                  {
+                    tExit = std::min(tExit, (grid.origin[a] + std::min(b0 + B, grid.dims[a]) * grid.spacing[a] - p[a]) / d[a]);
+                  }
+                  else if (d[a] < -1e-12)
+                  {
+                    tExit = std::min(tExit, (grid.origin[a] + b0 * grid.spacing[a] - p[a]) / d[a]);
+                  }
+                }
+                p += std::max(tExit, 0.0) * d;
+                continue;
               }
               const std::size_t cell =
                 (static_cast<std::size_t>(ijk[2]) * grid.dims[1] + ijk[1]) * grid.dims[0] + ijk[0];
@@ -162,7 +225,14 @@ void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& 
               {
                 const double a = 1.0 - std::exp(l * dp);
                 // Fluence of the incident flux over this step (intensity units, Eq 11).
-                splat(grid, fluence, p, phi * dp / cellVolume);
+                if (atomic)
+                {
+                  splat<true>(grid, target, p, phi * dp / cellVolume);
+                }
+                else
+                {
+                  splat<false>(grid, target, p, phi * dp / cellVolume);
+                }
                 const double f = cellReflectance(interfaces, cell, d, params.f0);
                 const double reflected = a * f * phi;
                 res.audit.absorbed += a * (1.0 - f) * phi;
@@ -198,6 +268,13 @@ void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& 
           }
         }
       });
+    for (const auto& g : grids)
+    {
+      for (std::size_t i = 0; i < g.size(); ++i)
+      {
+        fluence[i] += g[i];
+      }
+    }
     audit.reflectedRays += rays.size();
     std::vector<ReflectedRay> next;
     for (auto& res : results)

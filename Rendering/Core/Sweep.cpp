@@ -267,6 +267,29 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
         return (static_cast<std::size_t>(ijk[2]) * ny + ijk[1]) * nx + ijk[0];
       };
 
+      // Interface cells of this layout, per (slice, row): the only cells that reflect.
+      struct InterfaceRows
+      {
+        std::vector<std::uint32_t> rowStart, cols;
+      } iface;
+      if (reflect)
+      {
+        iface.rowStart.assign(static_cast<std::size_t>(L.slices) * R + 1, 0);
+        for (int sl = 0; sl < L.slices; ++sl)
+          for (int r = 0; r < R; ++r)
+          {
+            for (int c = 0; c < C; ++c)
+            {
+              const std::size_t cell = nativeIndex(sl, r, c);
+              if (medium.mask[cell] && interfaces->g[cell] > 0.0f)
+              {
+                iface.cols.push_back(static_cast<std::uint32_t>(c));
+              }
+            }
+            iface.rowStart[static_cast<std::size_t>(sl) * R + r + 1] = static_cast<std::uint32_t>(iface.cols.size());
+          }
+      }
+
       runTeam(teamThreads,
         [&](int thread, int)
         {
@@ -311,18 +334,26 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
                     covered[c] = (glm::dot(q, q) - along * along) <= rL2 ? 1 : 0;
                   }
                 }
-                rowGeneral(p0, p1, s, lt, gl.t, out, ac, upRow.data(), rim ? covered.data() : nullptr, C);
+                if (rim)
+                {
+                  rowGeneral(p0, p1, s, lt, gl.t, out, ac, upRow.data(), covered.data(), C);
+                }
+                else
+                {
+                  rowPlain(p0, p1, s, lt, gl.t, out, ac, C);
+                }
                 if (reflect)
                 {
+                  // Only interface cells (mask and g > 0) can reflect: visit just those.
                   auto& spawns = sliceSpawns[l][thread];
-                  for (int c = 0; c < C; ++c)
+                  const std::size_t rowId = static_cast<std::size_t>(slice) * R + r;
+                  for (std::uint32_t q = iface.rowStart[rowId]; q < iface.rowStart[rowId + 1]; ++q)
                   {
+                    const int c = static_cast<int>(iface.cols[q]);
                     const std::size_t cell = nativeIndex(slice, static_cast<int>(r), c);
-                    if (!medium.mask[cell] || interfaces->g[cell] <= 0.0f)
-                    {
-                      continue;
-                    }
-                    const double dPhi = gl.fluxArea * (static_cast<double>(upRow[c]) - out[c]);
+                    const float up = rim ? upRow[c]
+                                         : s.w00 * p0[c] + s.w01 * p0[c + 1] + s.w10 * p1[c] + s.w11 * p1[c + 1];
+                    const double dPhi = gl.fluxArea * (static_cast<double>(up) - out[c]);
                     const double phiR = cellReflectance(*interfaces, cell, d, params.f0) * dPhi;
                     if (phiR >= spawnThreshold)
                     {
