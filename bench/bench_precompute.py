@@ -37,6 +37,31 @@ def synthetic(n):
     return v.astype(np.int16), (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)
 
 
+def _status_kib(field):
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    return 0
+
+
+def reset_peak_rss():
+    """Reset the kernel's peak-RSS mark (VmHWM) to the current RSS; return that RSS in KiB.
+
+    Without the reset the peak would still hold the input's load and the phantom's
+    temporaries, hiding the precompute's own peak."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+    except OSError:
+        pass
+    return _status_kib("VmRSS")
+
+
+def peak_rss_kib():
+    return _status_kib("VmHWM") or resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 def child(cfg):
     import numpy as np
     from shadowless import core
@@ -46,7 +71,7 @@ def child(cfg):
         volume, spacing, origin = read_volume(cfg["ct"])
     else:
         volume, spacing, origin = synthetic(int(cfg["volume"].split("^")[0]))
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss0 = reset_peak_rss()
     opacity, color = core.preset("ct-bone", float(volume.min()), float(volume.max()))
     best = None
     for _ in range(cfg["repeats"]):
@@ -64,8 +89,7 @@ def child(cfg):
                 "reflect": getattr(f, "reflect_seconds", float("nan")),
             }
         del f
-    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    best["peak_mib"] = (rss1 - rss0) / 1024.0
+    best["peak_mib"] = (peak_rss_kib() - rss0) / 1024.0
     best["input"] = list(volume.shape[::-1])
     print(json.dumps(best))
 
@@ -148,8 +172,8 @@ def write_report(rows, bw, out, args):
         f"Produced by `bench/bench_precompute.py{' --quick' if args.quick else ''}` on {os.cpu_count()} cores ({cpu}); "
         f"best of {args.repeats} runs per row, each configuration in its own process. TF: the ct-bone preset. "
         "Seconds are the whole precompute (classification, sweep, reflections, normalisation); "
-        "updates/s = field cells x lights / seconds; peak MiB is the growth of the process's maximum "
-        "resident memory during the precompute.",
+        "updates/s = field cells x lights / seconds; peak MiB is the process's peak resident memory "
+        "during the precompute above its resident memory before it (VmHWM reset through clear_refs).",
         "",
         "| volume | field scale | lights | precision | F0 | threads | field dims | seconds | classify s | reflect s | voxel-light updates/s | field MiB | peak MiB |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",

@@ -191,9 +191,10 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   for (int i = 0; i < w; ++i)
   {
     const double a = alpha[i];
+    // Fully opaque entries get a huge finite value instead of -inf, so interpolation
+    // never forms -inf * 0 (NaN) and e^(l t) still underflows to exactly 0.
     logTable[i] = a <= 0.0 ? 0.0f
-      : (a >= 1.0 ? -std::numeric_limits<float>::infinity()
-                  : static_cast<float>(std::log1p(-a) / table.unitDistance()));
+      : (a >= 1.0 ? -1e30f : static_cast<float>(std::max(std::log1p(-a) / table.unitDistance(), -1e30)));
   }
   const double r0 = table.rangeMin();
   const double scale = w / (table.rangeMax() - table.rangeMin());
@@ -226,7 +227,9 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
     [&](const auto* data)
     {
       // float keeps the row blend fast; double data keep double (huge ranges).
-      using Sample = std::conditional_t<std::is_same_v<std::decay_t<decltype(*data)>, double>, double, float>;
+      using Value = std::decay_t<decltype(*data)>;
+      using Sample = std::conditional_t<std::is_same_v<Value, double>, double, float>;
+      constexpr bool floatingData = std::is_floating_point_v<Value>;
       detail::parallelFor(detail::resolveThreads(threads), static_cast<std::size_t>(grid.dims[2]) * grid.dims[1], 8,
         [&](std::size_t b, std::size_t e)
         {
@@ -261,18 +264,16 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
                   {
                     const std::size_t q = static_cast<std::size_t>(ix) * k + sx;
                     const Sample sv = line[xi0[q]] + xf[q] * (line[xi1[q]] - line[xi0[q]]);
-                    if (!std::isfinite(sv))
+                    if (floatingData && !std::isfinite(sv))
                     {
                       continue; // NaN and Inf scalars are transparent
                     }
-                    double x = (sv - r0) * scale - 0.5;
-                    x = x < 0.0 ? 0.0 : (x > w - 1 ? w - 1 : x);
+                    float x = static_cast<float>((sv - r0) * scale) - 0.5f;
+                    x = x < 0.0f ? 0.0f : (x > w - 1 ? static_cast<float>(w - 1) : x);
                     const int i0 = static_cast<int>(x);
                     const int i1 = i0 + 1 < w ? i0 + 1 : w - 1;
-                    const float f = static_cast<float>(x - i0);
-                    const float l0 = logTable[i0], l1 = logTable[i1];
-                    // Avoid -inf * 0 = NaN at the edge of a fully opaque range.
-                    acc += (l0 == l1 || f == 0.0f) ? l0 : (f == 1.0f ? l1 : l0 + f * (l1 - l0));
+                    const float f = x - static_cast<float>(i0);
+                    acc += logTable[i0] + f * (logTable[i1] - logTable[i0]);
                   }
                   sums[ix] += acc;
                 }
