@@ -16,6 +16,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}"
 
 option(SHADOWLESS_BUILD_TESTING "Build the tests" ON)
 option(SHADOWLESS_BUILD_PYTHON "Build the Python package (pybind11 core module, CLI)" ON)
+option(SHADOWLESS_BUILD_VTK "Build the VTK volume mapper modules (needs VTK 9.2)" ON)
 option(SHADOWLESS_BUILD_PLUGIN "Build the ParaView plugin (needs the mapper modules)" OFF)
 
 find_package(glm REQUIRED CONFIG)
@@ -25,8 +26,36 @@ if (SHADOWLESS_BUILD_TESTING)
   enable_testing()
 endif ()
 
-# VTK-free core: the algorithm (Rendering/Core/README.md).
+# VTK-free core: the algorithm (docs/core.md).
 add_subdirectory(Rendering/Core)
+
+# The VTK modules: the abstract mapper and its OpenGL implementation (toolchain.md 1).
+if (SHADOWLESS_BUILD_VTK)
+  if (NOT VTK_DIR AND EXISTS "/usr/lib/x86_64-linux-gnu/cmake/paraview-5.11/vtk")
+    set(VTK_DIR "/usr/lib/x86_64-linux-gnu/cmake/paraview-5.11/vtk" CACHE PATH "VTK 9.2 of the ParaView 5.11 SDK")
+  endif ()
+  # Always name components: without them VTK's config asks for Qt5 (toolchain.md).
+  find_package(VTK 9.2 REQUIRED COMPONENTS
+    CommonCore CommonDataModel CommonMath CommonExecutionModel RenderingCore RenderingVolume
+    RenderingOpenGL2 RenderingVolumeOpenGL2 opengl InteractionStyle ImagingCore IOImage
+    TestingRendering Python WrappingPythonCore)
+  set(BUILD_SHARED_LIBS ON) # vtk_module_build is static otherwise
+  # Needed for IMPLEMENTABLE/IMPLEMENTS modules outside VTK's tree.
+  set_property(GLOBAL PROPERTY "_vtk_module_autoinit_include" "${VTK_AUTOINIT_INCLUDE}")
+  vtk_module_scan(
+    MODULE_FILES
+      ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/Volume/vtk.module
+      ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/VolumeOpenGL2/vtk.module
+    REQUEST_MODULES Shadowless::RenderingVolume Shadowless::RenderingVolumeOpenGL2
+    PROVIDES_MODULES shadowless_vtk_modules
+    ENABLE_TESTS OFF)
+  vtk_module_build(
+    MODULES ${shadowless_vtk_modules}
+    INSTALL_EXPORT ShadowlessVTK
+    CMAKE_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/shadowless
+    VERSION ${PROJECT_VERSION}
+    SOVERSION 0)
+endif ()
 
 if (SHADOWLESS_BUILD_PYTHON)
   add_subdirectory(Wrapping/Python)

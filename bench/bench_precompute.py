@@ -190,13 +190,17 @@ def bound_analysis(rows, bw):
         if refl:
             out.append(f"  With F0 = 0.04 the reflection pass adds {refl['reflect']:.2f} s of ray tracing and "
                        f"{refl['seconds'] - refl['reflect'] - two['seconds']:.2f} s of spawning to the sweep.")
+    rate = max((r["updates"] / (r["seconds"] - r["classify"]) for r in rows
+                if r["f0"] == 0 and r["threads"] == 0 and r["precision"] == "float32"), default=0.0)
     out.append(
         f"- The sweep kernel does about 25 floating-point operations per update (a 2x2 stencil, a 7-term "
         f"exponential, the accumulation) and moves about 8 bytes (one transmittance value read, one written; "
-        f"the medium and accumulator rows stay in L1 across the lights of a group). At 1.4e9 updates/s that is "
-        f"about 11 GB/s against the {bw:.1f} GB/s streaming copy measured here: the transmittance rows of a "
+        f"the medium and accumulator rows stay in L1 across the lights of a group). At its best measured rate "
+        f"here, {rate:.3g} updates/s, that is about {rate * 8 / 1e9:.0f} GB/s against the {bw:.1f} GB/s "
+        f"streaming copy measured in the same run: the transmittance rows of a "
         f"group (2 x 12 lights x one slice) exceed L2, so the two threads share the L3/memory path, which is "
-        f"why two threads give well under 2x. Arithmetic (35 GFLOP/s of AVX2 single precision) is not the limit.")
+        f"why two threads give well under 2x. Arithmetic ({rate * 25 / 1e9:.0f} GFLOP/s of AVX2 single "
+        f"precision) is not the limit.")
     return out
 
 

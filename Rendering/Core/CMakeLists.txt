@@ -20,6 +20,12 @@ target_link_libraries(shadowless_core PUBLIC glm::glm PRIVATE Threads::Threads)
 target_compile_options(shadowless_core PRIVATE -Wall -Wextra -O3 -fno-trapping-math)
 set_target_properties(shadowless_core PROPERTIES
   OUTPUT_NAME shadowlessCore VERSION ${PROJECT_VERSION} SOVERSION 0)
-install(TARGETS shadowless_core EXPORT ShadowlessCore
+# One export set with the VTK modules that link it (they install ShadowlessVTK).
+if (SHADOWLESS_BUILD_VTK)
+  set(_shadowless_core_export ShadowlessVTK)
+else ()
+  set(_shadowless_core_export ShadowlessCore)
+endif ()
+install(TARGETS shadowless_core EXPORT ${_shadowless_core_export}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY shadowless DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")

@@ -264,7 +264,12 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   const double aspect = static_cast<double>(params.width) / params.height;
   const glm::dmat4 view = camera.viewMatrix();
   double nearZ = camera.nearPlane, farZ = camera.farPlane;
-  if (!(nearZ > 0.0 && farZ > nearZ))
+  if (camera.useWorldToNdc)
+  {
+    nearZ = 1.0;
+    farZ = 2.0; // only their ratio to the ray length matters below; the matrix is used as is
+  }
+  else if (!(nearZ > 0.0 && farZ > nearZ))
   {
     // vtkRenderer::ResetCameraClippingRange-like: the box's depth range, widened.
     double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
@@ -282,7 +287,17 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
     farZ = std::max(dmax * 1.01, 1e-6);
     nearZ = std::max(dmin * 0.99, farZ * 1e-3);
   }
-  const glm::dmat4 ndcToData = params.worldToData * glm::inverse(camera.projectionMatrix(aspect, nearZ, farZ) * view);
+  const glm::dmat4 worldToNdc =
+    camera.useWorldToNdc ? camera.worldToNdc : camera.projectionMatrix(aspect, nearZ, farZ) * view;
+  const glm::dmat4 ndcToData = params.worldToData * glm::inverse(worldToNdc);
+  const bool withDepth = !params.depth.empty();
+  if (withDepth && params.depth.size() != static_cast<std::size_t>(params.width) * params.height)
+  {
+    std::ostringstream msg;
+    msg << "depth image has " << params.depth.size() << " values; the image has "
+        << static_cast<std::size_t>(params.width) * params.height << " pixels";
+    throw std::invalid_argument(msg.str());
+  }
 
   Image img;
   img.width = params.width;
@@ -324,9 +339,26 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
                   t0 = 1e-3 * tmax;
                 }
                 t1 = std::min(t1, tmax);
-                // First sample one full step inside (VTK), then every sd.
-                for (double t = t0 + sd; t <= t1; t += sd)
+                if (withDepth)
                 {
+                  // Opaque geometry: stop where the pixel's depth unprojects to.
+                  const float dz = params.depth[y * params.width + x];
+                  if (dz < 1.0f)
+                  {
+                    glm::dvec4 g4 = ndcToData * glm::dvec4(nx, ny, 2.0 * dz - 1.0, 1.0);
+                    const glm::dvec3 g = glm::dvec3(g4) / g4.w;
+                    t1 = std::min(t1, glm::dot(g - a, dir));
+                  }
+                }
+                // First sample one full step inside (VTK), then every sd; t from the
+                // step count, as the shader computes it, so both take the same samples.
+                for (long k = 1;; ++k)
+                {
+                  const double t = t0 + static_cast<double>(k) * sd;
+                  if (t > t1)
+                  {
+                    break;
+                  }
                   const glm::dvec3 p = a + t * dir;
                   const double s = params.linearScalars ? trilinear(p) : sampleNearest(volume, data, p);
                   ++samples;

@@ -285,6 +285,50 @@ TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, i
   }
 }
 
+TransferTable TransferTable::fromTables(std::vector<float> opacity, std::vector<float> rgb, double r0,
+  double r1, double unitDistance)
+{
+  const std::size_t w = opacity.size();
+  if (w < 2 || w > 16384 || rgb.size() != 3 * w)
+  {
+    std::ostringstream msg;
+    msg << "transfer tables have " << w << " opacity and " << rgb.size()
+        << " colour entries; they need 2 to 16384 opacity entries and three colour entries each";
+    throw std::invalid_argument(msg.str());
+  }
+  if (!(std::isfinite(r0) && std::isfinite(r1)) || !(std::isfinite(unitDistance) && unitDistance > 0.0))
+  {
+    std::ostringstream msg;
+    msg << "transfer tables: range [" << r0 << ", " << r1 << "] and unit distance " << unitDistance
+        << " must be finite, the unit distance greater than 0";
+    throw std::invalid_argument(msg.str());
+  }
+  if (r1 < r0)
+  {
+    std::swap(r0, r1);
+  }
+  if (r1 == r0)
+  {
+    r1 = r0 + std::max(1e-6, std::abs(r0) * 1e-6);
+  }
+  for (float& a : opacity)
+  {
+    a = std::isfinite(a) ? std::min(1.0f, std::max(0.0f, a)) : 0.0f;
+  }
+  for (float& c : rgb)
+  {
+    c = std::isfinite(c) ? std::min(1.0f, std::max(0.0f, c)) : 0.0f;
+  }
+  TransferTable t;
+  t.R0 = r0;
+  t.R1 = r1;
+  t.InvRange = 1.0 / (r1 - r0);
+  t.UnitDistance = unitDistance;
+  t.Opacity = std::move(opacity);
+  t.Color = std::move(rgb);
+  return t;
+}
+
 int TransferTable::lookupIndex(double v, float& frac) const
 {
   const int w = this->width();

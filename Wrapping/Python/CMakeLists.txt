@@ -67,3 +67,19 @@ install(TARGETS shadowless_core_py
 install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/shadowless/"
   DESTINATION "${SHADOWLESS_PYTHON_INSTALL_SITE}/shadowless"
   FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+
+# VTK wrappers of the mapper modules, into the same package: shadowless.shadowlessRenderingVolume
+# and shadowless.shadowlessRenderingVolumeOpenGL2 (importing the latter registers the override).
+if (SHADOWLESS_BUILD_VTK)
+  file(RELATIVE_PATH _shadowless_py_rel "${CMAKE_BINARY_DIR}" "${SHADOWLESS_PYTHON_SITE}")
+  vtk_module_wrap_python(
+    MODULES ${shadowless_vtk_modules}
+    TARGET Shadowless::Python
+    PYTHON_PACKAGE shadowless
+    MODULE_DESTINATION "${_shadowless_py_rel}"
+    LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+    INSTALL_EXPORT ShadowlessPython
+    CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/shadowless"
+    BUILD_STATIC OFF
+    INSTALL_HEADERS OFF)
+endif ()

@@ -31,6 +31,10 @@ struct Camera
   double parallelScale = 1.0; ///< half the viewport height (orthographic)
   double nearPlane = 0.0;     ///< both 0: fitted to the box
   double farPlane = 0.0;
+  /// When set, the world -> NDC matrix to use as is (e.g. VTK's composite projection
+  /// transform, column-vector convention), instead of the one built from the fields above.
+  bool useWorldToNdc = false;
+  glm::dmat4 worldToNdc{ 1.0 };
 
   /// A camera looking at the box's centre like vtkRenderer::ResetCamera, then
   /// vtkCamera::Azimuth and Elevation (degrees) about the focal point.
@@ -66,6 +70,9 @@ struct RenderParams
   int threads = 0;
   /// World to dataset transform (inverse of the vtkVolume matrix); identity by default.
   glm::dmat4 worldToData{ 1.0 };
+  /// Optional per-pixel window depth in [0, 1] (rows bottom to top) of opaque geometry:
+  /// rays stop there, as VTK's mapper stops at the depth buffer. Empty: no geometry.
+  std::vector<float> depth;
 
   void validate() const;
 };

@@ -62,6 +62,11 @@ public:
   TransferTable() = default;
   /// width 0 chooses VTK's rule.
   TransferTable(const TransferFunction& tf, double r0, double r1, int width = 0);
+  /// Tables sampled elsewhere (e.g. by vtkPiecewiseFunction::GetTable and
+  /// vtkColorTransferFunction::GetTable, which honour midpoints and sharpness):
+  /// opacity per unit distance (W entries) and RGB (3 W), at r0 + i (r1 - r0) / (W - 1).
+  static TransferTable fromTables(std::vector<float> opacity, std::vector<float> rgb, double r0, double r1,
+    double unitDistance);
 
   int width() const { return static_cast<int>(this->Opacity.size()); }
   double rangeMin() const { return this->R0; }

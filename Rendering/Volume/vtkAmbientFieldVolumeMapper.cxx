@@ -1,0 +1,682 @@
+#include "vtkAmbientFieldVolumeMapper.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkCommand.h"
+#include "vtkDataArray.h"
+#include "vtkImageData.h"
+#include "vtkMath.h"
+#include "vtkMatrix3x3.h"
+#include "vtkMatrix4x4.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRenderer.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+
+#include "shadowless/AmbientField.h"
+#include "shadowless/FusionRayCaster.h"
+#include "shadowless/Limits.h"
+#include "shadowless/TransferFunction.h"
+
+#include <glm/gtc/type_ptr.hpp>
+#include <glm/mat4x4.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <tuple>
+
+vtkAbstractObjectFactoryNewMacro(vtkAmbientFieldVolumeMapper);
+
+namespace lim = shadowless::limits;
+
+// Setters clamp to the core's limits (shadowless/Limits.h), the one source of truth.
+#define SHADOWLESS_CLAMPED_SETTER(Name, Type, Lo, Hi)                                              \
+  void vtkAmbientFieldVolumeMapper::Set##Name(Type value)                                          \
+  {                                                                                                \
+    const Type v = value < (Lo) ? (Lo) : (value > (Hi) ? (Hi) : value);                            \
+    if (this->Name != v)                                                                           \
+    {                                                                                              \
+      this->Name = v;                                                                              \
+      this->Modified();                                                                            \
+    }                                                                                              \
+  }                                                                                                \
+  Type vtkAmbientFieldVolumeMapper::Get##Name##MinValue() { return (Lo); }                         \
+  Type vtkAmbientFieldVolumeMapper::Get##Name##MaxValue() { return (Hi); }
+
+SHADOWLESS_CLAMPED_SETTER(NumberOfLights, int, lim::NumberOfLightsMin, lim::NumberOfLightsMax)
+SHADOWLESS_CLAMPED_SETTER(DiscRadiusScale, double, lim::DiscRadiusScaleMin, lim::DiscRadiusScaleMax)
+SHADOWLESS_CLAMPED_SETTER(F0, double, lim::F0Min, lim::F0Max)
+SHADOWLESS_CLAMPED_SETTER(Epsilon, double, lim::EpsilonMin, lim::EpsilonMax)
+SHADOWLESS_CLAMPED_SETTER(SpawnEpsilon, double, lim::SpawnEpsilonMin, lim::SpawnEpsilonMax)
+SHADOWLESS_CLAMPED_SETTER(
+  ReflectionGenerations, int, lim::ReflectionGenerationsMin, lim::ReflectionGenerationsMax)
+SHADOWLESS_CLAMPED_SETTER(Dim1, double, lim::DimMin, lim::DimMax)
+SHADOWLESS_CLAMPED_SETTER(Dim2, double, lim::DimMin, lim::DimMax)
+SHADOWLESS_CLAMPED_SETTER(SampleDistance, double, lim::SampleDistanceMin, lim::SampleDistanceMax)
+SHADOWLESS_CLAMPED_SETTER(EarlyTerminationThreshold, double, lim::EarlyTerminationThresholdMin,
+  lim::EarlyTerminationThresholdMax)
+
+#undef SHADOWLESS_CLAMPED_SETTER
+
+double vtkAmbientFieldVolumeMapper::GetFieldResolutionScaleMinValue()
+{
+  return 1.0 / lim::FieldResolutionDivisorMax;
+}
+double vtkAmbientFieldVolumeMapper::GetFieldResolutionScaleMaxValue()
+{
+  return 1.0 / lim::FieldResolutionDivisorMin;
+}
+
+void vtkAmbientFieldVolumeMapper::SetFieldResolutionScale(double value)
+{
+  // Snap to 1, 0.5 or 0.25 (the divisors 1, 2, 4), nearest on a log scale.
+  double best = 1.0;
+  for (int d = lim::FieldResolutionDivisorMin; d <= lim::FieldResolutionDivisorMax; d *= 2)
+  {
+    if (std::abs(std::log2(std::max(value, 1e-9) * d)) < std::abs(std::log2(std::max(value, 1e-9) / best)))
+    {
+      best = 1.0 / d;
+    }
+  }
+  if (this->FieldResolutionScale != best)
+  {
+    this->FieldResolutionScale = best;
+    this->Modified();
+  }
+}
+
+#define SHADOWLESS_ENUM_SETTER(Name, Lo, Hi)                                                       \
+  void vtkAmbientFieldVolumeMapper::Set##Name(int value)                                           \
+  {                                                                                                \
+    const int v = value < (Lo) ? (Lo) : (value > (Hi) ? (Hi) : value);                             \
+    if (this->Name != v)                                                                           \
+    {                                                                                              \
+      this->Name = v;                                                                              \
+      this->Modified();                                                                            \
+    }                                                                                              \
+  }
+SHADOWLESS_ENUM_SETTER(LightSet, ANTIPODAL, FIBONACCI)
+SHADOWLESS_ENUM_SETTER(FieldPrecision, FLOAT32, FLOAT16)
+SHADOWLESS_ENUM_SETTER(AmbientInterpolation, INVERSE_DISTANCE, TRILINEAR)
+SHADOWLESS_ENUM_SETTER(ShadingMode, FUSION, PLAIN_DVR)
+SHADOWLESS_ENUM_SETTER(RenderBackend, GPU, CPU)
+#undef SHADOWLESS_ENUM_SETTER
+
+namespace
+{
+// Everything the field depends on (architecture.md: "one explicit function"). Camera,
+// colours, Dim1/Dim2, sample distance, shading mode and window size are deliberately
+// absent.
+struct FieldKey
+{
+  const void* image = nullptr;
+  vtkMTimeType imageTime = 0;
+  const void* array = nullptr;
+  vtkMTimeType arrayTime = 0;
+  std::uint64_t opacityHash = 0; // opacity table, its range and unit distance
+  int lights = 0;
+  int lightSet = 0;
+  double radius = 0.0;
+  double f0 = 0.0;
+  double epsilon = 0.0;
+  double spawnEpsilon = 0.0;
+  int generations = 0;
+  int divisor = 0;
+  int precision = 0;
+
+  auto tie() const
+  {
+    return std::tie(image, imageTime, array, arrayTime, opacityHash, lights, lightSet, radius, f0,
+      epsilon, spawnEpsilon, generations, divisor, precision);
+  }
+  bool operator==(const FieldKey& o) const { return tie() == o.tie(); }
+};
+} // namespace
+
+struct vtkAmbientFieldVolumeMapper::Internals
+{
+  // Scalars as float (what the textures and the core read).
+  std::vector<float> scalars;
+  const void* scalarsImage = nullptr;
+  const void* scalarsArray = nullptr;
+  vtkMTimeType scalarsTime = 0;
+  unsigned long scalarsVersion = 0;
+  shadowless::VolumeView view;
+  double dataToWorld[16];
+  double boxMin[3], boxMax[3];
+
+  // Transfer-function tables.
+  shadowless::TransferTable table;
+  vtkMTimeType tableTime = 0;
+  const void* tableProperty = nullptr;
+  double tableRange[2] = { 0, 0 };
+  unsigned long tableVersion = 0;
+  std::vector<float> stepOpacity;
+  double stepOpacityDistance = -1.0;
+  unsigned long stepOpacityTableVersion = 0;
+
+  // The field and what it was computed from.
+  shadowless::AmbientField field;
+  std::vector<float> fieldValues;
+  bool hasField = false;
+  FieldKey key;
+  unsigned long fieldVersion = 0;
+
+  std::string lastError;
+};
+
+vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
+  : NumberOfLights(lim::NumberOfLightsDefault)
+  , LightSet(ANTIPODAL)
+  , DiscRadiusScale(lim::DiscRadiusScaleDefault)
+  , F0(lim::F0Default)
+  , Epsilon(lim::EpsilonDefault)
+  , SpawnEpsilon(lim::SpawnEpsilonDefault)
+  , ReflectionGenerations(lim::ReflectionGenerationsDefault)
+  , FieldResolutionScale(1.0 / lim::FieldResolutionDivisorDefault)
+  , FieldPrecision(FLOAT32)
+  , AmbientInterpolation(
+      shadowless::RenderParams{}.interpolation == shadowless::AmbientInterpolation::MaskedTrilinear
+        ? MASKED_TRILINEAR
+        : INVERSE_DISTANCE)
+  , Dim1(lim::Dim1Default)
+  , Dim2(lim::Dim2Default)
+  , SampleDistance(lim::SampleDistanceDefault)
+  , EarlyTerminationThreshold(lim::EarlyTerminationThresholdDefault)
+  , ShadingMode(FUSION)
+  , RenderBackend(GPU)
+  , NumberOfThreads(0)
+  , LastPrecomputeSeconds(0.0)
+  , FieldMemoryBytes(0)
+  , PrecomputeCount(0)
+  , Internal(new Internals)
+{
+}
+
+vtkAmbientFieldVolumeMapper::~vtkAmbientFieldVolumeMapper() = default;
+
+const char* vtkAmbientFieldVolumeMapper::GetLastErrorText()
+{
+  return this->Internal->lastError.c_str();
+}
+
+void vtkAmbientFieldVolumeMapper::SetLastError(const std::string& text)
+{
+  this->Internal->lastError = text;
+  if (!text.empty())
+  {
+    vtkErrorMacro(<< text);
+  }
+}
+
+namespace
+{
+shadowless::AmbientFieldParams fieldParams(const vtkAmbientFieldVolumeMapper* m, int lights, int lightSet,
+  double radius, double f0, double eps, double spawn, int gens, double scale, int precision, int threads)
+{
+  (void)m;
+  shadowless::AmbientFieldParams p;
+  p.numberOfLights = lights;
+  p.lightSet = lightSet == vtkAmbientFieldVolumeMapper::FIBONACCI ? shadowless::LightSet::Fibonacci
+                                                                   : shadowless::LightSet::Antipodal;
+  p.discRadiusScale = radius;
+  p.f0 = f0;
+  p.epsilon = eps;
+  p.spawnEpsilon = spawn;
+  p.reflectionGenerations = gens;
+  p.resolutionDivisor = static_cast<int>(std::lround(1.0 / scale));
+  p.precision = precision == vtkAmbientFieldVolumeMapper::FLOAT16 ? shadowless::FieldPrecision::Float16
+                                                                  : shadowless::FieldPrecision::Float32;
+  p.threads = threads;
+  return p;
+}
+
+int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r0, double r1)
+{
+  // VTK's rule (vtkOpenGLVolumeLookupTable): max(1024, next power of two of the TF's own
+  // resolution), capped.
+  int ideal = 0;
+  if (op)
+  {
+    ideal = std::max(ideal, op->EstimateMinNumberOfSamples(r0, r1));
+  }
+  if (ctf)
+  {
+    ideal = std::max(ideal, ctf->EstimateMinNumberOfSamples(r0, r1));
+  }
+  ideal = std::min(std::max(ideal, 1), 16384);
+  return std::max(1024, vtkMath::NearestPowerOfTwo(ideal));
+}
+} // namespace
+
+bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out)
+{
+  Internals& in = *this->Internal;
+  in.lastError.clear();
+  if (!vol)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper: no vtkVolume");
+    return false;
+  }
+  if (this->GetInputAlgorithm())
+  {
+    this->GetInputAlgorithm()->UpdateInformation();
+    this->GetInputAlgorithm()->Update();
+  }
+  vtkDataSet* ds = this->GetInput();
+  vtkImageData* image = vtkImageData::SafeDownCast(ds);
+  if (!image)
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: the input is " << (ds ? ds->GetClassName() : "missing")
+        << "; it must be vtkImageData";
+    this->SetLastError(msg.str());
+    return false;
+  }
+  if (this->BlendMode != vtkVolumeMapper::COMPOSITE_BLEND)
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: blend mode " << this->BlendMode
+        << " is not supported; only COMPOSITE_BLEND (0) is";
+    this->SetLastError(msg.str());
+    return false;
+  }
+  int extent[6];
+  image->GetExtent(extent);
+  int dims[3] = { extent[1] - extent[0] + 1, extent[3] - extent[2] + 1, extent[5] - extent[4] + 1 };
+  if (dims[0] < 1 || dims[1] < 1 || dims[2] < 1)
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: the input's extent (" << extent[0] << ", " << extent[1] << ", "
+        << extent[2] << ", " << extent[3] << ", " << extent[4] << ", " << extent[5] << ") is empty";
+    this->SetLastError(msg.str());
+    return false;
+  }
+  int cellFlag = 0;
+  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(image, this->ScalarMode, this->ArrayAccessMode,
+    this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper: the input has no scalars to render (check the "
+                       "scalar mode and the selected array)");
+    return false;
+  }
+  if (scalars->GetNumberOfComponents() != 1)
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: scalars '" << (scalars->GetName() ? scalars->GetName() : "")
+        << "' have " << scalars->GetNumberOfComponents() << " components; only 1 is supported";
+    this->SetLastError(msg.str());
+    return false;
+  }
+  double origin[3], spacing[3];
+  image->GetOrigin(origin);
+  image->GetSpacing(spacing);
+  for (int a = 0; a < 3; ++a)
+  {
+    origin[a] += extent[2 * a] * spacing[a];
+  }
+  if (cellFlag)
+  {
+    // Cell data: values at cell centres, one fewer per axis.
+    for (int a = 0; a < 3; ++a)
+    {
+      dims[a] = std::max(1, dims[a] - 1);
+      origin[a] += 0.5 * spacing[a];
+    }
+  }
+  const vtkIdType n = static_cast<vtkIdType>(dims[0]) * dims[1] * dims[2];
+  if (scalars->GetNumberOfTuples() != n)
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: scalars have " << scalars->GetNumberOfTuples()
+        << " tuples; the extent needs " << n;
+    this->SetLastError(msg.str());
+    return false;
+  }
+
+  // Scalars as float, refreshed when the array or the image changes.
+  const vtkMTimeType scalarsTime = std::max(scalars->GetMTime(), image->GetMTime());
+  if (in.scalarsImage != image || in.scalarsArray != scalars || in.scalarsTime != scalarsTime ||
+    in.scalars.size() != static_cast<std::size_t>(n))
+  {
+    in.scalars.resize(static_cast<std::size_t>(n));
+    for (vtkIdType i = 0; i < n; ++i)
+    {
+      in.scalars[i] = static_cast<float>(scalars->GetComponent(i, 0));
+    }
+    in.scalarsImage = image;
+    in.scalarsArray = scalars;
+    in.scalarsTime = scalarsTime;
+    ++in.scalarsVersion;
+  }
+  shadowless::VolumeView& view = in.view;
+  view.data = in.scalars.data();
+  view.type = shadowless::ScalarType::Float32;
+  view.dims = { dims[0], dims[1], dims[2] };
+  view.spacing = glm::dvec3(spacing[0], spacing[1], spacing[2]);
+  view.origin = glm::dvec3(origin[0], origin[1], origin[2]);
+  try
+  {
+    view.validate();
+  }
+  catch (const std::exception& e)
+  {
+    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+    return false;
+  }
+
+  // Dataset (unrotated: origin + spacing * index) -> world: volume matrix x direction.
+  vtkNew<vtkMatrix4x4> d2w;
+  d2w->Identity();
+  const double* dir = image->GetDirectionMatrix()->GetData();
+  vtkNew<vtkMatrix4x4> rot;
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      rot->SetElement(r, c, dir[3 * r + c]);
+    }
+    double t = origin[r];
+    for (int c = 0; c < 3; ++c)
+    {
+      t -= dir[3 * r + c] * origin[c];
+    }
+    rot->SetElement(r, 3, t);
+  }
+  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), rot, d2w);
+  std::copy(d2w->GetData(), d2w->GetData() + 16, in.dataToWorld);
+  const shadowless::Box box = view.pointBox();
+  for (int a = 0; a < 3; ++a)
+  {
+    in.boxMin[a] = box.min[a];
+    in.boxMax[a] = box.max[a];
+  }
+
+  // Transfer-function tables over the finite data range, as vtkGPUVolumeRayCastMapper.
+  vtkVolumeProperty* prop = vol->GetProperty();
+  if (!prop)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper: the volume has no vtkVolumeProperty");
+    return false;
+  }
+  double range[2];
+  scalars->GetFiniteRange(range, 0);
+  if (!(std::isfinite(range[0]) && std::isfinite(range[1])) || range[0] > range[1])
+  {
+    range[0] = range[1] = 0.0; // no finite value: everything is transparent
+  }
+  vtkPiecewiseFunction* opacity = prop->GetScalarOpacity(0);
+  vtkColorTransferFunction* color = prop->GetColorChannels(0) == 3 ? prop->GetRGBTransferFunction(0) : nullptr;
+  vtkPiecewiseFunction* gray = color ? nullptr : prop->GetGrayTransferFunction(0);
+  vtkMTimeType tableTime = std::max(prop->GetMTime(), opacity->GetMTime());
+  tableTime = std::max(tableTime, color ? color->GetMTime() : gray->GetMTime());
+  if (in.tableProperty != prop || in.tableTime != tableTime || in.tableRange[0] != range[0] ||
+    in.tableRange[1] != range[1] || in.tableVersion == 0)
+  {
+    double r0 = range[0], r1 = range[1];
+    if (r1 <= r0)
+    {
+      r1 = r0 + std::max(1e-6, std::abs(r0) * 1e-6);
+    }
+    const int w = tableWidth(opacity, color, r0, r1);
+    std::vector<float> a(w), rgb(3 * static_cast<std::size_t>(w));
+    opacity->GetTable(r0, r1, w, a.data());
+    if (color)
+    {
+      color->GetTable(r0, r1, w, rgb.data());
+    }
+    else
+    {
+      std::vector<float> g(w);
+      gray->GetTable(r0, r1, w, g.data());
+      for (int i = 0; i < w; ++i)
+      {
+        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g[i];
+      }
+    }
+    try
+    {
+      in.table = shadowless::TransferTable::fromTables(
+        std::move(a), std::move(rgb), r0, r1, prop->GetScalarOpacityUnitDistance(0));
+    }
+    catch (const std::exception& e)
+    {
+      this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+      return false;
+    }
+    in.tableProperty = prop;
+    in.tableTime = tableTime;
+    in.tableRange[0] = range[0];
+    in.tableRange[1] = range[1];
+    ++in.tableVersion;
+  }
+  const double sd = shadowless::resolveSampleDistance(view, this->SampleDistance);
+  if (in.stepOpacityDistance != sd || in.stepOpacityTableVersion != in.tableVersion)
+  {
+    in.stepOpacity = in.table.correctedOpacityTable(sd);
+    in.stepOpacityDistance = sd;
+    in.stepOpacityTableVersion = in.tableVersion;
+  }
+
+  // The field, only when the shading reads it (no work a scene does not need).
+  const bool usesField = (this->ShadingMode == FUSION || this->ShadingMode == AMBIENT_ONLY) && this->Dim1 > 0.0;
+  if (usesField && !this->UpdateField(vol))
+  {
+    return false;
+  }
+
+  for (int a = 0; a < 3; ++a)
+  {
+    out.Dims[a] = dims[a];
+    out.Origin[a] = origin[a];
+    out.Spacing[a] = spacing[a];
+    out.BoxMin[a] = in.boxMin[a];
+    out.BoxMax[a] = in.boxMax[a];
+  }
+  std::copy(in.dataToWorld, in.dataToWorld + 16, out.DataToWorld);
+  out.Scalars = in.scalars.data();
+  out.ScalarsVersion = in.scalarsVersion;
+  out.ScalarRange[0] = in.table.rangeMin();
+  out.ScalarRange[1] = in.table.rangeMax();
+  out.TableWidth = in.table.width();
+  out.StepOpacity = in.stepOpacity.data();
+  out.Color = in.table.colorTable().data();
+  out.TableVersion = in.tableVersion * 1000003ul + static_cast<unsigned long>(sd * 1e6);
+  out.LinearInterpolation = prop->GetInterpolationType() == VTK_LINEAR_INTERPOLATION;
+  out.UsesField = usesField;
+  out.Field = usesField ? in.fieldValues.data() : nullptr;
+  out.FieldVersion = in.fieldVersion;
+  const shadowless::FieldGrid& g = in.field.grid();
+  for (int a = 0; a < 3; ++a)
+  {
+    out.FieldDims[a] = usesField ? g.dims[a] : 1;
+    out.FieldOrigin[a] = g.origin[a];
+    out.FieldSpacing[a] = g.spacing[a];
+  }
+  out.SampleDistance = sd;
+  return true;
+}
+
+namespace
+{
+FieldKey currentKey(vtkAmbientFieldVolumeMapper* m, const void* image, vtkMTimeType imageTime,
+  const void* array, vtkMTimeType arrayTime, std::uint64_t opacityHash)
+{
+  FieldKey k;
+  k.image = image;
+  k.imageTime = imageTime;
+  k.array = array;
+  k.arrayTime = arrayTime;
+  k.opacityHash = opacityHash;
+  k.lights = m->GetNumberOfLights();
+  k.lightSet = m->GetLightSet();
+  k.radius = m->GetDiscRadiusScale();
+  k.f0 = m->GetF0();
+  // The reflection parameters matter only when reflections are on.
+  k.epsilon = k.f0 > 0.0 ? m->GetEpsilon() : 0.0;
+  k.spawnEpsilon = k.f0 > 0.0 ? m->GetSpawnEpsilon() : 0.0;
+  k.generations = k.f0 > 0.0 ? m->GetReflectionGenerations() : 0;
+  k.divisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
+  k.precision = m->GetFieldPrecision();
+  return k;
+}
+} // namespace
+
+bool vtkAmbientFieldVolumeMapper::FieldNeedsUpdate(vtkVolume* vol)
+{
+  (void)vol;
+  Internals& in = *this->Internal;
+  if (!in.hasField)
+  {
+    return true;
+  }
+  return !(currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime,
+             in.table.opacityHash()) == in.key);
+}
+
+bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
+{
+  Internals& in = *this->Internal;
+  if (in.scalars.empty())
+  {
+    PreparedView unused;
+    const int mode = this->ShadingMode;
+    this->ShadingMode = PLAIN_DVR; // prepare the input without recursing into the field
+    const bool ok = this->PrepareInput(vol, unused);
+    this->ShadingMode = mode;
+    if (!ok)
+    {
+      return false;
+    }
+  }
+  if (!this->FieldNeedsUpdate(vol))
+  {
+    return true;
+  }
+  const FieldKey key =
+    currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
+  shadowless::AmbientFieldParams p = fieldParams(this, this->NumberOfLights, this->LightSet, this->DiscRadiusScale,
+    this->F0, this->Epsilon, this->SpawnEpsilon, this->ReflectionGenerations, this->FieldResolutionScale,
+    this->FieldPrecision, this->NumberOfThreads);
+  p.progress = [this](double f)
+  {
+    this->UpdateProgress(f);
+    return true;
+  };
+  try
+  {
+    this->InvokeEvent(vtkCommand::StartEvent, nullptr);
+    in.field = shadowless::computeAmbientField(in.view, in.table, p);
+    this->InvokeEvent(vtkCommand::EndEvent, nullptr);
+  }
+  catch (const std::exception& e)
+  {
+    in.hasField = false;
+    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+    return false;
+  }
+  in.fieldValues = in.field.toFloat32();
+  in.hasField = true;
+  in.key = key;
+  ++in.fieldVersion;
+  ++this->PrecomputeCount;
+  this->LastPrecomputeSeconds = in.field.seconds;
+  this->FieldMemoryBytes = static_cast<vtkIdType>(in.field.bytes());
+  return true;
+}
+
+namespace
+{
+glm::dmat4 fromVTK(const double* rowMajor)
+{
+  glm::dmat4 m;
+  for (int r = 0; r < 4; ++r)
+  {
+    for (int c = 0; c < 4; ++c)
+    {
+      m[c][r] = rowMajor[4 * r + c];
+    }
+  }
+  return m;
+}
+} // namespace
+
+bool vtkAmbientFieldVolumeMapper::RenderCPU(
+  vtkRenderer* ren, vtkVolume* vol, float* rgba, int width, int height, const float* depth)
+{
+  PreparedView v;
+  if (!ren || !rgba || width < 1 || height < 1)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper::RenderCPU: needs a renderer and an image buffer");
+    return false;
+  }
+  if (!this->PrepareInput(vol, v))
+  {
+    return false;
+  }
+  Internals& in = *this->Internal;
+  shadowless::Camera cam;
+  vtkMatrix4x4* w2n =
+    ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(static_cast<double>(width) / height, -1, 1);
+  cam.useWorldToNdc = true;
+  cam.worldToNdc = fromVTK(w2n->GetData());
+  shadowless::RenderParams rp;
+  rp.width = width;
+  rp.height = height;
+  rp.dim1 = this->Dim1;
+  rp.dim2 = this->Dim2;
+  rp.sampleDistance = v.SampleDistance;
+  rp.earlyTermination = this->EarlyTerminationThreshold;
+  rp.mode = static_cast<shadowless::ShadingMode>(this->ShadingMode);
+  rp.interpolation = static_cast<shadowless::AmbientInterpolation>(this->AmbientInterpolation);
+  rp.linearScalars = v.LinearInterpolation;
+  rp.threads = this->NumberOfThreads;
+  rp.worldToData = glm::inverse(fromVTK(v.DataToWorld));
+  if (depth)
+  {
+    rp.depth.assign(depth, depth + static_cast<std::size_t>(width) * height);
+  }
+  try
+  {
+    const shadowless::Image img =
+      shadowless::renderFusion(in.view, in.table, v.UsesField ? &in.field : nullptr, cam, rp);
+    std::copy(img.rgba.begin(), img.rgba.end(), rgba);
+  }
+  catch (const std::exception& e)
+  {
+    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+    return false;
+  }
+  return true;
+}
+
+void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "NumberOfLights: " << this->NumberOfLights << "\n";
+  os << indent << "LightSet: " << (this->LightSet == ANTIPODAL ? "Antipodal" : "Fibonacci") << "\n";
+  os << indent << "DiscRadiusScale: " << this->DiscRadiusScale << "\n";
+  os << indent << "F0: " << this->F0 << "\n";
+  os << indent << "Epsilon: " << this->Epsilon << "\n";
+  os << indent << "SpawnEpsilon: " << this->SpawnEpsilon << "\n";
+  os << indent << "ReflectionGenerations: " << this->ReflectionGenerations << "\n";
+  os << indent << "FieldResolutionScale: " << this->FieldResolutionScale << "\n";
+  os << indent << "FieldPrecision: " << (this->FieldPrecision == FLOAT32 ? "Float32" : "Float16") << "\n";
+  os << indent << "AmbientInterpolation: " << this->AmbientInterpolation << "\n";
+  os << indent << "Dim1: " << this->Dim1 << "\n";
+  os << indent << "Dim2: " << this->Dim2 << "\n";
+  os << indent << "SampleDistance: " << this->SampleDistance << "\n";
+  os << indent << "EarlyTerminationThreshold: " << this->EarlyTerminationThreshold << "\n";
+  os << indent << "ShadingMode: " << this->ShadingMode << "\n";
+  os << indent << "RenderBackend: " << (this->RenderBackend == GPU ? "GPU" : "CPU") << "\n";
+  os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";
+  os << indent << "FieldMemoryBytes: " << this->FieldMemoryBytes << "\n";
+  os << indent << "PrecomputeCount: " << this->PrecomputeCount << "\n";
+}

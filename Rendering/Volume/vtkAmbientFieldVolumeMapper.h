@@ -1,0 +1,345 @@
+/**
+ * @class   vtkAmbientFieldVolumeMapper
+ * @brief   volume mapper with a precomputed low-frequency ambient light field
+ *
+ * vtkAmbientFieldVolumeMapper renders vtkImageData like vtkGPUVolumeRayCastMapper in
+ * composite mode, lit by an ambient light field that is precomputed from many disc
+ * lights arranged on a sphere around the volume (the "shadowless surgical lamp" of
+ * Yuan et al., PLoS ONE 19(10) e0312339, 2024) and fused, per sample, with the light
+ * transmitted from the camera:
+ *
+ *   C = c(s) * (Dim1 * A(p) + Dim2 * (1 - alpha_accumulated))
+ *
+ * The field is computed on the CPU (all cores) whenever something it depends on changes:
+ * the input data or scalar array, the scalar opacity transfer function, its unit
+ * distance, the light count, light set, disc radius, F0, epsilons, reflection
+ * generations, field resolution scale or precision. Camera moves, colour-only transfer
+ * function edits, Dim1/Dim2, the sample distance, the shading mode and the window size
+ * never recompute it (see FieldNeedsUpdate()).
+ *
+ * New() returns the OpenGL implementation (vtkOpenGLAmbientFieldVolumeMapper) once the
+ * Shadowless::RenderingVolumeOpenGL2 module is loaded (C++: link it and call
+ * vtk_module_autoinit; Python: `import shadowless`).
+ *
+ * It reads what VTK users set: the vtkVolumeProperty's colour and scalar opacity
+ * transfer functions, ScalarOpacityUnitDistance and InterpolationType; the mapper's
+ * scalar mode and array selection; the vtkVolume's matrix; the image's origin, spacing
+ * and direction; cropping is not supported; clipping planes are not supported yet.
+ *
+ * @warning Only single-component scalars and the composite blend mode are supported;
+ * other blend modes report an error and render nothing.
+ */
+#ifndef vtkAmbientFieldVolumeMapper_h
+#define vtkAmbientFieldVolumeMapper_h
+
+#include "shadowlessRenderingVolumeModule.h" // for export macro
+#include "vtkVolumeMapper.h"
+
+#include <memory> // for std::unique_ptr
+#include <string> // for std::string
+
+class vtkImageData;
+class vtkRenderer;
+class vtkVolume;
+
+class SHADOWLESSRENDERINGVOLUME_EXPORT vtkAmbientFieldVolumeMapper : public vtkVolumeMapper
+{
+public:
+  static vtkAmbientFieldVolumeMapper* New();
+  vtkTypeMacro(vtkAmbientFieldVolumeMapper, vtkVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum LightSets
+  {
+    ANTIPODAL = 0, ///< N/2 relaxed points plus their antipodes (every hemisphere holds N/2)
+    FIBONACCI = 1  ///< the Fibonacci sphere
+  };
+  enum FieldPrecisions
+  {
+    FLOAT32 = 0,
+    FLOAT16 = 1
+  };
+  enum AmbientInterpolations
+  {
+    INVERSE_DISTANCE = 0, ///< Eq 13: inverse-distance weights, zero neighbours excluded
+    MASKED_TRILINEAR = 1, ///< trilinear over the non-zero neighbours, renormalised
+    TRILINEAR = 2         ///< plain trilinear (darkens surfaces; for comparison)
+  };
+  enum ShadingModes
+  {
+    FUSION = 0,           ///< Dim1 * ambient + Dim2 * transmitted (Eq 15)
+    AMBIENT_ONLY = 1,     ///< Dim2 treated as 0
+    TRANSMITTED_ONLY = 2, ///< Dim1 treated as 0 (no field needed)
+    PLAIN_DVR = 3         ///< emission-absorption, as vtkGPUVolumeRayCastMapper unshaded
+  };
+  enum RenderBackends
+  {
+    GPU = 0, ///< the fusion shader (OpenGL)
+    CPU = 1  ///< the core's CPU reference ray caster, drawn as an image
+  };
+
+  ///@{
+  /**
+   * Number of disc lights on the sphere, 1 to 4096 (default 72). Invalidates the field.
+   */
+  virtual void SetNumberOfLights(int);
+  vtkGetMacro(NumberOfLights, int);
+  static int GetNumberOfLightsMinValue();
+  static int GetNumberOfLightsMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Placement of the light directions: ANTIPODAL (default) or FIBONACCI. Invalidates the field.
+   */
+  virtual void SetLightSet(int);
+  vtkGetMacro(LightSet, int);
+  void SetLightSetToAntipodal() { this->SetLightSet(ANTIPODAL); }
+  void SetLightSetToFibonacci() { this->SetLightSet(FIBONACCI); }
+  ///@}
+
+  ///@{
+  /**
+   * Disc radius relative to the radius of the volume's bounding sphere, 0.01 to 4
+   * (default 1.001). Below 1 the rim of the volume is left unlit by some lights, as in
+   * the paper's Figs 5 and 9. Invalidates the field.
+   */
+  virtual void SetDiscRadiusScale(double);
+  vtkGetMacro(DiscRadiusScale, double);
+  static double GetDiscRadiusScaleMinValue();
+  static double GetDiscRadiusScaleMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Schlick reflectance at normal incidence for the reflected rays of the precompute,
+   * 0 to 1 (default 0: no reflection pass). Invalidates the field.
+   */
+  virtual void SetF0(double);
+  vtkGetMacro(F0, double);
+  static double GetF0MinValue();
+  static double GetF0MaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Intensity below which a reflected ray stops, 1e-6 to 0.5 (default 1e-3).
+   * Invalidates the field when F0 > 0.
+   */
+  virtual void SetEpsilon(double);
+  vtkGetMacro(Epsilon, double);
+  static double GetEpsilonMinValue();
+  static double GetEpsilonMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Reflected intensity below which no secondary ray is spawned, 1e-6 to 0.5
+   * (default 1e-2). Invalidates the field when F0 > 0.
+   */
+  virtual void SetSpawnEpsilon(double);
+  vtkGetMacro(SpawnEpsilon, double);
+  static double GetSpawnEpsilonMinValue();
+  static double GetSpawnEpsilonMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Generations of reflected rays, 1 to 4 (default 1). Invalidates the field when F0 > 0.
+   */
+  virtual void SetReflectionGenerations(int);
+  vtkGetMacro(ReflectionGenerations, int);
+  static int GetReflectionGenerationsMinValue();
+  static int GetReflectionGenerationsMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Resolution of the field relative to the grid of the paper's Eq 7 (isotropic cells of
+   * the in-plane pixel spacing): 1, 0.5 (default) or 0.25; other values snap to the
+   * nearest of these. Invalidates the field.
+   */
+  virtual void SetFieldResolutionScale(double);
+  vtkGetMacro(FieldResolutionScale, double);
+  static double GetFieldResolutionScaleMinValue();
+  static double GetFieldResolutionScaleMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Storage of the field: FLOAT32 (default) or FLOAT16 (half the memory). Invalidates the field.
+   */
+  virtual void SetFieldPrecision(int);
+  vtkGetMacro(FieldPrecision, int);
+  void SetFieldPrecisionToFloat32() { this->SetFieldPrecision(FLOAT32); }
+  void SetFieldPrecisionToFloat16() { this->SetFieldPrecision(FLOAT16); }
+  ///@}
+
+  ///@{
+  /**
+   * Interpolation of the field at a sample: MASKED_TRILINEAR (default), INVERSE_DISTANCE
+   * (the paper's Eq 13) or TRILINEAR. Does not invalidate the field.
+   */
+  virtual void SetAmbientInterpolation(int);
+  vtkGetMacro(AmbientInterpolation, int);
+  ///@}
+
+  ///@{
+  /**
+   * Fusion weights of Eq 15: Dim1 for the ambient field, Dim2 for the light transmitted
+   * from the camera, each 0 to 8 (defaults 0.6 and 0.4). Do not invalidate the field.
+   */
+  virtual void SetDim1(double);
+  vtkGetMacro(Dim1, double);
+  virtual void SetDim2(double);
+  vtkGetMacro(Dim2, double);
+  static double GetDim1MinValue();
+  static double GetDim1MaxValue();
+  static double GetDim2MinValue();
+  static double GetDim2MaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Distance between samples along a ray in dataset units, 0 to 1000; 0 (default)
+   * chooses half the smallest in-plane spacing. Does not invalidate the field.
+   */
+  virtual void SetSampleDistance(double);
+  vtkGetMacro(SampleDistance, double);
+  static double GetSampleDistanceMinValue();
+  static double GetSampleDistanceMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Accumulated opacity at which a ray stops, 0.5 to 1 (default 1 - 1/255, as VTK).
+   */
+  virtual void SetEarlyTerminationThreshold(double);
+  vtkGetMacro(EarlyTerminationThreshold, double);
+  static double GetEarlyTerminationThresholdMinValue();
+  static double GetEarlyTerminationThresholdMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * FUSION (default), AMBIENT_ONLY, TRANSMITTED_ONLY or PLAIN_DVR.
+   */
+  virtual void SetShadingMode(int);
+  vtkGetMacro(ShadingMode, int);
+  ///@}
+
+  ///@{
+  /**
+   * GPU (default): the fusion shader; CPU: the core's reference ray caster, for comparison.
+   */
+  virtual void SetRenderBackend(int);
+  vtkGetMacro(RenderBackend, int);
+  void SetRenderBackendToGPU() { this->SetRenderBackend(GPU); }
+  void SetRenderBackendToCPU() { this->SetRenderBackend(CPU); }
+  ///@}
+
+  ///@{
+  /**
+   * Threads for the precompute and the CPU backend; 0 (default) uses every core.
+   */
+  vtkSetClampMacro(NumberOfThreads, int, 0, 256);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /**
+   * Read-only: wall time of the last precompute, bytes of the stored field, how many
+   * precomputes this mapper has run (tests use it to prove what does not recompute).
+   */
+  vtkGetMacro(LastPrecomputeSeconds, double);
+  vtkGetMacro(FieldMemoryBytes, vtkIdType);
+  vtkGetMacro(PrecomputeCount, int);
+  ///@}
+
+  /**
+   * Whether the field must be recomputed for this volume's current state: the one place
+   * that says what the field depends on.
+   */
+  bool FieldNeedsUpdate(vtkVolume* vol);
+
+  /**
+   * Compute the field now if it is out of date (Render() calls it). Returns false and
+   * reports an error when the input cannot be rendered.
+   */
+  bool UpdateField(vtkVolume* vol);
+
+  /**
+   * Render with the CPU reference into a float RGBA buffer (premultiplied over the
+   * renderer's background colour, rows bottom to top) of the renderer's size.
+   * Returns false on error. Used by the CPU backend and by tests.
+   */
+  bool RenderCPU(vtkRenderer* ren, vtkVolume* vol, float* rgba, int width, int height,
+    const float* depth = nullptr);
+
+  /**
+   * The last error message (empty when the last render succeeded).
+   */
+  const char* GetLastErrorText();
+
+protected:
+  vtkAmbientFieldVolumeMapper();
+  ~vtkAmbientFieldVolumeMapper() override;
+
+  /// What the OpenGL implementation needs to draw, filled by PrepareInput(). Pointers
+  /// stay valid until the next PrepareInput() call.
+  struct PreparedView
+  {
+    int Dims[3];
+    double Origin[3], Spacing[3];
+    double DataToWorld[16];      ///< row-major: unrotated dataset coordinates -> world
+    const float* Scalars;        ///< raw values as float, x fastest
+    unsigned long ScalarsVersion; ///< changes whenever Scalars change
+    double BoxMin[3], BoxMax[3];  ///< the ray domain (first to last point)
+    double ScalarRange[2];        ///< the TF tables' range
+    int TableWidth;
+    const float* StepOpacity;     ///< W entries, corrected for SampleDistance
+    const float* Color;           ///< 3 W entries
+    unsigned long TableVersion;   ///< changes whenever the tables change
+    bool LinearInterpolation;
+    bool UsesField;
+    int FieldDims[3];
+    double FieldOrigin[3], FieldSpacing[3]; ///< grid min corner and cell size
+    const float* Field;           ///< float32 values; nullptr when !UsesField
+    unsigned long FieldVersion;   ///< changes whenever the field changes
+    double SampleDistance;        ///< resolved (automatic mode applied)
+  };
+  /// Validates the input and the volume property, builds the TF tables and, when the
+  /// shading needs it, the field. Returns false (error reported) when nothing can render.
+  bool PrepareInput(vtkVolume* vol, PreparedView& view);
+  void SetLastError(const std::string& text);
+
+  int NumberOfLights;
+  int LightSet;
+  double DiscRadiusScale;
+  double F0;
+  double Epsilon;
+  double SpawnEpsilon;
+  int ReflectionGenerations;
+  double FieldResolutionScale;
+  int FieldPrecision;
+  int AmbientInterpolation;
+  double Dim1;
+  double Dim2;
+  double SampleDistance;
+  double EarlyTerminationThreshold;
+  int ShadingMode;
+  int RenderBackend;
+  int NumberOfThreads;
+  double LastPrecomputeSeconds;
+  vtkIdType FieldMemoryBytes;
+  int PrecomputeCount;
+
+private:
+  vtkAmbientFieldVolumeMapper(const vtkAmbientFieldVolumeMapper&) = delete;
+  void operator=(const vtkAmbientFieldVolumeMapper&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Internal;
+};
+
+#endif
