@@ -6,7 +6,11 @@ nor the compiled core; the submodules load on first use:
 - ``shadowless.core``: the C++ core for numpy volumes (``compute_field``, ``render``,
   ``presets``, ``parameter_specs``, ``write_exr``, ...), a pybind11 extension;
 - ``shadowless.io``: reading volumes and writing fields and PNGs through VTK;
-- ``shadowless.cli``: the ``shadowless`` command line (``python -m shadowless.cli``).
+- ``shadowless.cli``: the ``shadowless`` command line (``python -m shadowless.cli``);
+- ``shadowless.vtkAmbientFieldVolumeMapper``: the VTK volume mapper (first access imports
+  the VTK wrappers and registers the OpenGL override, so ``New()`` returns
+  ``vtkOpenGLAmbientFieldVolumeMapper``); usable next to ``vtkmodules`` in
+  /usr/bin/python3, the project's .venv and pvpython.
 """
 
 import importlib
@@ -14,8 +18,14 @@ import importlib
 __version__ = "0.1.0"
 
 _LAZY_SUBMODULES = ("core", "io", "cli")
+# VTK classes and the wrapped module that defines each; the OpenGL module is imported
+# for both, since importing it registers the object-factory override.
+_VTK_CLASSES = {
+    "vtkAmbientFieldVolumeMapper": "shadowlessRenderingVolume",
+    "vtkOpenGLAmbientFieldVolumeMapper": "shadowlessRenderingVolumeOpenGL2",
+}
 
-__all__ = ["__version__", *_LAZY_SUBMODULES]
+__all__ = ["__version__", *_LAZY_SUBMODULES, *_VTK_CLASSES]
 
 
 def __getattr__(name):
@@ -24,8 +34,13 @@ def __getattr__(name):
         module = importlib.import_module(f".{name}", __name__)
         globals()[name] = module
         return module
+    if name in _VTK_CLASSES:
+        importlib.import_module(".shadowlessRenderingVolumeOpenGL2", __name__)
+        cls = getattr(importlib.import_module(f".{_VTK_CLASSES[name]}", __name__), name)
+        globals()[name] = cls
+        return cls
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_LAZY_SUBMODULES))
+    return sorted(set(globals()) | set(_LAZY_SUBMODULES) | set(_VTK_CLASSES))

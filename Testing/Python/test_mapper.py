@@ -1,0 +1,423 @@
+"""vtkAmbientFieldVolumeMapper through VTK's Python wrapping: the factory, the clamps
+against the core's limits, the field cache (what recomputes and what must not), the GPU
+shader against the CPU reference, plain emission-absorption against VTK's own
+vtkGPUVolumeRayCastMapper, opaque geometry, and bad input.
+
+Rendering needs an X display: ctest runs under xvfb-run (scripts/test.sh). Windows are
+small so the file runs in seconds on llvmpipe.
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.util.misc import calldata_type
+from vtkmodules.vtkCommonCore import VTK_STRING
+from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction, vtkPolyData
+from vtkmodules.vtkFiltersSources import vtkSphereSource
+from vtkmodules.vtkRenderingCore import (
+    vtkActor,
+    vtkColorTransferFunction,
+    vtkPolyDataMapper,
+    vtkRenderer,
+    vtkRenderWindow,
+    vtkVolume,
+    vtkVolumeProperty,
+    vtkWindowToImageFilter,
+)
+from vtkmodules.vtkRenderingVolume import vtkVolumeMapper
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (OpenGL factory)
+import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401  (vtkGPUVolumeRayCastMapper)
+from vtkmodules.vtkRenderingVolume import vtkGPUVolumeRayCastMapper
+
+import shadowless
+from shadowless import core
+
+if not os.environ.get("DISPLAY"):
+    pytest.fail("these tests render: run them under xvfb-run (scripts/test.sh does)", pytrace=False)
+
+SIZE = 96
+Mapper = shadowless.vtkAmbientFieldVolumeMapper
+
+
+def shell_phantom(n=40, dtype=np.float32):
+    """A soft shell (value ~400) around a dense off-centre core (~1000), [z, y, x]."""
+    z, y, x = np.mgrid[0:n, 0:n, 0:n].astype(np.float64)
+    c = (n - 1) / 2.0
+    r = np.sqrt((x - c) ** 2 + (y - c) ** 2 + (z - c) ** 2)
+    shell = 400.0 * np.exp(-(((r - 0.36 * n) / (0.06 * n)) ** 2))
+    rc = np.sqrt((x - c - 0.12 * n) ** 2 + (y - c) ** 2 + (z - c + 0.05 * n) ** 2)
+    dense = 1000.0 * np.exp(-((rc / (0.15 * n)) ** 2))
+    return np.maximum(shell, dense).astype(dtype)
+
+
+def image_data(volume, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name="scalars"):
+    img = vtkImageData()
+    nz, ny, nx = volume.shape
+    img.SetDimensions(nx, ny, nz)
+    img.SetSpacing(*spacing)
+    img.SetOrigin(*origin)
+    arr = numpy_to_vtk(np.ascontiguousarray(volume).ravel(), deep=1)
+    arr.SetName(name)
+    img.GetPointData().SetScalars(arr)
+    return img
+
+
+def volume_property(opacity=((0, 0.0), (250, 0.0), (500, 0.3), (1000, 0.9)),
+                    color=((0, 0.9, 0.6, 0.5), (500, 1.0, 0.85, 0.7), (1000, 1.0, 1.0, 1.0))):
+    op = vtkPiecewiseFunction()
+    for x, a in opacity:
+        op.AddPoint(x, a)
+    ct = vtkColorTransferFunction()
+    for x, r, g, b in color:
+        ct.AddRGBPoint(x, r, g, b)
+    prop = vtkVolumeProperty()
+    prop.SetScalarOpacity(op)
+    prop.SetColor(ct)
+    prop.SetInterpolationTypeToLinear()
+    return prop
+
+
+class Scene:
+    def __init__(self, mapper, img, prop=None, size=SIZE, azimuth=30, elevation=20):
+        self.mapper = mapper
+        mapper.SetInputData(img)
+        self.prop = prop or volume_property()
+        self.volume = vtkVolume()
+        self.volume.SetMapper(mapper)
+        self.volume.SetProperty(self.prop)
+        self.ren = vtkRenderer()
+        self.ren.AddVolume(self.volume)
+        self.win = vtkRenderWindow()
+        self.win.SetSize(size, size)
+        self.win.SetMultiSamples(0)
+        self.win.OffScreenRenderingOn()
+        self.win.AddRenderer(self.ren)
+        self.ren.ResetCamera()
+        cam = self.ren.GetActiveCamera()
+        cam.Azimuth(azimuth)
+        cam.Elevation(elevation)
+        cam.OrthogonalizeViewUp()
+        self.ren.ResetCameraClippingRange()
+
+    def render(self):
+        self.win.Render()
+        w2i = vtkWindowToImageFilter()
+        w2i.SetInput(self.win)
+        w2i.SetInputBufferTypeToRGBA()
+        w2i.ReadFrontBufferOff()
+        w2i.ShouldRerenderOff()
+        w2i.Update()
+        out = w2i.GetOutput()
+        nx, ny, _ = out.GetDimensions()
+        return vtk_to_numpy(out.GetPointData().GetScalars()).reshape(ny, nx, -1).astype(np.float64)
+
+
+def new_mapper(**settings):
+    m = Mapper()
+    m.SetNumberOfLights(24)
+    for k, v in settings.items():
+        getattr(m, "Set" + k)(v)
+    return m
+
+
+# ---- factory and wrapping --------------------------------------------------------------
+
+
+def test_factory_returns_the_opengl_mapper():
+    m = Mapper()
+    assert m.GetClassName() == "vtkOpenGLAmbientFieldVolumeMapper"
+    assert isinstance(m, vtkVolumeMapper)
+    assert isinstance(m, shadowless.vtkOpenGLAmbientFieldVolumeMapper)
+
+
+def test_clamps_and_defaults_equal_the_core_limits():
+    specs = {s["name"]: s for s in core.parameter_specs()}
+    m = Mapper()
+    checked = 0
+    for name, s in specs.items():
+        if not hasattr(m, f"Get{name}MinValue"):
+            continue
+        assert getattr(m, f"Get{name}MinValue")() == pytest.approx(s["min"]), name
+        assert getattr(m, f"Get{name}MaxValue")() == pytest.approx(s["max"]), name
+        assert getattr(m, f"Get{name}")() == pytest.approx(s["default"]), name
+        setter = getattr(m, f"Set{name}")
+        cast = int if s["integer"] else float
+        setter(cast(s["min"] - 1000))
+        assert getattr(m, f"Get{name}")() == pytest.approx(s["min"]), name
+        setter(cast(s["max"] + 1000))
+        assert getattr(m, f"Get{name}")() == pytest.approx(s["max"]), name
+        checked += 1
+    assert checked == len(specs), sorted(set(specs) - {n for n in specs if hasattr(m, f"Get{n}MinValue")})
+
+
+def test_field_resolution_scale_snaps_to_allowed_values():
+    m = Mapper()
+    for value, expect in ((1.0, 1.0), (0.7, 0.5), (0.5, 0.5), (0.3, 0.25), (0.01, 0.25), (3.0, 1.0)):
+        m.SetFieldResolutionScale(value)
+        assert m.GetFieldResolutionScale() == expect, value
+
+
+# ---- the field cache ---------------------------------------------------------------------
+
+
+def test_field_recomputes_exactly_when_a_dependency_changes():
+    vol = shell_phantom(24)
+    img = image_data(vol)
+    m = new_mapper()
+    s = Scene(m, img)
+    s.render()
+    assert m.GetPrecomputeCount() == 1
+    count = 1
+
+    def expect(changed, what):
+        nonlocal count
+        s.render()
+        count += 1 if changed else 0
+        assert m.GetPrecomputeCount() == count, what
+
+    # Things that must never recompute.
+    s.ren.GetActiveCamera().Azimuth(40)
+    expect(False, "camera move")
+    s.prop.GetRGBTransferFunction(0).AddRGBPoint(700, 0.2, 0.9, 0.1)
+    expect(False, "colour-only TF edit")
+    m.SetDim1(0.9)
+    m.SetDim2(0.2)
+    expect(False, "Dim1/Dim2")
+    m.SetSampleDistance(0.7)
+    expect(False, "sample distance")
+    s.win.SetSize(SIZE + 20, SIZE - 10)
+    expect(False, "window size")
+    m.SetAmbientInterpolation(Mapper.INVERSE_DISTANCE)
+    expect(False, "ambient interpolation")
+    m.SetEpsilon(0.01)
+    expect(False, "epsilon while F0 = 0 (no reflection pass)")
+    # Each dependency does.
+    s.prop.GetScalarOpacity(0).AddPoint(750, 0.5)
+    expect(True, "opacity TF edit")
+    s.prop.SetScalarOpacityUnitDistance(2.0)
+    expect(True, "unit distance")
+    m.SetNumberOfLights(12)
+    expect(True, "light count")
+    m.SetLightSetToFibonacci()
+    expect(True, "light set")
+    m.SetDiscRadiusScale(0.9)
+    expect(True, "disc radius")
+    m.SetF0(0.04)
+    expect(True, "F0")
+    m.SetEpsilon(0.02)
+    expect(True, "epsilon while F0 > 0")
+    m.SetFieldResolutionScale(1.0)
+    expect(True, "field resolution")
+    m.SetFieldPrecisionToFloat16()
+    expect(True, "field precision")
+    arr = img.GetPointData().GetScalars()
+    arr.SetValue(100, 900.0)
+    arr.Modified()
+    expect(True, "data values")
+    assert m.GetLastPrecomputeSeconds() > 0.0
+    assert m.GetFieldMemoryBytes() == 24 * 24 * 24 * 2  # float16 at scale 1
+
+
+def test_no_field_for_shading_that_does_not_read_it():
+    s = Scene(new_mapper(), image_data(shell_phantom(24)))
+    for mode in (Mapper.TRANSMITTED_ONLY, Mapper.PLAIN_DVR):
+        s.mapper.SetShadingMode(mode)
+        s.render()
+    assert s.mapper.GetPrecomputeCount() == 0
+    s.mapper.SetShadingMode(Mapper.FUSION)
+    s.mapper.SetDim1(0.0)
+    s.render()
+    assert s.mapper.GetPrecomputeCount() == 0, "Dim1 = 0 needs no field"
+
+
+# ---- the shader against the CPU reference ---------------------------------------------------
+
+
+def diff_stats(a, b):
+    d = np.abs(a[..., :3] - b[..., :3])
+    return d.mean(), np.percentile(d, 99)
+
+
+@pytest.mark.parametrize("mode,interp", [
+    (Mapper.FUSION, Mapper.MASKED_TRILINEAR),
+    (Mapper.FUSION, Mapper.INVERSE_DISTANCE),
+    (Mapper.AMBIENT_ONLY, Mapper.TRILINEAR),
+    (Mapper.TRANSMITTED_ONLY, Mapper.MASKED_TRILINEAR),
+    (Mapper.PLAIN_DVR, Mapper.MASKED_TRILINEAR),
+])
+def test_gpu_matches_cpu_reference(mode, interp):
+    m = new_mapper(ShadingMode=mode, AmbientInterpolation=interp, FieldResolutionScale=0.5)
+    s = Scene(m, image_data(shell_phantom(40), spacing=(1.0, 1.2, 0.8), origin=(-5, 3, 2)))
+    gpu = s.render()
+    m.SetRenderBackendToCPU()
+    cpu = s.render()
+    mean, p99 = diff_stats(gpu, cpu)
+    print(f"mode {mode} interpolation {interp}: mean |GPU - CPU| {mean:.3f}/255, p99 {p99:.1f}/255")
+    assert gpu[..., 3].max() > 100, "the volume is visible"
+    assert mean <= 2.0 and p99 <= 8.0
+    assert m.GetPrecomputeCount() <= 1, "switching backends does not recompute"
+
+
+def test_gpu_matches_cpu_with_volume_transform_and_direction():
+    img = image_data(shell_phantom(32))
+    img.SetDirectionMatrix(0.8, -0.6, 0, 0.6, 0.8, 0, 0, 0, 1)
+    m = new_mapper()
+    s = Scene(m, img)
+    s.volume.SetScale(1.5, 1.0, 0.7)
+    s.volume.RotateX(25)
+    s.ren.ResetCamera()
+    gpu = s.render()
+    m.SetRenderBackendToCPU()
+    cpu = s.render()
+    mean, p99 = diff_stats(gpu, cpu)
+    print(f"direction + vtkVolume matrix: mean {mean:.3f}/255, p99 {p99:.1f}/255")
+    assert gpu[..., 3].max() > 100
+    assert mean <= 2.0 and p99 <= 8.0
+
+
+# ---- plain emission-absorption against VTK's own ray caster ----------------------------------
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.uint16])
+def test_plain_dvr_matches_vtk_gpu_ray_cast_mapper(dtype):
+    img = image_data(shell_phantom(40, dtype=dtype))
+    sd = 0.5
+    ours = new_mapper(ShadingMode=Mapper.PLAIN_DVR, SampleDistance=sd)
+    s1 = Scene(ours, img, volume_property())
+    a = s1.render()
+    vtk_mapper = vtkGPUVolumeRayCastMapper()
+    vtk_mapper.AutoAdjustSampleDistancesOff()
+    vtk_mapper.SetSampleDistance(sd)
+    vtk_mapper.SetUseJittering(False)
+    s2 = Scene(vtk_mapper, img, volume_property())
+    b = s2.render()
+    d = np.abs(a - b)
+    print(f"{np.dtype(dtype).name}: mean |ours - VTK| RGB {d[..., :3].mean():.3f}/255, alpha {d[..., 3].mean():.3f}/255, "
+          f"p99 {np.percentile(d[..., :3], 99):.1f}/255")
+    assert b[..., 3].max() > 100, "VTK rendered the volume"
+    assert d[..., :3].mean() <= 3.0
+    assert d[..., 3].mean() <= 3.0
+
+
+# ---- opaque geometry in the same renderer ----------------------------------------------------
+
+
+def test_opaque_geometry_occludes_the_volume():
+    img = image_data(shell_phantom(40))
+    m = new_mapper(ShadingMode=Mapper.PLAIN_DVR)
+    s = Scene(m, img, azimuth=0, elevation=0)
+    without = s.render()
+    sphere = vtkSphereSource()
+    sphere.SetCenter(19.5, 19.5, 19.5)
+    sphere.SetRadius(6.0)
+    sphere.SetThetaResolution(32)
+    sphere.SetPhiResolution(32)
+    pm = vtkPolyDataMapper()
+    pm.SetInputConnection(sphere.GetOutputPort())
+    actor = vtkActor()
+    actor.SetMapper(pm)
+    actor.GetProperty().SetColor(0.0, 0.0, 1.0)
+    s.ren.AddActor(actor)
+    gpu = s.render()
+    m.SetRenderBackendToCPU()
+    cpu = s.render()
+    mean, p99 = diff_stats(gpu, cpu)
+    print(f"with geometry: mean |GPU - CPU| {mean:.3f}/255, p99 {p99:.1f}/255")
+    assert mean <= 2.0 and p99 <= 8.0
+    c = SIZE // 2
+    # In front of the sphere the volume still shows; behind it is hidden: the centre pixel
+    # gets blue from the sphere and less volume colour than without the sphere.
+    assert gpu[c, c, 2] > without[c, c, 2] + 5
+    assert gpu[c, c, 0] < without[c, c, 0] - 5
+    # Far from the sphere nothing changes.
+    assert np.abs(gpu[5, 5] - without[5, 5]).max() <= 1.0
+
+
+# ---- bad input: a clear error, no crash, nothing drawn ---------------------------------------
+
+
+class _Errors:
+    """Collects the VTK error messages an object reports (and keeps them off stderr)."""
+
+    def __init__(self, obj):
+        self.messages = []
+
+        @calldata_type(VTK_STRING)
+        def on_error(caller, event, data):
+            self.messages.append(data)
+
+        self._callback = on_error
+        obj.AddObserver("ErrorEvent", on_error)
+
+    def text(self):
+        return " | ".join(self.messages)
+
+
+def _render_bad(img, expect):
+    m = new_mapper()
+    errors = _Errors(m)
+    s = Scene(m, img)
+    out = s.render()
+    assert expect in m.GetLastErrorText(), (m.GetLastErrorText(), errors.text())
+    assert errors.messages, "the error was reported through VTK"
+    assert out[..., 3].max() == 0, "nothing is drawn"
+    return m
+
+
+def test_bad_input_no_scalars():
+    img = vtkImageData()
+    img.SetDimensions(8, 8, 8)
+    _render_bad(img, "no scalars")
+
+
+def test_bad_input_multicomponent_scalars():
+    img = vtkImageData()
+    img.SetDimensions(8, 8, 8)
+    arr = numpy_to_vtk(np.zeros((512, 3), np.float32), deep=1)
+    arr.SetName("rgb")
+    img.GetPointData().SetScalars(arr)
+    _render_bad(img, "3 components")
+
+
+def test_bad_input_empty_extent():
+    img = vtkImageData()
+    img.SetExtent(0, -1, 0, -1, 0, -1)
+    _render_bad(img, "is empty")
+
+
+def test_bad_input_blend_mode():
+    m = new_mapper()
+    m.SetBlendModeToMaximumIntensity()
+    _Errors(m)
+    s = Scene(m, image_data(shell_phantom(16)))
+    out = s.render()
+    assert "blend mode 1 is not supported" in m.GetLastErrorText()
+    assert out[..., 3].max() == 0
+
+
+def test_bad_input_not_image_data():
+    # VTK's pipeline refuses the connection (the mapper's port requires vtkImageData)
+    # and the mapper draws nothing; no crash.
+    m = new_mapper()
+    errors = _Errors(m)
+    s = Scene(m, vtkPolyData())
+    out = s.render()
+    assert "vtkImageData" in errors.text() + m.GetLastErrorText(), errors.text()
+    assert out[..., 3].max() == 0
+
+
+def test_nan_scalars_render_without_nan_pixels():
+    vol = shell_phantom(24)
+    vol[5:9, 5:9, 5:9] = np.nan
+    vol[12, 12, 12] = np.inf
+    m = new_mapper()
+    s = Scene(m, image_data(vol))
+    gpu = s.render()
+    m.SetRenderBackendToCPU()
+    cpu = s.render()
+    assert np.isfinite(gpu).all() and gpu[..., 3].max() > 50
+    mean, p99 = diff_stats(gpu, cpu)
+    assert mean <= 2.0 and p99 <= 8.0
