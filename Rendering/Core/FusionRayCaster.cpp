@@ -339,6 +339,29 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
                   t0 = 1e-3 * tmax;
                 }
                 t1 = std::min(t1, tmax);
+                // Clipping planes shorten the segment; sampling restarts at the cut.
+                bool clippedAway = false;
+                for (const glm::dvec4& pl : params.clipPlanes)
+                {
+                  const double f0 = pl.x * a.x + pl.y * a.y + pl.z * a.z + pl.w;
+                  const double fd = pl.x * dir.x + pl.y * dir.y + pl.z * dir.z;
+                  if (fd > 0.0)
+                  {
+                    t0 = std::max(t0, -f0 / fd);
+                  }
+                  else if (fd < 0.0)
+                  {
+                    t1 = std::min(t1, -f0 / fd);
+                  }
+                  else if (f0 < 0.0)
+                  {
+                    clippedAway = true;
+                  }
+                }
+                if (clippedAway)
+                {
+                  t1 = t0 - 1.0;
+                }
                 if (withDepth)
                 {
                   // Opaque geometry: stop where the pixel's depth unprojects to.

@@ -11,6 +11,8 @@
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPiecewiseFunction.h"
+#include "vtkPlane.h"
+#include "vtkPlaneCollection.h"
 #include "vtkPointData.h"
 #include "vtkRenderer.h"
 #include "vtkVolume.h"
@@ -27,6 +29,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <tuple>
 
@@ -159,6 +162,12 @@ struct vtkAmbientFieldVolumeMapper::Internals
   std::vector<float> stepOpacity;
   double stepOpacityDistance = -1.0;
   unsigned long stepOpacityTableVersion = 0;
+
+  // Empty-space skipping: per block of BlockSize^3 cells, whether any opacity is possible.
+  std::vector<unsigned char> occupancy;
+  int blockDims[3] = { 0, 0, 0 };
+  unsigned long occupancyVersion = 0;
+  unsigned long occupancyScalars = 0, occupancyTable = 0;
 
   // The field and what it was computed from.
   shadowless::AmbientField field;
@@ -500,6 +509,101 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     out.FieldSpacing[a] = g.spacing[a];
   }
   out.SampleDistance = sd;
+
+  // Clipping planes, world -> dataset: plane_d = DataToWorld^T plane_w.
+  out.NumberOfClipPlanes = 0;
+  if (vtkPlaneCollection* planes = this->GetClippingPlanes())
+  {
+    vtkCollectionSimpleIterator it;
+    planes->InitTraversal(it);
+    while (vtkPlane* plane = planes->GetNextPlane(it))
+    {
+      if (out.NumberOfClipPlanes == 6)
+      {
+        this->SetLastError("vtkAmbientFieldVolumeMapper: more than 6 clipping planes; the rest are ignored");
+        break;
+      }
+      double n[3], o[3];
+      plane->GetNormal(n);
+      plane->GetOrigin(o);
+      const double pw[4] = { n[0], n[1], n[2], -(n[0] * o[0] + n[1] * o[1] + n[2] * o[2]) };
+      double* pd = out.ClipPlanes[out.NumberOfClipPlanes++];
+      for (int c = 0; c < 4; ++c)
+      {
+        pd[c] = 0.0;
+        for (int r = 0; r < 4; ++r)
+        {
+          pd[c] += in.dataToWorld[4 * r + c] * pw[r];
+        }
+      }
+    }
+  }
+
+  // Occupancy of blocks, from the scalars' min/max over each block (one point of
+  // overlap, so every trilinear or nearest sample inside a block reads only its points)
+  // and the opacity table: exact, empty blocks can only hold zero-opacity samples.
+  constexpr int B = 8;
+  out.BlockSize = B;
+  if (in.occupancyScalars != in.scalarsVersion || in.occupancyTable != in.tableVersion)
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      in.blockDims[a] = std::max(1, (dims[a] - 1 + B - 1) / B);
+    }
+    in.occupancy.assign(static_cast<std::size_t>(in.blockDims[0]) * in.blockDims[1] * in.blockDims[2], 0);
+    const std::vector<float>& alpha = in.table.opacityTable();
+    const int w = in.table.width();
+    // prefix[i] = number of non-zero entries below i: a range is empty iff counts match.
+    std::vector<int> prefix(w + 1, 0);
+    for (int i = 0; i < w; ++i)
+    {
+      prefix[i + 1] = prefix[i] + (alpha[i] > 0.0f ? 1 : 0);
+    }
+    const double r0 = in.table.rangeMin(), scale = w / (in.table.rangeMax() - in.table.rangeMin());
+    for (int bz = 0; bz < in.blockDims[2]; ++bz)
+      for (int by = 0; by < in.blockDims[1]; ++by)
+        for (int bx = 0; bx < in.blockDims[0]; ++bx)
+        {
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          for (int k = bz * B; k <= std::min(dims[2] - 1, bz * B + B); ++k)
+            for (int j = by * B; j <= std::min(dims[1] - 1, by * B + B); ++j)
+            {
+              const float* row = in.scalars.data() + (static_cast<std::size_t>(k) * dims[1] + j) * dims[0];
+              for (int i = bx * B; i <= std::min(dims[0] - 1, bx * B + B); ++i)
+              {
+                if (std::isfinite(row[i]))
+                {
+                  lo = std::min(lo, row[i]);
+                  hi = std::max(hi, row[i]);
+                }
+              }
+            }
+          bool occupied = false;
+          if (lo <= hi)
+          {
+            // Texel-centre lookup reads entries floor(c) and floor(c) + 1, c = s W - 0.5.
+            auto entry = [&](double v)
+            {
+              double c = (v - r0) * scale - 0.5;
+              c = c < 0.0 ? 0.0 : (c > w - 1 ? w - 1 : c);
+              return static_cast<int>(c);
+            };
+            const int i0 = entry(lo), i1 = std::min(w - 1, entry(hi) + 1);
+            occupied = prefix[i1 + 1] - prefix[i0] > 0;
+          }
+          in.occupancy[(static_cast<std::size_t>(bz) * in.blockDims[1] + by) * in.blockDims[0] + bx] =
+            occupied ? 1 : 0;
+        }
+    in.occupancyScalars = in.scalarsVersion;
+    in.occupancyTable = in.tableVersion;
+    ++in.occupancyVersion;
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    out.BlockDims[a] = in.blockDims[a];
+  }
+  out.Occupancy = in.occupancy.data();
+  out.OccupancyVersion = in.occupancyVersion;
   return true;
 }
 
@@ -641,6 +745,10 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   if (depth)
   {
     rp.depth.assign(depth, depth + static_cast<std::size_t>(width) * height);
+  }
+  for (int i = 0; i < v.NumberOfClipPlanes; ++i)
+  {
+    rp.clipPlanes.emplace_back(v.ClipPlanes[i][0], v.ClipPlanes[i][1], v.ClipPlanes[i][2], v.ClipPlanes[i][3]);
   }
   try
   {

@@ -24,7 +24,7 @@
  * It reads what VTK users set: the vtkVolumeProperty's colour and scalar opacity
  * transfer functions, ScalarOpacityUnitDistance and InterpolationType; the mapper's
  * scalar mode and array selection; the vtkVolume's matrix; the image's origin, spacing
- * and direction; cropping is not supported; clipping planes are not supported yet.
+ * and direction; the mapper's clipping planes (up to 6). Cropping is not supported.
  *
  * @warning Only single-component scalars and the composite blend mode are supported;
  * other blend modes report an error and render nothing.
@@ -307,6 +307,12 @@ protected:
     const float* Field;           ///< float32 values; nullptr when !UsesField
     unsigned long FieldVersion;   ///< changes whenever the field changes
     double SampleDistance;        ///< resolved (automatic mode applied)
+    int NumberOfClipPlanes;       ///< up to 6
+    double ClipPlanes[6][4];      ///< dataset coordinates: keep a x + b y + c z + d >= 0
+    int BlockSize;                ///< empty-space skipping: points per block edge
+    int BlockDims[3];
+    const unsigned char* Occupancy; ///< 1 where a block can have non-zero opacity
+    unsigned long OccupancyVersion;
   };
   /// Validates the input and the volume property, builds the TF tables and, when the
   /// shading needs it, the field. Returns false (error reported) when nothing can render.

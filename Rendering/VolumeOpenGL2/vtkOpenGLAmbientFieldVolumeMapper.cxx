@@ -37,6 +37,8 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
   vtkNew<vtkTextureObject> table;
   vtkNew<vtkTextureObject> depth;
   vtkNew<vtkTextureObject> image;
+  vtkNew<vtkTextureObject> occupancy;
+  unsigned long occupancyVersion = 0;
   std::unique_ptr<vtkOpenGLQuadHelper> fusionQuad;
   std::unique_ptr<vtkOpenGLQuadHelper> imageQuad;
   unsigned long scalarsVersion = 0;
@@ -49,7 +51,7 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
 
   void release(vtkWindow* w)
   {
-    for (vtkTextureObject* t : { scalars.Get(), field.Get(), table.Get(), depth.Get(), image.Get() })
+    for (vtkTextureObject* t : { scalars.Get(), field.Get(), table.Get(), depth.Get(), image.Get(), occupancy.Get() })
     {
       t->ReleaseGraphicsResources(w);
     }
@@ -63,7 +65,7 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
     }
     fusionQuad.reset();
     imageQuad.reset();
-    scalarsVersion = fieldVersion = tableVersion = 0;
+    scalarsVersion = fieldVersion = tableVersion = occupancyVersion = 0;
     depthSize[0] = depthSize[1] = 0;
     window = nullptr;
   }
@@ -146,7 +148,8 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   vtkOpenGLState::ScopedglDepthMask depthMaskSaver(ostate);
 
   // The depth of the opaque geometry drawn so far in this viewport.
-  for (vtkTextureObject* t : { gl.scalars.Get(), gl.field.Get(), gl.table.Get(), gl.depth.Get(), gl.image.Get() })
+  for (vtkTextureObject* t :
+    { gl.scalars.Get(), gl.field.Get(), gl.table.Get(), gl.depth.Get(), gl.image.Get(), gl.occupancy.Get() })
   {
     t->SetContext(renWin);
   }
@@ -250,6 +253,23 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     gl.tableLinear = v.LinearInterpolation;
   }
 
+  if (gl.occupancyVersion != v.OccupancyVersion)
+  {
+    gl.occupancy->SetInternalFormat(GL_R8);
+    gl.occupancy->SetFormat(GL_RED);
+    gl.occupancy->SetDataType(GL_UNSIGNED_BYTE);
+    std::vector<unsigned char> bytes(v.Occupancy,
+      v.Occupancy + static_cast<std::size_t>(v.BlockDims[0]) * v.BlockDims[1] * v.BlockDims[2]);
+    for (unsigned char& b : bytes)
+    {
+      b = b ? 255 : 0;
+    }
+    gl.occupancy->Create3DFromRaw(
+      v.BlockDims[0], v.BlockDims[1], v.BlockDims[2], 1, VTK_UNSIGNED_CHAR, bytes.data());
+    setLinear(gl.occupancy, false);
+    clampToEdge(gl.occupancy);
+    gl.occupancyVersion = v.OccupancyVersion;
+  }
   if (!gl.fusionQuad)
   {
     gl.fusionQuad.reset(new vtkOpenGLQuadHelper(renWin, nullptr, shadowlessFusionFS, ""));
@@ -299,9 +319,27 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   prog->SetUniformi("in_interpolation", this->AmbientInterpolation);
   prog->SetUniformi("in_useField", v.UsesField ? 1 : 0);
   prog->SetUniformi("in_useDepth", 1);
+  prog->SetUniformi("in_numClipPlanes", v.NumberOfClipPlanes);
+  if (v.NumberOfClipPlanes > 0)
+  {
+    float planes[24];
+    for (int i = 0; i < v.NumberOfClipPlanes; ++i)
+    {
+      for (int c = 0; c < 4; ++c)
+      {
+        planes[4 * i + c] = static_cast<float>(v.ClipPlanes[i][c]);
+      }
+    }
+    prog->SetUniform4fv("in_clipPlanes", v.NumberOfClipPlanes, planes);
+  }
+  const double bdims[3] = { double(v.BlockDims[0]), double(v.BlockDims[1]), double(v.BlockDims[2]) };
+  prog->SetUniform3f("in_blockDimsF", bdims);
+  prog->SetUniformf("in_blockSize", static_cast<float>(v.BlockSize));
 
   gl.scalars->Activate();
   gl.table->Activate();
+  gl.occupancy->Activate();
+  prog->SetUniformi("in_occupancy", gl.occupancy->GetTextureUnit());
   prog->SetUniformi("in_scalars", gl.scalars->GetTextureUnit());
   prog->SetUniformi("in_table", gl.table->GetTextureUnit());
   prog->SetUniformi("in_depth", gl.depth->GetTextureUnit());
@@ -320,6 +358,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   {
     gl.field->Deactivate();
   }
+  gl.occupancy->Deactivate();
   gl.table->Deactivate();
   gl.scalars->Deactivate();
   gl.depth->Deactivate();

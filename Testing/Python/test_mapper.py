@@ -421,3 +421,47 @@ def test_nan_scalars_render_without_nan_pixels():
     assert np.isfinite(gpu).all() and gpu[..., 3].max() > 50
     mean, p99 = diff_stats(gpu, cpu)
     assert mean <= 2.0 and p99 <= 8.0
+
+
+# ---- clipping planes and empty-space skipping ------------------------------------------------
+
+
+def test_clipping_plane_cuts_the_volume_on_gpu_and_cpu():
+    from vtkmodules.vtkCommonDataModel import vtkPlane
+
+    m = new_mapper()
+    s = Scene(m, image_data(shell_phantom(40)), azimuth=0, elevation=0)
+    full = s.render()
+    plane = vtkPlane()
+    plane.SetOrigin(19.5, 19.5, 19.5)
+    plane.SetNormal(1.0, 0.0, 0.0)  # keep x >= 19.5: the right half of the view
+    m.AddClippingPlane(plane)
+    gpu = s.render()
+    m.SetRenderBackendToCPU()
+    cpu = s.render()
+    mean, p99 = diff_stats(gpu, cpu)
+    print(f"clipping plane: mean |GPU - CPU| {mean:.3f}/255, p99 {p99:.1f}/255")
+    assert mean <= 2.0 and p99 <= 8.0
+    c = SIZE // 2
+    assert gpu[:, : c - 2, 3].max() == 0, "the clipped half is empty"
+    assert gpu[:, c + 2:, 3].max() > 100, "the kept half is drawn"
+    assert full[:, : c - 2, 3].max() > 100, "without the plane the left half is drawn"
+    assert m.GetPrecomputeCount() == 1, "clipping does not recompute the field"
+
+
+def test_empty_space_skipping_changes_no_sample():
+    # A small ball in a large empty volume: most blocks are skipped on the GPU, while the
+    # CPU reference visits every sample; the images must agree.
+    n = 64
+    z, y, x = np.mgrid[0:n, 0:n, 0:n].astype(np.float64)
+    r = np.sqrt((x - 40) ** 2 + (y - 22) ** 2 + (z - 30) ** 2)
+    vol = (1000.0 * np.exp(-((r / 7.0) ** 2))).astype(np.float32)
+    m = new_mapper()
+    s = Scene(m, image_data(vol))
+    gpu = s.render()
+    m.SetRenderBackendToCPU()
+    cpu = s.render()
+    mean, p99 = diff_stats(gpu, cpu)
+    print(f"sparse volume: mean |GPU - CPU| {mean:.3f}/255, p99 {p99:.1f}/255, max {np.abs(gpu - cpu).max():.0f}")
+    assert gpu[..., 3].max() > 100
+    assert mean <= 2.0 and p99 <= 8.0

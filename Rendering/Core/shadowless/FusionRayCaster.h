@@ -13,6 +13,7 @@
 #include "shadowless/Volume.h"
 
 #include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
 #include <glm/vec3.hpp>
 
 #include <string>
@@ -73,6 +74,9 @@ struct RenderParams
   /// Optional per-pixel window depth in [0, 1] (rows bottom to top) of opaque geometry:
   /// rays stop there, as VTK's mapper stops at the depth buffer. Empty: no geometry.
   std::vector<float> depth;
+  /// Clipping planes in dataset coordinates (a, b, c, d): samples with
+  /// a x + b y + c z + d < 0 are cut away (VTK keeps the side the normal points to).
+  std::vector<glm::dvec4> clipPlanes;
 
   void validate() const;
 };

@@ -13,6 +13,7 @@ uniform sampler3D in_scalars;    // raw scalar values (R32F), texel centres on t
 uniform sampler3D in_field;      // ambient field V, read with texelFetch
 uniform sampler2D in_table;      // W x 1: rgb = colour, a = opacity of one step
 uniform sampler2D in_depth;      // depth of the opaque geometry in this viewport
+uniform sampler3D in_occupancy;  // per block of points: 1 if any opacity is possible
 
 uniform mat4 in_ndcToData;       // NDC -> unrotated dataset coordinates
 uniform vec2 in_viewportOrigin;  // pixels
@@ -37,6 +38,10 @@ uniform int in_mode;             // 0 fusion, 1 ambient only, 2 transmitted only
 uniform int in_interpolation;    // 0 Eq 13 (inverse distance), 1 masked trilinear, 2 trilinear
 uniform int in_useField;
 uniform int in_useDepth;
+uniform int in_numClipPlanes;
+uniform vec4 in_clipPlanes[6];   // dataset coordinates: keep a x + b y + c z + d >= 0
+uniform vec3 in_blockDimsF;      // blocks per axis
+uniform float in_blockSize;      // points per block edge
 
 //VTK::Output::Dec
 
@@ -149,6 +154,23 @@ void main()
     t0 = 1e-3 * tmax; // camera inside: start on the near plane, pushed in as VTK does
   }
   t1 = min(t1, tmax);
+  for (int i = 0; i < in_numClipPlanes; ++i)
+  {
+    float f0 = dot(in_clipPlanes[i].xyz, a) + in_clipPlanes[i].w;
+    float fd = dot(in_clipPlanes[i].xyz, dir);
+    if (fd > 0.0)
+    {
+      t0 = max(t0, -f0 / fd);
+    }
+    else if (fd < 0.0)
+    {
+      t1 = min(t1, -f0 / fd);
+    }
+    else if (f0 < 0.0)
+    {
+      discard;
+    }
+  }
   if (in_useDepth == 1)
   {
     float dz = texture(in_depth, texCoord).r; // the quad spans the viewport
@@ -175,6 +197,19 @@ void main()
       break;
     }
     vec3 p = a + t * dir;
+    // Empty-space skipping: in a block that cannot hold opacity, jump over the samples
+    // still inside it (whole steps, so the samples taken are exactly those without it).
+    vec3 c = (p - in_dataOrigin) / in_dataSpacing;
+    ivec3 blk = clamp(ivec3(floor(c / in_blockSize)), ivec3(0), ivec3(in_blockDimsF + 0.5) - 1);
+    if (texelFetch(in_occupancy, blk, 0).r < 0.5)
+    {
+      vec3 lo = in_dataOrigin + vec3(blk) * in_blockSize * in_dataSpacing;
+      vec3 hi = lo + in_blockSize * in_dataSpacing;
+      vec3 tt = (mix(lo, hi, step(0.0, dir)) - p) / dir;
+      float texit = min(min(tt.x, tt.y), tt.z);
+      k += max(0, int(floor(texit / in_sampleDistance - 1e-3)));
+      continue;
+    }
     float s = texture(in_scalars, ((p - in_dataOrigin) / in_dataSpacing + 0.5) / in_dataDims).r;
     if (isnan(s) || isinf(s))
     {
