@@ -3,13 +3,12 @@
 
 A hollow sphere with a dense core stands in for anatomy; the three panels are fusion
 (dim1 = 0.6, dim2 = 0.4), ambient only (1, 0) and transmitted only (0, 1): the paper's
-Fig 11 ablation. Usage: ambient_field_numpy.py OUTPUT.png
+Fig 11 ablation, with the default (masked trilinear) field interpolation.
+Usage: ambient_field_numpy.py OUTPUT.png
 """
 import sys
 
 import numpy as np
-import os
-INTERP = os.environ.get("INTERP", "idw")
 
 from shadowless import core
 from shadowless.io import write_png
@@ -34,7 +33,7 @@ def main(out):
     panels = []
     for mode, dim1, dim2 in (("fusion", 0.6, 0.4), ("ambient", 1.0, 0.0), ("transmitted", 0.0, 1.0)):
         image, stats = core.render(volume, opacity=opacity, color=color, field=field, width=256, height=256,
-                                   azimuth=30, elevation=20, mode=mode, dim1=dim1, dim2=dim2, interpolation=INTERP)
+                                   azimuth=30, elevation=20, mode=mode, dim1=dim1, dim2=dim2)
         print(f"{mode:12s} {stats['seconds'] * 1000:.0f} ms")
         panels.append(image)
     write_png(out, np.concatenate(panels, axis=1))
