@@ -12,7 +12,7 @@ import os
 import numpy as np
 import pytest
 
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy  # noqa: F401
 from vtkmodules.util.misc import calldata_type
 from vtkmodules.vtkCommonCore import VTK_STRING
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction, vtkPolyData
@@ -382,3 +382,54 @@ def test_empty_space_skipping_changes_no_sample():
     print(f"sparse volume: mean |GPU - CPU| {mean:.3f}/255, p99 {p99:.1f}/255, max {np.abs(gpu - cpu).max():.0f}")
     assert gpu[..., 3].max() > 100
     assert mean <= 2.0 and p99 <= 8.0
+
+
+# ---- what VTK users set: array selection, cell data, other interpreters ----------------------
+
+
+def test_scalar_array_selection_and_cell_data():
+    vol = shell_phantom(24)
+    img = image_data(vol, name="first")
+    second = numpy_to_vtk(np.ascontiguousarray(np.zeros_like(vol)).ravel(), deep=1)
+    second.SetName("empty")
+    img.GetPointData().AddArray(second)
+    m = new_mapper()
+    s = Scene(m, img)
+    a = s.render()
+    assert a[..., 3].max() > 100 and m.GetPrecomputeCount() == 1
+    m.SetScalarModeToUsePointFieldData()
+    m.SelectScalarArray("empty")
+    b = s.render()
+    assert b[..., 3].max() == 0, "the selected all-zero array is transparent"
+    assert m.GetPrecomputeCount() == 2, "a different array recomputes the field"
+    # The same values as cell data of a grid one point larger per axis.
+    cells = vtkImageData()
+    cells.SetDimensions(25, 25, 25)
+    arr = numpy_to_vtk(np.ascontiguousarray(vol).ravel(), deep=1)
+    arr.SetName("cells")
+    cells.GetCellData().SetScalars(arr)
+    mc = new_mapper()
+    mc.SetScalarModeToUseCellData()
+    sc = Scene(mc, cells)
+    gpu = sc.render()
+    mc.SetRenderBackendToCPU()
+    cpu = sc.render()
+    mean, p99 = diff_stats(gpu, cpu)
+    assert gpu[..., 3].max() > 100 and mean <= 2.0 and p99 <= 8.0
+
+
+def test_usable_from_pvpython():
+    import shutil
+    import subprocess
+
+    pvpython = shutil.which("pvpython")
+    assert pvpython, "pvpython (Debian's paraview package) is installed by scripts/setup.sh"
+    site = os.path.dirname(os.path.dirname(shadowless.__file__))
+    code = (
+        "import sys; sys.path.insert(0, %r)\n"
+        "import shadowless\n"
+        "m = shadowless.vtkAmbientFieldVolumeMapper()\n"
+        "print(m.GetClassName(), m.GetNumberOfLightsMaxValue())\n" % site
+    )
+    out = subprocess.run([pvpython, "-c", code], capture_output=True, text=True, timeout=120)
+    assert "vtkOpenGLAmbientFieldVolumeMapper 4096" in out.stdout, out.stdout + out.stderr
