@@ -54,7 +54,8 @@ if (SHADOWLESS_BUILD_VTK)
     INSTALL_EXPORT ShadowlessVTK
     CMAKE_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/shadowless
     VERSION ${PROJECT_VERSION}
-    SOVERSION 0)
+    SOVERSION 1) # not 0: vtk_module_add_module ignores a false SOVERSION
+  include(cmake/ShadowlessPackageConfig.cmake) # find_package(Shadowless): config + version file
 endif ()
 
 if (SHADOWLESS_BUILD_PYTHON)
@@ -66,6 +67,9 @@ if (SHADOWLESS_BUILD_TESTING)
   if (SHADOWLESS_BUILD_PYTHON)
     add_subdirectory(Testing/Python)
   endif ()
+endif ()
+if (SHADOWLESS_BUILD_TESTING AND SHADOWLESS_BUILD_VTK)
+  add_subdirectory(Testing/Cxx) # regression images of the mapper, the find_package example
 endif ()
 
 add_subdirectory(bench)

@@ -19,7 +19,7 @@ target_link_libraries(shadowless_core PUBLIC glm::glm PRIVATE Threads::Threads)
 # so that it vectorises (no code here relies on floating-point traps).
 target_compile_options(shadowless_core PRIVATE -Wall -Wextra -O3 -fno-trapping-math)
 set_target_properties(shadowless_core PROPERTIES
-  OUTPUT_NAME shadowlessCore VERSION ${PROJECT_VERSION} SOVERSION 0)
+  OUTPUT_NAME shadowlessCore EXPORT_NAME Core VERSION ${PROJECT_VERSION} SOVERSION 1)
 # One export set with the VTK modules that link it (they install ShadowlessVTK).
 if (SHADOWLESS_BUILD_VTK)
   set(_shadowless_core_export ShadowlessVTK)

@@ -4,6 +4,7 @@
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
 #include "vtkOpenGLError.h"
+#include "vtkOpenGLFramebufferObject.h"
 #include "vtkOpenGLQuadHelper.h"
 #include "vtkOpenGLRenderWindow.h"
 #include "vtkOpenGLShaderCache.h"
@@ -37,6 +38,7 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
   vtkNew<vtkTextureObject> table;
   vtkNew<vtkTextureObject> depth;
   vtkNew<vtkTextureObject> image;
+  vtkNew<vtkOpenGLFramebufferObject> depthFBO; // single-sample copy of the viewport's depth
   vtkNew<vtkTextureObject> occupancy;
   unsigned long occupancyVersion = 0;
   std::unique_ptr<vtkOpenGLQuadHelper> fusionQuad;
@@ -47,6 +49,7 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
   unsigned long tableVersion = 0;
   bool tableLinear = true;
   int depthSize[2] = { 0, 0 };
+  int depthFormat = -1;
   vtkOpenGLRenderWindow* window = nullptr;
 
   void release(vtkWindow* w)
@@ -63,6 +66,7 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
     {
       imageQuad->ReleaseGraphicsResources(w);
     }
+    depthFBO->ReleaseGraphicsResources(w);
     fusionQuad.reset();
     imageQuad.reset();
     scalarsVersion = fieldVersion = tableVersion = occupancyVersion = 0;
@@ -153,17 +157,38 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   {
     t->SetContext(renWin);
   }
-  if (gl.depthSize[0] != width || gl.depthSize[1] != height)
+  // Blit (resolving multisampling) into our own FBO, whose depth texture must have the
+  // render framebuffer's depth format exactly: glBlitFramebuffer rejects any mismatch.
+  GLint depthBits = 0, depthType = 0;
+  glGetFramebufferAttachmentParameteriv(
+    GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depthBits);
+  glGetFramebufferAttachmentParameteriv(
+    GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &depthType);
+  const int depthFormat = depthType == GL_FLOAT ? vtkTextureObject::Float32
+    : depthBits == 16                         ? vtkTextureObject::Fixed16
+    : depthBits == 24                         ? vtkTextureObject::Fixed24
+                                              : vtkTextureObject::Fixed32;
+  if (gl.depthSize[0] != width || gl.depthSize[1] != height || gl.depthFormat != depthFormat)
   {
-    gl.depth->AllocateDepth(width, height, vtkTextureObject::Float32);
+    gl.depth->AllocateDepth(width, height, depthFormat);
     gl.depth->SetMinificationFilter(vtkTextureObject::Nearest);
     gl.depth->SetMagnificationFilter(vtkTextureObject::Nearest);
     clampToEdge(gl.depth);
+    gl.depthFBO->SetContext(renWin);
+    ostate->PushFramebufferBindings();
+    gl.depthFBO->Bind();
+    gl.depthFBO->AddDepthAttachment(gl.depth);
+    ostate->PopFramebufferBindings();
     gl.depthSize[0] = width;
     gl.depthSize[1] = height;
+    gl.depthFormat = depthFormat;
   }
+  ostate->PushDrawFramebufferBinding();
+  gl.depthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+  ostate->vtkglBlitFramebuffer(
+    x0, y0, x0 + width, y0 + height, 0, 0, width, height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  ostate->PopDrawFramebufferBinding();
   gl.depth->Activate();
-  gl.depth->CopyFromFrameBuffer(x0, y0, 0, 0, width, height);
 
   ostate->vtkglDisable(GL_DEPTH_TEST);
   ostate->vtkglDepthMask(GL_FALSE);
@@ -174,7 +199,10 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   if (this->RenderBackend == CPU)
   {
     std::vector<float> depth(static_cast<std::size_t>(width) * height);
-    glReadPixels(x0, y0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
+    ostate->PushReadFramebufferBinding();
+    gl.depthFBO->Bind(GL_READ_FRAMEBUFFER);
+    glReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
+    ostate->PopReadFramebufferBinding();
     std::vector<float> rgba(4 * static_cast<std::size_t>(width) * height);
     if (!this->RenderCPU(ren, vol, rgba.data(), width, height, depth.data()))
     {
