@@ -205,6 +205,8 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , PrecomputeCount(0)
   , Internal(new Internals)
 {
+  this->FieldDimensions[0] = this->FieldDimensions[1] = this->FieldDimensions[2] = 0;
+  this->FieldSpacing[0] = this->FieldSpacing[1] = this->FieldSpacing[2] = 0.0;
 }
 
 vtkAmbientFieldVolumeMapper::~vtkAmbientFieldVolumeMapper() = default;
@@ -355,9 +357,27 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     in.scalars.size() != static_cast<std::size_t>(n))
   {
     in.scalars.resize(static_cast<std::size_t>(n));
-    for (vtkIdType i = 0; i < n; ++i)
+    float* dst = in.scalars.data();
+    if (scalars->HasStandardMemoryLayout())
     {
-      in.scalars[i] = static_cast<float>(scalars->GetComponent(i, 0));
+      switch (scalars->GetDataType())
+      {
+        vtkTemplateMacro(std::transform(static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)),
+          static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)) + n, dst,
+          [](VTK_TT x) { return static_cast<float>(x); }));
+        default:
+          for (vtkIdType i = 0; i < n; ++i)
+          {
+            dst[i] = static_cast<float>(scalars->GetComponent(i, 0));
+          }
+      }
+    }
+    else
+    {
+      for (vtkIdType i = 0; i < n; ++i)
+      {
+        dst[i] = static_cast<float>(scalars->GetComponent(i, 0));
+      }
     }
     in.scalarsImage = image;
     in.scalarsArray = scalars;
@@ -668,16 +688,24 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   shadowless::AmbientFieldParams p = fieldParams(this, this->NumberOfLights, this->LightSet, this->DiscRadiusScale,
     this->F0, this->Epsilon, this->SpawnEpsilon, this->ReflectionGenerations, this->FieldResolutionScale,
     this->FieldPrecision, this->NumberOfThreads);
+  this->AbortExecute = 0;
   p.progress = [this](double f)
   {
-    this->UpdateProgress(f);
-    return true;
+    this->UpdateProgress(f); // observers may SetAbortExecute(1)
+    return !this->AbortExecute;
   };
   try
   {
     this->InvokeEvent(vtkCommand::StartEvent, nullptr);
     in.field = shadowless::computeAmbientField(in.view, in.table, p);
     this->InvokeEvent(vtkCommand::EndEvent, nullptr);
+  }
+  catch (const shadowless::Cancelled&)
+  {
+    in.hasField = false;
+    this->AbortExecute = 0;
+    this->SetLastError("vtkAmbientFieldVolumeMapper: the field precompute was cancelled");
+    return false;
   }
   catch (const std::exception& e)
   {
@@ -686,6 +714,11 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     return false;
   }
   in.fieldValues = in.field.toFloat32();
+  for (int a = 0; a < 3; ++a)
+  {
+    this->FieldDimensions[a] = in.field.grid().dims[a];
+    this->FieldSpacing[a] = in.field.grid().spacing[a];
+  }
   in.hasField = true;
   in.key = key;
   ++in.fieldVersion;

@@ -10,7 +10,9 @@
  *
  *   C = c(s) * (Dim1 * A(p) + Dim2 * (1 - alpha_accumulated))
  *
- * The field is computed on the CPU (all cores) whenever something it depends on changes:
+ * The field is computed on the CPU (all cores) whenever something it depends on changes
+ * (progress through vtkCommand::ProgressEvent; SetAbortExecute(1) from an observer
+ * cancels it, and the render then draws nothing):
  * the input data or scalar array, the scalar opacity transfer function, its unit
  * distance, the light count, light set, disc radius, F0, epsilons, reflection
  * generations, field resolution scale or precision. Camera moves, colour-only transfer
@@ -257,6 +259,14 @@ public:
   ///@}
 
   /**
+   * Cells per axis of the current field (the Eq 7 grid times FieldResolutionScale);
+   * 0 0 0 before the first precompute.
+   */
+  vtkGetVector3Macro(FieldDimensions, int);
+  /// Cell size per axis of the current field, dataset units.
+  vtkGetVector3Macro(FieldSpacing, double);
+
+  /**
    * Whether the field must be recomputed for this volume's current state: the one place
    * that says what the field depends on.
    */
@@ -339,6 +349,8 @@ protected:
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
   int PrecomputeCount;
+  int FieldDimensions[3];
+  double FieldSpacing[3];
 
 private:
   vtkAmbientFieldVolumeMapper(const vtkAmbientFieldVolumeMapper&) = delete;

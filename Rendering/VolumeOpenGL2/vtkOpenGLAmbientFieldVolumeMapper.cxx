@@ -226,6 +226,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     gl.imageQuad->Render();
     gl.image->Deactivate();
     gl.depth->Deactivate();
+    this->LastRenderSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return;
   }
 

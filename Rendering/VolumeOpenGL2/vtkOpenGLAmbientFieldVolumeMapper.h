@@ -31,7 +31,9 @@ public:
   void ReleaseGraphicsResources(vtkWindow* window) override;
 
   /**
-   * Wall time of the last Render() on the GPU path, after glFinish (seconds); 0 before.
+   * Wall time of the last Render() call in seconds (0 before the first). On the GPU path
+   * this is the time to issue the commands, not to finish them: for frame times use
+   * vtkRenderWindow::WaitForCompletion() after Render(), as bench/bench_frame.py does.
    */
   vtkGetMacro(LastRenderSeconds, double);
 

@@ -1,7 +1,12 @@
-"""The shadowless command line (python -m shadowless.cli), run as a subprocess."""
+"""The shadowless command line (python -m shadowless.cli), run as a subprocess, and the
+Python examples that render through the VTK mapper (Examples/Python).
+
+`render --backend gpu` (the default) needs an X display: ctest runs these tests under
+Xvfb (scripts/test.sh); without a DISPLAY the gpu tests are skipped."""
 
 import json
 import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -18,6 +23,13 @@ vtk_np = pytest.importorskip("vtkmodules.util.numpy_support", reason="vtkmodules
 from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
 from vtkmodules.vtkIOImage import vtkMetaImageWriter, vtkPNGReader  # noqa: E402
 from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLImageDataWriter  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "Examples" / "Python"
+NO_DISPLAY = "the gpu backend needs an X display: run under xvfb-run or use --backend cpu"
+needs_display = pytest.mark.skipif(
+    not os.environ.get("DISPLAY"),
+    reason="no X display: the gpu backend renders through VTK/OpenGL (run under xvfb-run)")
 
 SPACING = (0.8, 0.8, 1.5)
 ORIGIN = (-10.0, 5.0, 2.0)
@@ -237,15 +249,18 @@ REQUIRED_STATS = ("precompute_seconds", "field_dims", "field_bytes", "lights",
                   "input_dims", "input_spacing", "load_seconds")
 
 
-def test_render_command(inputs, tmp_path):
+@pytest.mark.parametrize("backend", ["cpu", pytest.param("gpu", marks=needs_display)])
+def test_render_command(inputs, tmp_path, backend):
     png = tmp_path / "img.png"
     exr = tmp_path / "img.exr"
     stats = tmp_path / "stats.json"
     r = run_cli("render", inputs["vti"], "-o", png, "--exr", exr, "--stats", stats,
-                "--size", "40x30", "--azimuth", "30", "--elevation", "10", *FAST)
+                "--size", "40x30", "--azimuth", "30", "--elevation", "10", "--backend", backend,
+                *FAST)
     _ok(r)
     line = r.stdout.strip()
     assert "\n" not in line and "render 40x30" in line and "ms" in line
+    assert f"({backend})" in line
     # The progress bar: one line redrawn with '\r', ended by one newline.
     assert r.stderr.startswith("\rprecompute [") and "100.0%" in r.stderr
     assert r.stderr.count("\n") == 1 and r.stderr.endswith("\n")
@@ -257,8 +272,16 @@ def test_render_command(inputs, tmp_path):
     s = json.loads(stats.read_text())
     for key in REQUIRED_STATS:
         assert key in s, key
-    assert s["backend"] == "cpu"
+    assert s["backend"] == backend
     assert s["field_dims"] and s["field_bytes"] > 0 and s["lights"] == 8
+    # The same field grid either way (the gpu backend's mapper computes its own).
+    expected = core.compute_field(inputs["volume"], spacing=SPACING, origin=ORIGIN,
+                                  opacity=core.preset("ct-bone", -1000, 1200)[0], lights=8)
+    assert s["field_dims"] == list(expected.dims) and s["field_bytes"] == expected.bytes
+    np.testing.assert_allclose(s["field_spacing"], expected.spacing)
+    if backend == "gpu":
+        assert s["first_render_ms"] > 0 and "median of 3" in s["render_ms_method"]
+        assert s["gl_renderer"] and s["precompute_count"] == 1
     assert s["precompute_seconds"] >= 0 and s["render_ms"] > 0
     assert s["voxel_light_updates_per_second"] > 0
     assert s["input_dims"] == [SHAPE[2], SHAPE[1], SHAPE[0]]
@@ -280,6 +303,7 @@ def test_render_command(inputs, tmp_path):
     np.testing.assert_array_equal(a, expect)
 
 
+@needs_display
 def test_render_mha_dvr_default_size(inputs, tmp_path):
     png = tmp_path / "dvr.png"
     r = run_cli("render", inputs["mha"], "-o", png, "--mode", "dvr", "--preset", "ct-skin")
@@ -292,19 +316,22 @@ def test_render_with_precomputed_field(inputs, tmp_path):
     field = tmp_path / "f.vti"
     _ok(run_cli("field", inputs["vti"], "-o", field, "--no-progress", *FAST))
     a, b = tmp_path / "a.png", tmp_path / "b.png"
-    _ok(run_cli("render", inputs["vti"], "-o", a, "--size", "24x24", "--no-progress", *FAST))
-    r = run_cli("render", inputs["vti"], "-o", b, "--size", "24x24", "--field", field)
+    _ok(run_cli("render", inputs["vti"], "-o", a, "--size", "24x24", "--no-progress",
+                "--backend", "cpu", *FAST))
+    r = run_cli("render", inputs["vti"], "-o", b, "--size", "24x24", "--field", field,
+                "--backend", "cpu")
     _ok(r)
     assert "\r" not in r.stderr and "warning" not in r.stderr
     np.testing.assert_array_equal(_read_png(a), _read_png(b))
     # A field computed for another opacity still renders, with a one-line warning.
     r = run_cli("render", inputs["vti"], "-o", b, "--size", "24x24", "--field", field,
-                "--opacity", "-1000:0,0:0.5")
+                "--opacity", "-1000:0,0:0.5", "--backend", "cpu")
     _ok(r)
     assert r.stderr.startswith("shadowless: warning: render: the field was computed for another")
     assert r.stderr.count("\n") == 1
 
 
+@needs_display
 def test_negative_values(inputs, tmp_path):
     # CT transfer functions start below zero: '--opacity -1000:0,...' must not look like
     # an option to argparse.
@@ -376,15 +403,101 @@ def test_other_bad_inputs(inputs, tmp_path):
          "--field-scale", "0.3", "0.25")
     _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.jpg"), "x.jpg", ".png")
     _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "no" / "x.png"), "does not exist")
-    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--backend", "gpu"),
-         "--backend", "gpu")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--backend", "opengl"),
+         "--backend", "opengl", "gpu", "cpu")
+    _bad(run_cli("field", inputs["vti"], "-o", tmp_path / "x.vti", "--backend", "cpu"),
+         "--backend")  # the precompute always runs on the CPU: no such option
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--field", inputs["vti"]),
+         "--field needs --backend cpu")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--audit"),
+         "--audit needs --backend cpu")
     bad = tmp_path / "volume.xyz"
     bad.write_text("x")
     _bad(run_cli("render", bad, "-o", tmp_path / "x.png"), "volume.xyz", ".nrrd")
-    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--field", inputs["mha"]),
-         "ball.mha")
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "x.png", "--field", inputs["mha"],
+                 "--backend", "cpu"), "ball.mha")
     _bad(run_cli("render"), "INPUT")
     _bad(run_cli("frobnicate"), "frobnicate")
+
+
+# ---- the gpu backend (the VTK mapper) ---------------------------------------------------
+
+
+@needs_display
+@pytest.mark.parametrize("extra", [
+    ["--size", "40x30", "--azimuth", "40", "--elevation", "25", "--view-angle", "40"],
+    ["--size", "24x36", "--elevation", "-90", "--mode", "transmitted", "--nearest",
+     "--background", "0.2,0.3,0.4", "--scalar-range", "-1000,1000"],
+])
+def test_gpu_matches_cpu(inputs, tmp_path, extra):
+    # The same camera framing, transfer function and parameters mapped onto the mapper's
+    # setters: the mapper draws what the CPU caster computes, up to the 8-bit framebuffer.
+    images = {}
+    for backend in ("cpu", "gpu"):
+        png = tmp_path / f"{backend}.png"
+        _ok(run_cli("render", inputs["vti"], "-o", png, "--backend", backend, "--no-progress",
+                    *extra, *FAST))
+        images[backend] = _read_png(png).astype(int)
+    assert images["gpu"].shape == images["cpu"].shape
+    diff = np.abs(images["gpu"] - images["cpu"])
+    assert diff.max() <= 2 and diff.mean() < 0.5, (diff.max(), diff.mean())
+    assert images["gpu"].max() > 50
+
+
+def _free_display():
+    for n in range(4000, 4100):
+        if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock"):
+            return f":{n}"
+    pytest.skip("no free X display number")
+
+
+def test_gpu_needs_display(inputs, tmp_path):
+    # VTK aborts the process without an X server; the CLI says so on one line instead.
+    env = os.environ.copy()
+    env.pop("DISPLAY", None)
+    out = tmp_path / "x.png"
+    _bad(run_cli("render", inputs["vti"], "-o", out, env=env), NO_DISPLAY)
+    env["DISPLAY"] = _free_display()  # set, but no server answers
+    _bad(run_cli("render", inputs["vti"], "-o", out, env=env), "cannot open the X display",
+         NO_DISPLAY)
+    assert not out.exists()
+    # The cpu backend needs no display.
+    env.pop("DISPLAY")
+    _ok(run_cli("render", inputs["vti"], "-o", out, "--backend", "cpu", "--mode", "dvr",
+                "--size", "16", env=env))
+    assert out.is_file()
+
+
+# ---- the Python examples (Examples/Python) -------------------------------------------------
+
+
+def _run_example(*args):
+    r = subprocess.run([sys.executable, *[str(a) for a in args]], capture_output=True, text=True,
+                       timeout=180)
+    assert r.returncode == 0, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
+    assert "Traceback" not in r.stderr
+    return r
+
+
+@needs_display
+def test_example_render_ct(inputs, tmp_path):
+    r = _run_example(EXAMPLES / "render_ct.py", inputs["vti"], "-o", tmp_path / "ct", "--size", "48",
+                     "--frames", "2", "--lights", "8")
+    for step in ("load", "precompute", "first frame", "frames", "read back", "wrote"):
+        assert step in r.stdout, step
+    assert "precomputes so far: 1" in r.stdout
+    a = _read_png(tmp_path / "ct.png")
+    assert a.shape == (48, 48, 3) and a.max() > 50
+    assert (tmp_path / "ct.exr").stat().st_size > 0
+
+
+@needs_display
+def test_example_viewer_offscreen(inputs, tmp_path):
+    r = _run_example(EXAMPLES / "viewer.py", inputs["vti"], "--offscreen-test", "--size", "48",
+                     "--lights", "8", "--save", tmp_path)
+    assert "offscreen test: presets ct-bone and ct-skin" in r.stdout
+    a, b = (_read_png(tmp_path / f"viewer_{p}.png") for p in ("ct-bone", "ct-skin"))
+    assert a.shape == b.shape == (48, 48, 3) and a.max() > 50 and b.max() > 50
 
 
 def test_ctrl_c_cancels(tmp_path):

@@ -433,3 +433,21 @@ def test_usable_from_pvpython():
     )
     out = subprocess.run([pvpython, "-c", code], capture_output=True, text=True, timeout=120)
     assert "vtkOpenGLAmbientFieldVolumeMapper 4096" in out.stdout, out.stdout + out.stderr
+
+
+def test_field_grid_is_reported_and_the_precompute_can_be_cancelled():
+    vol = shell_phantom(24)
+    m = new_mapper(FieldResolutionScale=0.5)
+    s = Scene(m, image_data(vol, spacing=(1.0, 1.0, 2.0)))
+    s.render()
+    f = core.compute_field(vol, spacing=(1.0, 1.0, 2.0), lights=24, field_scale=0.5,
+                           opacity=[(0, 0.0), (250, 0.0), (500, 0.3), (1000, 0.9)])
+    assert list(m.GetFieldDimensions()) == list(f.dims)
+    assert list(m.GetFieldSpacing()) == pytest.approx(list(f.spacing))
+    # An observer of the mapper's progress aborts the next precompute.
+    m.AddObserver("ProgressEvent", lambda obj, ev: obj.SetAbortExecute(1))
+    m.SetNumberOfLights(48)
+    errors = _Errors(m)
+    out = s.render()
+    assert "cancelled" in m.GetLastErrorText() and errors.messages
+    assert out[..., 3].max() == 0 and m.GetPrecomputeCount() == 1

@@ -659,39 +659,10 @@ Camera cameraArg(const std::string& fn, py::handle obj, Camera cam)
   return cam;
 }
 
-/// Camera::framing, made well defined at elevation +-90 degrees: there the core's
-/// OrthogonalizeViewUp step meets a view-up parallel to the view direction (NaN). The
-/// fallback rotates the whole camera frame rigidly, which equals VTK's Elevation plus
-/// OrthogonalizeViewUp wherever that is defined.
+/// The core's framing (ResetCamera, Azimuth, Elevation with the view up turned along).
 Camera framingCamera(const Box& box, double azimuth, double elevation, double viewAngle)
 {
-  Camera c = Camera::framing(box, azimuth, elevation, viewAngle);
-  const glm::dvec3 d = c.focalPoint - c.position;
-  const bool finite = std::isfinite(c.viewUp.x) && std::isfinite(c.viewUp.y) &&
-    std::isfinite(c.viewUp.z) && std::isfinite(c.position.x) && std::isfinite(c.position.y) &&
-    std::isfinite(c.position.z);
-  const double len = glm::length(d);
-  if (finite && len > 0.0 && glm::length(glm::cross(d / len, c.viewUp)) > 1e-9)
-  {
-    return c;
-  }
-  const Camera c0 = Camera::framing(box, azimuth, 0.0, viewAngle);
-  const glm::dvec3 offset0 = c0.position - c0.focalPoint;
-  const double dist = glm::length(offset0);
-  const glm::dvec3 e1 = offset0 / dist; // towards the camera
-  const glm::dvec3 e2 = glm::normalize(c0.viewUp - glm::dot(c0.viewUp, e1) * e1);
-  glm::dvec3 offset1 = c.position - c.focalPoint;
-  if (!(std::isfinite(offset1.x) && std::isfinite(offset1.y) && std::isfinite(offset1.z)))
-  {
-    const double r = elevation * 3.14159265358979323846 / 180.0;
-    offset1 = dist * (std::cos(r) * e1 + std::sin(r) * e2);
-  }
-  const double cs = glm::dot(offset1, e1) / dist;
-  const double sn = glm::dot(offset1, e2) / dist;
-  c.position = c0.focalPoint + offset1;
-  c.focalPoint = c0.focalPoint;
-  c.viewUp = glm::normalize(-sn * e1 + cs * e2);
-  return c;
+  return Camera::framing(box, azimuth, elevation, viewAngle);
 }
 
 py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
@@ -1057,6 +1028,30 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     py::arg("name"), py::arg("data_min") = 0.0, py::arg("data_max") = 1.0,
     "(opacity [(x, a)], color [(x, r, g, b)]) of a named preset; data_min/data_max are used "
     "by the relative presets (mr-default). Opacity is per unit distance 1.");
+  m.def("camera_framing",
+    [](py::sequence bounds, double azimuth, double elevation, double viewAngle)
+    {
+      if (py::len(bounds) != 6)
+      {
+        throw py::value_error("camera_framing: bounds must be (xmin, xmax, ymin, ymax, zmin, zmax)");
+      }
+      Box b;
+      for (int a = 0; a < 3; ++a)
+      {
+        b.min[a] = bounds[2 * a].cast<double>();
+        b.max[a] = bounds[2 * a + 1].cast<double>();
+      }
+      const Camera c = framingCamera(b, azimuth, elevation, viewAngle);
+      py::dict d;
+      d["position"] = py::make_tuple(c.position.x, c.position.y, c.position.z);
+      d["focal_point"] = py::make_tuple(c.focalPoint.x, c.focalPoint.y, c.focalPoint.z);
+      d["view_up"] = py::make_tuple(c.viewUp.x, c.viewUp.y, c.viewUp.z);
+      d["view_angle"] = c.viewAngle;
+      return d;
+    },
+    py::arg("bounds"), py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("view_angle") = 30.0,
+    "The camera render() frames a box with (vtkRenderer::ResetCamera, then vtkCamera::Azimuth and "
+    "Elevation with the view up turned along): position, focal_point, view_up, view_angle.");
   m.def("render_defaults",
     []()
     {

@@ -1,7 +1,12 @@
 """The ``shadowless`` command line.
 
     shadowless field  INPUT -o FIELD.vti   [options]   precompute the ambient light field
-    shadowless render INPUT -o IMAGE.png   [options]   precompute it and render (CPU)
+    shadowless render INPUT -o IMAGE.png   [options]   precompute it and render
+
+``render --backend gpu`` (the default) renders through the VTK mapper
+(shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow, which needs an
+X display (run under xvfb-run on a headless machine); ``--backend cpu`` renders with the
+core's CPU ray caster (numpy, no display). Both write the same PNG, EXR and --stats JSON.
 
 Run as ``python -m shadowless.cli`` (``.venv/bin/shadowless`` after scripts/setup.sh).
 The ranges and defaults of the numeric options come from shadowless.core's
@@ -52,7 +57,12 @@ MODES_NEEDING_FIELD = ("fusion", "ambient")
 INTERPOLATIONS = ("idw", "masked-trilinear", "trilinear")
 LIGHT_SETS = ("antipodal", "fibonacci")
 PRECISIONS = ("float32", "float16")
-BACKENDS = ("cpu",)
+BACKENDS = ("gpu", "cpu")
+# --mode / --interpolation -> the mapper's enum names.
+MAPPER_MODES = dict(fusion="FUSION", ambient="AMBIENT_ONLY", transmitted="TRANSMITTED_ONLY", dvr="PLAIN_DVR")
+MAPPER_INTERPOLATIONS = {"idw": "INVERSE_DISTANCE", "masked-trilinear": "MASKED_TRILINEAR",
+                         "trilinear": "TRILINEAR"}
+GPU_TIMED_RENDERS = 3  # render_ms: the median of these, after a first (upload, compile) render
 
 
 class CLIError(Exception):
@@ -284,12 +294,6 @@ def build_parser(core):
         run.add_argument(
             "--threads", type=_threads, default=0, metavar="N", help="threads (default 0: all cores)"
         )
-        run.add_argument(
-            "--backend",
-            choices=BACKENDS,
-            default=BACKENDS[0],
-            help="cpu only for now; the GPU backend comes with the VTK mapper",
-        )
         run.add_argument("--stats", metavar="FILE.json", help="write timings and parameters as JSON")
         run.add_argument(
             "--no-progress", action="store_true", help="do not draw the progress bar on stderr"
@@ -304,13 +308,23 @@ def build_parser(core):
     pf.add_argument("-o", "--output", required=True, metavar="FIELD.vti", help="field output (.vti)")
 
     pr = sub.add_parser(
-        "render", help="render a volume to PNG (and EXR) with the CPU fusion ray caster",
+        "render", help="render a volume to PNG (and EXR) with the VTK mapper (gpu) or the CPU "
+        "fusion ray caster",
         description="Precompute the ambient light field (unless --mode needs none, or --field "
-        "gives one) and render the volume with the CPU fusion ray caster.",
+        "gives one) and render the volume: --backend gpu (default) through "
+        "vtkAmbientFieldVolumeMapper in an off-screen VTK window (needs an X display: run "
+        "under xvfb-run without one), --backend cpu with the core's CPU fusion ray caster.",
     )
     common(pr)
     pr.add_argument("-o", "--output", required=True, metavar="IMAGE.png", help="8-bit PNG output")
     rnd = pr.add_argument_group("rendering")
+    rnd.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default=BACKENDS[0],
+        help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (needs an X "
+        "display); cpu: the core's CPU ray caster (default %(default)s)",
+    )
     rnd.add_argument("--exr", metavar="IMAGE.exr", help="also write float32 RGBA OpenEXR")
     rnd.add_argument(
         "--field",
@@ -501,9 +515,177 @@ def _jsonable(obj):
     return obj
 
 
+def _nodes_within(nodes, lo, hi):
+    """Transfer-function nodes [(x, v...)] that give, over any scalar range, what the CPU
+    path's tables spanning [lo, hi] give: the function inside, its end values held outside
+    (the gpu backend's mapper spans its tables over the data's range instead)."""
+    nodes = sorted((tuple(float(c) for c in n) for n in nodes), key=lambda n: n[0])
+    if not nodes:
+        return nodes
+
+    def at(x):
+        if x <= nodes[0][0]:
+            return nodes[0][1:]
+        for (x0, *v0), (x1, *v1) in zip(nodes, nodes[1:]):
+            if x <= x1:
+                f = (x - x0) / (x1 - x0) if x1 > x0 else 1.0
+                return tuple(a + f * (b - a) for a, b in zip(v0, v1))
+        return nodes[-1][1:]
+
+    if hi <= lo:
+        return [(lo, *at(lo))]
+    return [(lo, *at(lo))] + [n for n in nodes if lo < n[0] < hi] + [(hi, *at(hi))]
+
+
+class _Interrupts:
+    """SIGINT while VTK runs (its Python observers turn a KeyboardInterrupt into exit(1)):
+    remember it and raise KeyboardInterrupt at the next check()."""
+
+    def __enter__(self):
+        import signal
+
+        self.hit = False
+        self._signal = signal
+        try:
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        except ValueError:  # not the main thread
+            self._previous = None
+        return self
+
+    def _handler(self, *_):
+        self.hit = True
+
+    def check(self):
+        if self.hit:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            self._signal.signal(self._signal.SIGINT, self._previous)
+        return False
+
+
+def _render_gpu(args, sio, volume, spacing, origin, tf, size):
+    """Render through shadowless.vtkAmbientFieldVolumeMapper in an off-screen window.
+    Returns (image (h, w, 4) float32 top row first, stats dict)."""
+    import statistics
+
+    import shadowless
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    from . import scene
+
+    opacity, color = tf["opacity"], tf["color"]
+    if args.scalar_range:
+        lo, hi = tf["scalar_range"]
+        opacity, color = _nodes_within(opacity, lo, hi), _nodes_within(color, lo, hi)
+    window, renderer = scene.offscreen_window(size[0], size[1], args.background)
+    mapper = shadowless.vtkAmbientFieldVolumeMapper()
+    m = mapper
+    m.SetInputData(scene.image_data(volume, spacing, origin))
+    m.SetNumberOfLights(args.lights)
+    m.SetLightSet(m.FIBONACCI if args.light_set == "fibonacci" else m.ANTIPODAL)
+    m.SetDiscRadiusScale(args.radius_scale)
+    m.SetFieldResolutionScale(args.field_scale)
+    m.SetFieldPrecision(m.FLOAT16 if args.precision == "float16" else m.FLOAT32)
+    m.SetF0(args.f0)
+    m.SetEpsilon(args.epsilon)
+    m.SetSpawnEpsilon(args.spawn_epsilon)
+    m.SetReflectionGenerations(args.generations)
+    m.SetDim1(args.dim1)
+    m.SetDim2(args.dim2)
+    m.SetSampleDistance(args.sample_distance)
+    m.SetEarlyTerminationThreshold(args.early_termination)
+    m.SetShadingMode(getattr(m, MAPPER_MODES[args.mode]))
+    m.SetAmbientInterpolation(getattr(m, MAPPER_INTERPOLATIONS[args.interpolation]))
+    m.SetNumberOfThreads(args.threads)
+    m.SetRenderBackendToGPU()
+    prop = scene.volume_property(opacity, color, unit_distance=args.unit_distance,
+                                 linear=not args.nearest)
+    vol = vtkVolume()
+    vol.SetMapper(m)
+    vol.SetProperty(prop)
+    renderer.AddVolume(vol)
+    camera = scene.frame_camera(renderer, vol.GetBounds(), args.azimuth, args.elevation, args.view_angle)
+
+    def failed(what):
+        text = " ".join((m.GetLastErrorText() or "").split()) or (messages.first_error() or "")
+        text = text.replace("vtkAmbientFieldVolumeMapper: ", "")
+        return CLIError(f"gpu backend: {what}: {text or 'no message'}")
+
+    stats = dict(precompute_seconds=None)
+    with _Interrupts() as interrupts, sio._VTKMessages(m, window, renderer) as messages:
+        uses_field = args.mode in MODES_NEEDING_FIELD and args.dim1 > 0
+        if uses_field:
+            bar = ProgressBar("precompute", enabled=not args.no_progress)
+            observer = m.AddObserver("ProgressEvent", lambda obj, _e: bar(obj.GetProgress()))
+            try:
+                ok = m.UpdateField(vol)
+                if ok:
+                    bar(1.0)
+            finally:
+                m.RemoveObserver(observer)
+                bar.close()
+            interrupts.check()
+            if not ok:
+                raise failed("the precompute failed")
+            stats["precompute_seconds"] = m.GetLastPrecomputeSeconds()
+
+        def frame():
+            t0 = time.perf_counter()
+            window.Render()
+            window.WaitForCompletion()
+            return time.perf_counter() - t0
+
+        first = frame()
+        interrupts.check()
+        if m.GetLastErrorText() or messages.first_error():
+            raise failed("the render failed")
+        times = []
+        for _ in range(GPU_TIMED_RENDERS):
+            times.append(frame())
+            interrupts.check()
+        image = scene.read_rgba(window)
+        gl = "unknown"
+        for line in (window.ReportCapabilities() or "").splitlines():
+            if "renderer string" in line.lower():
+                gl = line.split(":", 1)[1].strip()
+        if m.GetLastErrorText() or messages.first_error():
+            raise failed("the render failed")
+        counts = m.GetPrecomputeCount()
+        field_bytes = int(m.GetFieldMemoryBytes()) if uses_field else None
+        renderer.RemoveAllViewProps()
+        m.ReleaseGraphicsResources(window)
+        window.Finalize()
+
+    dims = [int(d) for d in volume.shape[::-1]]
+    sd = args.sample_distance if args.sample_distance > 0 else 0.5 * min(spacing[0], spacing[1])
+    stats.update(
+        render_ms=1000.0 * statistics.median(times),
+        first_render_ms=1000.0 * first,
+        render_ms_method=f"median of {GPU_TIMED_RENDERS} renders (Render + WaitForCompletion) "
+        "after a first one (texture upload, shader compile); same camera",
+        render_samples=None,
+        sample_distance=sd,
+        gl_renderer=gl,
+        precompute_count=counts,
+        camera=scene.camera_dict(camera),
+        field_bytes=field_bytes,
+        field_dims=list(m.GetFieldDimensions()) if uses_field else None,
+        field_spacing=list(m.GetFieldSpacing()) if uses_field else None,
+        lights=args.lights if uses_field else None,
+        field_precision=args.precision if uses_field else None,
+    )
+    if uses_field:
+        d = stats["field_dims"]
+        stats["voxel_light_updates"] = d[0] * d[1] * d[2] * args.lights
+    return image, stats
+
+
 def run(args, core, sio):
     t_start = time.perf_counter()
     command = args.command
+    backend = args.backend if command == "render" else "cpu"  # the precompute runs on the CPU
     out = _check_output(args.output, (".vti",) if command == "field" else (".png",),
                         "field output" if command == "field" else "output")
     exr = None
@@ -514,11 +696,26 @@ def run(args, core, sio):
         stats_path = _check_output(args.stats, ("",), "--stats output")
     if not os.path.exists(args.input):
         raise CLIError(f"input '{args.input}' does not exist")
+    if backend == "gpu":
+        if args.field:
+            raise CLIError("--field needs --backend cpu (the gpu backend's mapper computes "
+                           "its own field)")
+        if args.audit:
+            raise CLIError("--audit needs --backend cpu (the mapper does not compute the "
+                           "energy audit)")
 
     t0 = time.perf_counter()
     volume, spacing, origin = sio.read_volume(args.input)
     load_seconds = time.perf_counter() - t0
     nz, ny, nx = volume.shape
+    if backend == "gpu":
+        # Before VTK opens a window: without an X server it would abort the process.
+        from . import scene
+
+        try:
+            scene.require_display()
+        except scene.NoDisplayError as e:
+            raise CLIError(str(e)) from None
 
     data_range = tuple(core.finite_range(volume))
     scalar_range = tuple(args.scalar_range) if args.scalar_range else data_range
@@ -542,7 +739,7 @@ def run(args, core, sio):
             raise CLIError(f"--field '{args.field}' does not exist")
         field = sio.read_field_vti(args.field)
         field_source = str(args.field)
-    elif needs_field:
+    elif needs_field and backend == "cpu":
         bar = ProgressBar("precompute", enabled=not args.no_progress)
         try:
             field = core.compute_field(volume, progress=bar, **tf, **_field_kwargs(args))
@@ -552,27 +749,55 @@ def run(args, core, sio):
 
     image = render_stats = None
     size = None
+    # What the stats say about the field (the gpu backend's mapper holds its own).
+    computed = field is not None and field_source == "computed"
+    finfo = dict(
+        precompute_seconds=field.seconds if computed else None,
+        classify_seconds=field.classify_seconds if computed else None,
+        sweep_seconds=field.sweep_seconds if computed else None,
+        reflect_seconds=field.reflect_seconds if computed else None,
+        field_dims=field.dims if field is not None else None,
+        field_spacing=field.spacing if field is not None else None,
+        field_bytes=field.bytes if field is not None else None,
+        field_precision=field.precision if field is not None else None,
+        peak_working_bytes=field.peak_working_bytes if field is not None else None,
+        lights=field.lights if field is not None else None,
+        voxel_light_updates=field.voxel_light_updates if computed else None,
+        audit=field.audit if field is not None else None,
+    )
+    gpu_stats = {}
     if command == "render":
         size = args.size or (nx, ny)
-        image, render_stats = core.render(
-            volume,
-            field=field,
-            width=size[0],
-            height=size[1],
-            azimuth=args.azimuth,
-            elevation=args.elevation,
-            view_angle=args.view_angle,
-            dim1=args.dim1,
-            dim2=args.dim2,
-            mode=args.mode,
-            interpolation=args.interpolation,
-            sample_distance=args.sample_distance,
-            early_termination=args.early_termination,
-            linear=not args.nearest,
-            background=args.background,
-            threads=args.threads,
-            **tf,
-        )
+        if backend == "gpu":
+            image, gpu_stats = _render_gpu(args, sio, volume, spacing, origin, tf, size)
+            render_stats = dict(seconds=gpu_stats["render_ms"] / 1000.0, samples=None,
+                                sample_distance=gpu_stats["sample_distance"])
+            if gpu_stats["precompute_seconds"] is not None:
+                computed = True
+                field_source = "computed"
+                for key in ("precompute_seconds", "field_dims", "field_spacing", "field_bytes",
+                            "field_precision", "lights", "voxel_light_updates"):
+                    finfo[key] = gpu_stats.get(key)
+        else:
+            image, render_stats = core.render(
+                volume,
+                field=field,
+                width=size[0],
+                height=size[1],
+                azimuth=args.azimuth,
+                elevation=args.elevation,
+                view_angle=args.view_angle,
+                dim1=args.dim1,
+                dim2=args.dim2,
+                mode=args.mode,
+                interpolation=args.interpolation,
+                sample_distance=args.sample_distance,
+                early_termination=args.early_termination,
+                linear=not args.nearest,
+                background=args.background,
+                threads=args.threads,
+                **tf,
+            )
         sio.write_png(out, image)
         if exr is not None:
             core.write_exr(str(exr), image)
@@ -580,9 +805,8 @@ def run(args, core, sio):
         sio.write_field_vti(out, field)
 
     total_seconds = time.perf_counter() - t_start
-    computed = field is not None and field_source == "computed"
-    precompute_seconds = field.seconds if computed else None
-    vlu = field.voxel_light_updates if computed else None
+    precompute_seconds = finfo["precompute_seconds"]
+    vlu = finfo["voxel_light_updates"]
     vlu_rate = vlu / precompute_seconds if vlu and precompute_seconds else None
     render_ms = 1000.0 * render_stats["seconds"] if render_stats is not None else None
 
@@ -614,7 +838,7 @@ def run(args, core, sio):
         stats = dict(
             command=command,
             version=core.__version__,
-            backend=args.backend,
+            backend=backend,
             input=str(args.input),
             input_dims=[nx, ny, nz],
             input_spacing=spacing,
@@ -624,18 +848,18 @@ def run(args, core, sio):
             load_seconds=load_seconds,
             parameters=params,
             precompute_seconds=precompute_seconds,
-            classify_seconds=field.classify_seconds if computed else None,
-            sweep_seconds=field.sweep_seconds if computed else None,
-            reflect_seconds=field.reflect_seconds if computed else None,
-            field_dims=field.dims if field is not None else None,
-            field_spacing=field.spacing if field is not None else None,
-            field_bytes=field.bytes if field is not None else None,
-            field_precision=field.precision if field is not None else None,
-            peak_working_bytes=field.peak_working_bytes if field is not None else None,
-            lights=field.lights if field is not None else None,
+            classify_seconds=finfo["classify_seconds"],
+            sweep_seconds=finfo["sweep_seconds"],
+            reflect_seconds=finfo["reflect_seconds"],
+            field_dims=finfo["field_dims"],
+            field_spacing=finfo["field_spacing"],
+            field_bytes=finfo["field_bytes"],
+            field_precision=finfo["field_precision"],
+            peak_working_bytes=finfo["peak_working_bytes"],
+            lights=finfo["lights"],
             voxel_light_updates=vlu,
             voxel_light_updates_per_second=vlu_rate,
-            audit=field.audit if field is not None else None,
+            audit=finfo["audit"],
             render_ms=render_ms,
             render_samples=render_stats["samples"] if render_stats else None,
             sample_distance=render_stats["sample_distance"] if render_stats else None,
@@ -645,6 +869,11 @@ def run(args, core, sio):
             ),
             total_seconds=time.perf_counter() - t_start,
         )
+        if backend == "gpu" and command == "render":
+            for key in ("first_render_ms", "render_ms_method", "gl_renderer", "precompute_count",
+                        "camera"):
+                stats[key] = gpu_stats.get(key)
+            stats["exr_note"] = "read back from the 8-bit RGBA framebuffer (values k / 255)"
         try:
             with open(stats_path, "w", encoding="utf-8") as f:
                 json.dump(_jsonable(stats), f, indent=2, allow_nan=False)
@@ -654,16 +883,17 @@ def run(args, core, sio):
 
     parts = [f"{nx}x{ny}x{nz} {volume.dtype} loaded in {load_seconds:.3f} s"]
     if computed:
-        d = field.dims
+        d = finfo["field_dims"]
         rate = f", {vlu_rate:.3g} voxel-light updates/s" if vlu_rate else ""
         parts.append(
-            f"field {d[0]}x{d[1]}x{d[2]} {field.precision}, {field.lights} lights, "
-            f"{precompute_seconds:.3f} s{rate}, {_human_bytes(field.bytes)}"
+            f"field {d[0]}x{d[1]}x{d[2]} {finfo['field_precision']}, {finfo['lights']} lights, "
+            f"{precompute_seconds:.3f} s{rate}, {_human_bytes(finfo['field_bytes'])}"
         )
     elif field is not None:
         parts.append(f"field from {field_source}")
     if render_ms is not None:
-        parts.append(f"render {size[0]}x{size[1]} {args.mode} ({args.backend}) {render_ms:.1f} ms")
+        how = f", median of {GPU_TIMED_RENDERS}" if backend == "gpu" else ""
+        parts.append(f"render {size[0]}x{size[1]} {args.mode} ({backend}) {render_ms:.1f} ms{how}")
     outputs = [str(out)] + ([str(exr)] if exr else []) + ([str(stats_path)] if stats_path else [])
     parts.append(f"wrote {', '.join(outputs)}")
     print(f"{PROG}: " + " | ".join(parts) + f" | total {total_seconds:.3f} s", flush=True)

@@ -1,0 +1,186 @@
+"""Small VTK scene helpers shared by the CLI's gpu backend, the examples and the benchmarks.
+
+Everything here renders through a real vtkRenderWindow (OpenGL), so it needs an X display:
+this VTK build has neither OSMesa nor EGL (docs: toolchain.md section 4). Call
+``require_display()`` first; without a display VTK aborts the process instead of raising.
+
+- ``image_data(volume, spacing, origin)``: a numpy volume [z, y, x] as vtkImageData;
+- ``volume_property(opacity, color, ...)``: transfer-function nodes (as shadowless.core's
+  presets give them) as a vtkVolumeProperty;
+- ``frame_camera(renderer, bounds, azimuth, elevation, view_angle)``: the camera the CPU
+  path (shadowless.core.render) uses: vtkRenderer::ResetCamera, then Azimuth and Elevation
+  about the focal point, with the view up turned with the elevation (well defined at
+  +-90 degrees, equal to Elevation + OrthogonalizeViewUp elsewhere);
+- ``offscreen_window(width, height)``: (render window, renderer), off screen, no MSAA;
+- ``read_rgba(window)``: the back buffer as float32 RGBA, top row first;
+"""
+
+import os
+
+NO_DISPLAY_MESSAGE = "the gpu backend needs an X display: run under xvfb-run or use --backend cpu"
+
+
+class NoDisplayError(RuntimeError):
+    """No X display: VTK's X render window would abort the process."""
+
+
+_X_PROBES = {}  # display name -> an open Xlib connection, kept for the process's lifetime
+
+
+def _x_display_opens(name):
+    """Whether Xlib can open display `name` (None when libX11 cannot be loaded: unknown).
+
+    The probe's connection stays open: Xvfb (as xvfb-run starts it, without -noreset)
+    resets when its last client disconnects, and a connection VTK opens during that reset
+    fails, which makes VTK abort."""
+    import ctypes
+    import ctypes.util
+
+    if name in _X_PROBES:
+        return True
+    try:
+        xlib = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
+    except OSError:
+        return None
+    xlib.XOpenDisplay.restype = ctypes.c_void_p
+    xlib.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    handle = xlib.XOpenDisplay(name.encode())
+    if not handle:
+        return False
+    _X_PROBES[name] = handle
+    return True
+
+
+def require_display(message=NO_DISPLAY_MESSAGE):
+    """Raise NoDisplayError unless DISPLAY names an X display that opens: VTK's X render
+    window calls abort() when it cannot connect, which no Python code could catch."""
+    name = os.environ.get("DISPLAY", "").strip()
+    if not name:
+        raise NoDisplayError(message)
+    if _x_display_opens(name) is False:
+        raise NoDisplayError(f"cannot open the X display DISPLAY={name}; {message}")
+
+
+def image_data(volume, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name="scalars"):
+    """vtkImageData holding a copy of a numpy volume indexed [z, y, x] (x fastest)."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+
+    v = np.ascontiguousarray(volume)
+    if v.ndim != 3:
+        raise ValueError(f"image_data: the volume must be 3-D [z, y, x], got shape {v.shape}")
+    nz, ny, nx = v.shape
+    img = vtkImageData()
+    img.SetDimensions(nx, ny, nz)
+    img.SetSpacing(*[float(s) for s in spacing])
+    img.SetOrigin(*[float(o) for o in origin])
+    arr = numpy_to_vtk(v.reshape(-1), deep=True)
+    arr.SetName(name)
+    img.GetPointData().SetScalars(arr)
+    return img
+
+
+def volume_property(opacity, color, unit_distance=1.0, linear=True, shade=False):
+    """A vtkVolumeProperty from opacity nodes [(x, a)] (opacity per unit distance) and
+    colour nodes [(x, r, g, b)]; `shade` turns on VTK's gradient (Phong) shading with
+    ambient 0.2, diffuse 0.8, specular 0.3, power 20 (our mapper ignores Shade)."""
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+    from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolumeProperty
+
+    otf = vtkPiecewiseFunction()
+    for x, a in opacity:
+        otf.AddPoint(float(x), float(a))
+    ctf = vtkColorTransferFunction()
+    for x, r, g, b in color:
+        ctf.AddRGBPoint(float(x), float(r), float(g), float(b))
+    prop = vtkVolumeProperty()
+    prop.SetScalarOpacity(otf)
+    prop.SetColor(ctf)
+    prop.SetScalarOpacityUnitDistance(float(unit_distance))
+    if linear:
+        prop.SetInterpolationTypeToLinear()
+    else:
+        prop.SetInterpolationTypeToNearest()
+    if shade:
+        prop.ShadeOn()
+        prop.SetAmbient(0.2)
+        prop.SetDiffuse(0.8)
+        prop.SetSpecular(0.3)
+        prop.SetSpecularPower(20.0)
+    else:
+        prop.ShadeOff()
+    return prop
+
+
+def frame_camera(renderer, bounds=None, azimuth=0.0, elevation=0.0, view_angle=30.0):
+    """Frame `bounds` (default: the renderer's visible props) exactly as
+    shadowless.core.render does, with the core's own framing (core.camera_framing):
+    ResetCamera, Azimuth, then Elevation with the view up turned along (defined at +-90
+    degrees too). Returns the vtkCamera."""
+    from shadowless import core
+
+    cam = renderer.GetActiveCamera()
+    if bounds is None:
+        bounds = renderer.ComputeVisiblePropBounds()
+    renderer.ResetCamera(bounds)  # VTK's own bookkeeping; it also sets the view angle to 30
+    c = core.camera_framing(tuple(bounds), float(azimuth), float(elevation), float(view_angle))
+    cam.SetViewAngle(c["view_angle"])
+    cam.SetFocalPoint(*c["focal_point"])
+    cam.SetPosition(*c["position"])
+    cam.SetViewUp(*c["view_up"])
+    renderer.ResetCameraClippingRange(bounds)
+    return cam
+
+
+def camera_dict(camera):
+    """A vtkCamera as shadowless.core.render's `camera` argument."""
+    return dict(
+        position=tuple(camera.GetPosition()),
+        focal_point=tuple(camera.GetFocalPoint()),
+        view_up=tuple(camera.GetViewUp()),
+        view_angle=camera.GetViewAngle(),
+        clipping_range=tuple(camera.GetClippingRange()),
+    )
+
+
+def offscreen_window(width, height, background=(0.0, 0.0, 0.0)):
+    """(vtkRenderWindow, vtkRenderer): off screen, no multisampling, one renderer with the
+    given background (alpha 0, so the read-back alpha is the volume's accumulated alpha)."""
+    # The OpenGL factories: the X render window and the GPU volume mapper.
+    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+    import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
+    from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
+
+    require_display("rendering with VTK needs an X display: run under xvfb-run")
+    window = vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetMultiSamples(0)
+    window.SetSize(int(width), int(height))
+    renderer = vtkRenderer()
+    renderer.SetBackground(*[float(c) for c in background])
+    renderer.SetBackgroundAlpha(0.0)
+    window.AddRenderer(renderer)
+    return window, renderer
+
+
+def read_rgba(window):
+    """The window's back buffer (vtkWindowToImageFilter, ReadFrontBufferOff, RGBA) as a
+    float32 array (height, width, 4) in [0, 1], top row first. RGB is what the window
+    shows (composited over the background), A the accumulated opacity."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+
+    w2i = vtkWindowToImageFilter()
+    w2i.SetInput(window)
+    w2i.ReadFrontBufferOff()
+    w2i.SetInputBufferTypeToRGBA()
+    w2i.ShouldRerenderOff()
+    w2i.Update()
+    out = w2i.GetOutput()
+    w, h, _ = out.GetDimensions()
+    a = vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 4)
+    return (a[::-1].astype(np.float32) / 255.0).copy()
+
+
