@@ -27,9 +27,16 @@ from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLImageDataWriter  # 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "Examples" / "Python"
 NO_DISPLAY = "the gpu backend needs an X display: run under xvfb-run or use --backend cpu"
-needs_display = pytest.mark.skipif(
-    not os.environ.get("DISPLAY"),
-    reason="no X display: the gpu backend renders through VTK/OpenGL (run under xvfb-run)")
+# The gpu cases fail (not skip) without an X display: scripts/test.sh and CI run them
+# under xvfb-run, so a missing display is a broken set-up, never a reason to pass.
+needs_display = pytest.mark.usefixtures("x_display")
+
+
+@pytest.fixture
+def x_display():
+    if not os.environ.get("DISPLAY"):
+        pytest.fail("this test renders through the gpu backend (VTK/OpenGL): run it under "
+                    "xvfb-run (scripts/test.sh does)", pytrace=False)
 
 SPACING = (0.8, 0.8, 1.5)
 ORIGIN = (-10.0, 5.0, 2.0)
@@ -249,8 +256,11 @@ REQUIRED_STATS = ("precompute_seconds", "field_dims", "field_bytes", "lights",
                   "input_dims", "input_spacing", "load_seconds")
 
 
-@pytest.mark.parametrize("backend", ["cpu", pytest.param("gpu", marks=needs_display)])
+@pytest.mark.parametrize("backend", ["cpu", "gpu"])
 def test_render_command(inputs, tmp_path, backend):
+    if backend == "gpu" and not os.environ.get("DISPLAY"):
+        pytest.fail("the gpu case renders through VTK/OpenGL: run it under xvfb-run "
+                    "(scripts/test.sh does)", pytrace=False)
     png = tmp_path / "img.png"
     exr = tmp_path / "img.exr"
     stats = tmp_path / "stats.json"
