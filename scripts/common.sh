@@ -10,7 +10,9 @@ SHADOWLESS_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd -P)"
 SYSTEM_PYTHON=/usr/bin/python3
 VENV="${SHADOWLESS_ROOT}/.venv"
 BUILD_DIR="${SHADOWLESS_ROOT}/build"
-XVFB_SERVER_ARGS="-screen 0 1280x1024x24"
+# -noreset: by default Xvfb resets when its last client disconnects, and a VTK window
+# opened during that reset aborts (tests open and close many windows, several at once).
+XVFB_SERVER_ARGS="-screen 0 1280x1024x24 -noreset"
 
 export DEBIAN_FRONTEND=noninteractive
 export PIP_NO_INPUT=1
