@@ -44,12 +44,11 @@ def main(argv=None):
     import numpy as np
     import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the OpenGL render window)
     from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-    from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
-    from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer, vtkRenderWindow,
-                                             vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter)
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+    from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkVolume, vtkWindowToImageFilter
 
     import shadowless
-    from shadowless import core, io
+    from shadowless import core, io, scene
 
     t = time.perf_counter()
     volume, spacing, origin = io.read_volume(args.input)  # numpy [z, y, x]
@@ -65,17 +64,7 @@ def main(argv=None):
     # Transfer function: a shadowless preset (opacity per unit distance 1 mm).
     lo, hi = core.finite_range(volume)
     opacity_nodes, color_nodes = core.preset(args.preset, lo, hi)
-    opacity = vtkPiecewiseFunction()
-    for x, a in opacity_nodes:
-        opacity.AddPoint(x, a)
-    color = vtkColorTransferFunction()
-    for x, r, g, b in color_nodes:
-        color.AddRGBPoint(x, r, g, b)
-    prop = vtkVolumeProperty()
-    prop.SetScalarOpacity(opacity)
-    prop.SetColor(color)
-    prop.SetScalarOpacityUnitDistance(1.0)
-    prop.SetInterpolationTypeToLinear()
+    prop = scene.volume_property(opacity_nodes, color_nodes, unit_distance=1.0)
 
     mapper = shadowless.vtkAmbientFieldVolumeMapper()  # vtkOpenGLAmbientFieldVolumeMapper
     mapper.SetInputData(image)

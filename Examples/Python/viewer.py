@@ -80,24 +80,13 @@ class Viewer:
 
     # ---- state -------------------------------------------------------------------------
     def set_preset(self, index, render=True):
-        from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
-        from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolumeProperty
+        from shadowless import scene
 
         if index >= len(self.presets):
             return
         self.preset = self.presets[index]
         opacity_nodes, color_nodes = self.core.preset(self.preset, *self.range)
-        otf = vtkPiecewiseFunction()
-        for x, a in opacity_nodes:
-            otf.AddPoint(x, a)
-        ctf = vtkColorTransferFunction()
-        for x, r, g, b in color_nodes:
-            ctf.AddRGBPoint(x, r, g, b)
-        prop = vtkVolumeProperty()
-        prop.SetScalarOpacity(otf)
-        prop.SetColor(ctf)
-        prop.SetScalarOpacityUnitDistance(1.0)
-        prop.SetInterpolationTypeToLinear()
+        prop = scene.volume_property(opacity_nodes, color_nodes, unit_distance=1.0)
         self.volume.SetProperty(prop)
         if render:
             self.render()
