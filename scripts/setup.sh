@@ -27,6 +27,7 @@ APT_PACKAGES=(
   libglew-dev libgl1-mesa-dev libx11-dev mpi-default-dev mpi-default-bin
   libopenexr-dev pybind11-dev libglm-dev
   xvfb xauth libgl1-mesa-dri mesa-utils
+  libegl1 libegl-dev libegl-mesa0 libosmesa6 libosmesa6-dev
 )
 FORBIDDEN_PACKAGES=(libvtk9-dev python3-vtk9)
 
