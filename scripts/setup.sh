@@ -90,23 +90,25 @@ if ! venv_ok; then
   "${SYSTEM_PYTHON}" -m venv --system-site-packages "${VENV}"
 fi
 
-PIP_REQUIREMENTS=("openexr>=3.3,<4" pytest matplotlib)
+# glad2: generates the GL loader of Rendering/GLHost at build time (.venv/bin/glad).
+PIP_REQUIREMENTS=("openexr>=3.3,<4" pytest matplotlib "glad2==2.0.8")
 # Importable already (from the venv or the system) and openexr in [3.3, 4)?
 pip_requirements_met() {
   "${VENV}/bin/python" - <<'EOF' >/dev/null 2>&1
 import importlib.metadata as md
-import OpenEXR, pytest, matplotlib  # noqa: F401
+import OpenEXR, pytest, matplotlib, glad  # noqa: F401
+assert md.version("glad2") == "2.0.8"
 major, minor = (int(x) for x in md.version("openexr").split(".")[:2])
 raise SystemExit(0 if (major, minor) >= (3, 3) and major < 4 else 1)
 EOF
 }
 
 if pip_requirements_met; then
-  log "Python packages in .venv: openexr, pytest, matplotlib present"
+  log "Python packages in .venv: openexr, pytest, matplotlib, glad2 present"
 else
   log "pip-installing into .venv: ${PIP_REQUIREMENTS[*]}"
   "${VENV}/bin/python" -m pip install -q "${PIP_REQUIREMENTS[@]}"
-  pip_requirements_met || die "after pip install, .venv still cannot import OpenEXR (>=3.3,<4), pytest and matplotlib"
+  pip_requirements_met || die "after pip install, .venv still cannot import OpenEXR (>=3.3,<4), pytest, matplotlib and glad2 (2.0.8)"
 fi
 
 # ------------------------------------------------------------------ 3. data
