@@ -17,7 +17,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}"
 option(SHADOWLESS_BUILD_TESTING "Build the tests" ON)
 option(SHADOWLESS_BUILD_PYTHON "Build the Python package (pybind11 core module, CLI)" ON)
 option(SHADOWLESS_BUILD_VTK "Build the VTK volume mapper modules (needs VTK 9.2)" ON)
-option(SHADOWLESS_BUILD_PLUGIN "Build the ParaView plugin (needs the mapper modules)" OFF)
+option(SHADOWLESS_BUILD_HEADLESS "Build the headless EGL render window module (needs EGL/egl.h)" ON)
 
 find_package(glm REQUIRED CONFIG)
 find_package(Threads REQUIRED)
@@ -37,16 +37,23 @@ if (SHADOWLESS_BUILD_VTK)
   # Always name components: without them VTK's config asks for Qt5 (toolchain.md).
   find_package(VTK 9.2 REQUIRED COMPONENTS
     CommonCore CommonDataModel CommonMath CommonExecutionModel RenderingCore RenderingVolume
-    RenderingOpenGL2 RenderingVolumeOpenGL2 opengl InteractionStyle ImagingCore IOImage
+    RenderingOpenGL2 RenderingVolumeOpenGL2 RenderingUI opengl InteractionStyle ImagingCore IOImage
     TestingRendering Python WrappingPythonCore)
   set(BUILD_SHARED_LIBS ON) # vtk_module_build is static otherwise
   # Needed for IMPLEMENTABLE/IMPLEMENTS modules outside VTK's tree.
   set_property(GLOBAL PROPERTY "_vtk_module_autoinit_include" "${VTK_AUTOINIT_INCLUDE}")
+  set(_shadowless_module_files
+    ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/Volume/vtk.module
+    ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/VolumeOpenGL2/vtk.module)
+  set(_shadowless_requested Shadowless::RenderingVolume Shadowless::RenderingVolumeOpenGL2)
+  if (SHADOWLESS_BUILD_HEADLESS)
+    # vtkHeadlessEGLRenderWindow: VTK without X (issue 5, docs/headless.md).
+    list(APPEND _shadowless_module_files ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/Headless/vtk.module)
+    list(APPEND _shadowless_requested Shadowless::RenderingHeadless)
+  endif ()
   vtk_module_scan(
-    MODULE_FILES
-      ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/Volume/vtk.module
-      ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/VolumeOpenGL2/vtk.module
-    REQUEST_MODULES Shadowless::RenderingVolume Shadowless::RenderingVolumeOpenGL2
+    MODULE_FILES ${_shadowless_module_files}
+    REQUEST_MODULES ${_shadowless_requested}
     PROVIDES_MODULES shadowless_vtk_modules
     ENABLE_TESTS OFF)
   vtk_module_build(
@@ -60,6 +67,26 @@ endif ()
 
 if (SHADOWLESS_BUILD_PYTHON)
   add_subdirectory(Wrapping/Python)
+endif ()
+
+# The ParaView plugin (Plugin/, docs/plugin.md): on by default when the ParaView 5.11 SDK is
+# found. Always name components: without them ParaView's config asks for Qt5 (toolchain.md 3).
+set(_shadowless_paraview_components RemotingCore RemotingServerManager RemotingViews)
+set(_shadowless_plugin_default OFF)
+if (SHADOWLESS_BUILD_VTK)
+  find_package(ParaView 5.11 QUIET COMPONENTS ${_shadowless_paraview_components})
+  if (ParaView_FOUND)
+    set(_shadowless_plugin_default ON)
+  endif ()
+endif ()
+option(SHADOWLESS_BUILD_PLUGIN "Build the ParaView plugin (needs the mapper modules and the ParaView 5.11 SDK)"
+  ${_shadowless_plugin_default})
+if (SHADOWLESS_BUILD_PLUGIN)
+  if (NOT SHADOWLESS_BUILD_VTK)
+    message(FATAL_ERROR "SHADOWLESS_BUILD_PLUGIN needs SHADOWLESS_BUILD_VTK (the mapper modules)")
+  endif ()
+  find_package(ParaView 5.11 REQUIRED COMPONENTS ${_shadowless_paraview_components})
+  add_subdirectory(Plugin)
 endif ()
 
 if (SHADOWLESS_BUILD_TESTING)
