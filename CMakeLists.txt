@@ -18,6 +18,7 @@ option(SHADOWLESS_BUILD_TESTING "Build the tests" ON)
 option(SHADOWLESS_BUILD_PYTHON "Build the Python package (pybind11 core module, CLI)" ON)
 option(SHADOWLESS_BUILD_VTK "Build the VTK volume mapper modules (needs VTK 9.2)" ON)
 option(SHADOWLESS_BUILD_HEADLESS "Build the headless EGL render window module (needs EGL/egl.h)" ON)
+option(SHADOWLESS_BUILD_GLHOST "Build the VTK-free headless GL host of the fusion shader (EGL/OSMesa at run time; needs glad2)" ON)
 
 find_package(glm REQUIRED CONFIG)
 find_package(Threads REQUIRED)
@@ -28,6 +29,9 @@ endif ()
 
 # VTK-free core: the algorithm (docs/core.md).
 add_subdirectory(Rendering/Core)
+if (SHADOWLESS_BUILD_GLHOST)
+  add_subdirectory(Rendering/GLHost) # VTK-free headless GL host of the fusion shader
+endif ()
 
 # The VTK modules: the abstract mapper and its OpenGL implementation (toolchain.md 1).
 if (SHADOWLESS_BUILD_VTK)

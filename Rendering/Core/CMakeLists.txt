@@ -9,6 +9,7 @@ add_library(shadowless_core SHARED
   Reflection.cpp
   Interpolation.cpp
   FusionRayCaster.cpp
+  Occupancy.cpp
 )
 add_library(Shadowless::Core ALIAS shadowless_core)
 target_include_directories(shadowless_core PUBLIC

@@ -225,6 +225,39 @@ bool intersectBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double
 }
 } // namespace
 
+glm::dmat4 ndcToDataMatrix(const Box& box, const Camera& camera, const RenderParams& params)
+{
+  const double aspect = static_cast<double>(params.width) / params.height;
+  const glm::dmat4 view = camera.viewMatrix();
+  double nearZ = camera.nearPlane, farZ = camera.farPlane;
+  if (camera.useWorldToNdc)
+  {
+    nearZ = 1.0;
+    farZ = 2.0; // only their ratio to the ray length matters below; the matrix is used as is
+  }
+  else if (!(nearZ > 0.0 && farZ > nearZ))
+  {
+    // vtkRenderer::ResetCameraClippingRange-like: the box's depth range, widened.
+    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
+    const glm::dmat4 toData = params.worldToData;
+    const glm::dmat4 toWorld = glm::inverse(toData);
+    for (int q = 0; q < 8; ++q)
+    {
+      const glm::dvec3 pd((q & 1) ? box.max.x : box.min.x, (q & 2) ? box.max.y : box.min.y,
+        (q & 4) ? box.max.z : box.min.z);
+      const glm::dvec4 pw = toWorld * glm::dvec4(pd, 1.0);
+      const double depth = -(view * pw).z;
+      dmin = std::min(dmin, depth);
+      dmax = std::max(dmax, depth);
+    }
+    farZ = std::max(dmax * 1.01, 1e-6);
+    nearZ = std::max(dmin * 0.99, farZ * 1e-3);
+  }
+  const glm::dmat4 worldToNdc =
+    camera.useWorldToNdc ? camera.worldToNdc : camera.projectionMatrix(aspect, nearZ, farZ) * view;
+  return params.worldToData * glm::inverse(worldToNdc);
+}
+
 Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
   const Camera& camera, const RenderParams& params, RenderStats* stats)
 {
@@ -261,35 +294,7 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   const double invNorm = 1.0 / limits::AmbientNormalisation;
 
   // Rays: unproject pixel centres at NDC z = -1 and 1, world -> dataset.
-  const double aspect = static_cast<double>(params.width) / params.height;
-  const glm::dmat4 view = camera.viewMatrix();
-  double nearZ = camera.nearPlane, farZ = camera.farPlane;
-  if (camera.useWorldToNdc)
-  {
-    nearZ = 1.0;
-    farZ = 2.0; // only their ratio to the ray length matters below; the matrix is used as is
-  }
-  else if (!(nearZ > 0.0 && farZ > nearZ))
-  {
-    // vtkRenderer::ResetCameraClippingRange-like: the box's depth range, widened.
-    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
-    const glm::dmat4 toData = params.worldToData;
-    const glm::dmat4 toWorld = glm::inverse(toData);
-    for (int q = 0; q < 8; ++q)
-    {
-      const glm::dvec3 pd((q & 1) ? box.max.x : box.min.x, (q & 2) ? box.max.y : box.min.y,
-        (q & 4) ? box.max.z : box.min.z);
-      const glm::dvec4 pw = toWorld * glm::dvec4(pd, 1.0);
-      const double depth = -(view * pw).z;
-      dmin = std::min(dmin, depth);
-      dmax = std::max(dmax, depth);
-    }
-    farZ = std::max(dmax * 1.01, 1e-6);
-    nearZ = std::max(dmin * 0.99, farZ * 1e-3);
-  }
-  const glm::dmat4 worldToNdc =
-    camera.useWorldToNdc ? camera.worldToNdc : camera.projectionMatrix(aspect, nearZ, farZ) * view;
-  const glm::dmat4 ndcToData = params.worldToData * glm::inverse(worldToNdc);
+  const glm::dmat4 ndcToData = ndcToDataMatrix(box, camera, params);
   const bool withDepth = !params.depth.empty();
   if (withDepth && params.depth.size() != static_cast<std::size_t>(params.width) * params.height)
   {

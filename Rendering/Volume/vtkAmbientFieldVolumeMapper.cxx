@@ -21,6 +21,7 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Limits.h"
+#include "shadowless/Occupancy.h"
 #include "shadowless/TransferFunction.h"
 
 #include <glm/gtc/type_ptr.hpp>
@@ -559,61 +560,17 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     }
   }
 
-  // Occupancy of blocks, from the scalars' min/max over each block (one point of
-  // overlap, so every trilinear or nearest sample inside a block reads only its points)
-  // and the opacity table: exact, empty blocks can only hold zero-opacity samples.
-  constexpr int B = 8;
+  // Occupancy of blocks (exact empty-space skipping): the core's, shared with the GL host.
+  constexpr int B = shadowless::DefaultOccupancyBlockSize;
   out.BlockSize = B;
   if (in.occupancyScalars != in.scalarsVersion || in.occupancyTable != in.tableVersion)
   {
+    const shadowless::OccupancyGrid grid = shadowless::computeOccupancy(view, in.table, B);
     for (int a = 0; a < 3; ++a)
     {
-      in.blockDims[a] = std::max(1, (dims[a] - 1 + B - 1) / B);
+      in.blockDims[a] = grid.dims[a];
     }
-    in.occupancy.assign(static_cast<std::size_t>(in.blockDims[0]) * in.blockDims[1] * in.blockDims[2], 0);
-    const std::vector<float>& alpha = in.table.opacityTable();
-    const int w = in.table.width();
-    // prefix[i] = number of non-zero entries below i: a range is empty iff counts match.
-    std::vector<int> prefix(w + 1, 0);
-    for (int i = 0; i < w; ++i)
-    {
-      prefix[i + 1] = prefix[i] + (alpha[i] > 0.0f ? 1 : 0);
-    }
-    const double r0 = in.table.rangeMin(), scale = w / (in.table.rangeMax() - in.table.rangeMin());
-    for (int bz = 0; bz < in.blockDims[2]; ++bz)
-      for (int by = 0; by < in.blockDims[1]; ++by)
-        for (int bx = 0; bx < in.blockDims[0]; ++bx)
-        {
-          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-          for (int k = bz * B; k <= std::min(dims[2] - 1, bz * B + B); ++k)
-            for (int j = by * B; j <= std::min(dims[1] - 1, by * B + B); ++j)
-            {
-              const float* row = in.scalars.data() + (static_cast<std::size_t>(k) * dims[1] + j) * dims[0];
-              for (int i = bx * B; i <= std::min(dims[0] - 1, bx * B + B); ++i)
-              {
-                if (std::isfinite(row[i]))
-                {
-                  lo = std::min(lo, row[i]);
-                  hi = std::max(hi, row[i]);
-                }
-              }
-            }
-          bool occupied = false;
-          if (lo <= hi)
-          {
-            // Texel-centre lookup reads entries floor(c) and floor(c) + 1, c = s W - 0.5.
-            auto entry = [&](double v)
-            {
-              double c = (v - r0) * scale - 0.5;
-              c = c < 0.0 ? 0.0 : (c > w - 1 ? w - 1 : c);
-              return static_cast<int>(c);
-            };
-            const int i0 = entry(lo), i1 = std::min(w - 1, entry(hi) + 1);
-            occupied = prefix[i1 + 1] - prefix[i0] > 0;
-          }
-          in.occupancy[(static_cast<std::size_t>(bz) * in.blockDims[1] + by) * in.blockDims[0] + bx] =
-            occupied ? 1 : 0;
-        }
+    in.occupancy.assign(grid.occupied.begin(), grid.occupied.end());
     in.occupancyScalars = in.scalarsVersion;
     in.occupancyTable = in.tableVersion;
     ++in.occupancyVersion;

@@ -103,6 +103,16 @@ struct RenderStats
 double resolveSampleDistance(const VolumeView& volume, double requested);
 
 /**
+ * The NDC -> dataset matrix of the rays (column vectors): pixel centres unprojected at
+ * NDC z = -1 and 1 give each ray's ends. Uses camera.worldToNdc as is when
+ * camera.useWorldToNdc, else the camera's view and projection with the clipping range
+ * fitted to `box` (the volume's point box) when nearPlane/farPlane are not both set;
+ * params.width / height give the aspect, params.worldToData the volume's placement.
+ * One implementation for the CPU ray caster and the GL host's shader uniforms.
+ */
+glm::dmat4 ndcToDataMatrix(const Box& box, const Camera& camera, const RenderParams& params);
+
+/**
  * Render. field may be null only for ShadingMode::PlainDVR and TransmittedOnly.
  * Throws std::invalid_argument on bad inputs.
  */
