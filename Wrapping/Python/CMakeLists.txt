@@ -25,6 +25,10 @@ pybind11_add_module(shadowless_core_py MODULE NO_EXTRAS CoreModule.cpp)
 target_link_libraries(shadowless_core_py PRIVATE shadowless_core OpenEXR::OpenEXR)
 target_compile_options(shadowless_core_py PRIVATE -Wall -Wextra)
 target_compile_definitions(shadowless_core_py PRIVATE "SHADOWLESS_VERSION=\"${PROJECT_VERSION}\"")
+if (TARGET shadowless_glhost) # render(backend='egl'|'osmesa'), gl_backends()
+  target_link_libraries(shadowless_core_py PRIVATE shadowless_glhost)
+  target_compile_definitions(shadowless_core_py PRIVATE SHADOWLESS_WITH_GLHOST)
+endif ()
 
 # RPATHs relative to the module, so the tree can be moved: the build tree's
 # libshadowlessCore.so is in CMAKE_LIBRARY_OUTPUT_DIRECTORY (build/lib), the

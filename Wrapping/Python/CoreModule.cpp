@@ -1,7 +1,10 @@
 // Shadowless: the pybind11 module shadowless.core, exposing the VTK-free core to numpy.
 //
 //   compute_field(volume, ...) -> Field      precompute the ambient light field (Eqs 7-12)
-//   render(volume, ...) -> (image, stats)    CPU fusion ray caster (Eqs 13-16)
+//   render(volume, ...) -> (image, stats)    CPU fusion ray caster (Eqs 13-16), or the
+//                                            fusion shader through the headless GL host
+//                                            (backend='egl' | 'osmesa' | 'auto')
+//   gl_backends()                            which GL host backends work here
 //   presets(), preset(), parameter_specs(), parse_opacity(), parse_color(),
 //   finite_range(), write_exr()
 //
@@ -16,7 +19,12 @@
 #include "shadowless/Limits.h"
 #include "shadowless/TransferFunction.h"
 #include "shadowless/Volume.h"
+#ifdef SHADOWLESS_WITH_GLHOST
+#include "shadowless/gl/Host.h"
+#endif
 
+#include <map>
+#include <memory>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -630,7 +638,7 @@ Camera cameraArg(const std::string& fn, py::handle obj, Camera cam)
     valueError(fn + ": camera must be None or a dict, got " + reprOf(obj));
   }
   const char* const keys =
-    "position, focal_point, view_up, view_angle, parallel, parallel_scale, clipping_range";
+    "position, focal_point, view_up, view_angle, parallel, parallel_scale, clipping_range, world_to_ndc";
   for (auto item : py::reinterpret_borrow<py::dict>(obj))
   {
     const std::string key = strOf(item.first);
@@ -647,6 +655,15 @@ Camera cameraArg(const std::string& fn, py::handle obj, Camera cam)
       cam.parallel = PyObject_IsTrue(v.ptr()) == 1;
     else if (key == "parallel_scale")
       cam.parallelScale = toDouble(v, fn + ": camera['parallel_scale'] must be a number");
+    else if (key == "world_to_ndc")
+    {
+      // A 4x4 world -> NDC matrix, row-major (vtkCamera's composite projection transform).
+      const auto m = numbers(v, 16, fn + ": camera['world_to_ndc'] must be 16 numbers (4x4, row-major)");
+      cam.useWorldToNdc = true;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c)
+          cam.worldToNdc[c][r] = m[4 * r + c];
+    }
     else if (key == "clipping_range")
     {
       const auto r = numbers(v, 2, fn + ": camera['clipping_range'] must be (near, far)");
@@ -665,13 +682,82 @@ Camera framingCamera(const Box& box, double azimuth, double elevation, double vi
   return Camera::framing(box, azimuth, elevation, viewAngle);
 }
 
+#ifdef SHADOWLESS_WITH_GLHOST
+/// One host per backend for the process (a context and its compiled shader), made on
+/// first use. Deliberately never destroyed: GL drivers tear themselves down at exit.
+gl::Host& glHost(gl::Backend b)
+{
+  static std::map<gl::Backend, gl::Host*> hosts;
+  auto it = hosts.find(b);
+  if (it == hosts.end())
+  {
+    it = hosts.emplace(b, gl::Host::create(b).release()).first;
+  }
+  return *it->second;
+}
+
+/// The fusion shader through the GL host: the image in `image`, timings in `stats`
+/// (seconds: the median of the timed draws) and the returned dict.
+py::dict glRender(const std::string& backend, const VolumeView& view, const TransferTable& table,
+  const AmbientField* field, const Camera& cam, const RenderParams& rp, int timedFrames, Image& image,
+  RenderStats& stats)
+{
+  gl::FrameResult r;
+  gl::ContextInfo info;
+  try
+  {
+    py::gil_scoped_release release;
+    gl::Host& host = glHost(gl::backendFromName(backend));
+    info = host.info();
+    r = host.renderFusion(view, field, table, cam, rp, timedFrames);
+  }
+  catch (const gl::UnavailableError& e)
+  {
+    raise(PyExc_RuntimeError, std::string("render: ") + e.what());
+  }
+  image = std::move(r.image);
+  stats.seconds = r.timings.medianDrawSeconds();
+  stats.sampleDistance = r.sampleDistance;
+  py::dict d;
+  d["gl_backend"] = gl::backendName(info.backend);
+  d["egl_platform"] = info.eglPlatform;
+  d["gl_vendor"] = info.vendor;
+  d["gl_renderer"] = info.renderer;
+  d["gl_version"] = info.version;
+  d["upload_seconds"] = r.timings.uploadSeconds;
+  d["compile_seconds"] = r.timings.compileSeconds;
+  d["first_draw_seconds"] = r.timings.firstDrawSeconds;
+  d["draw_seconds"] = r.timings.drawSeconds;
+  d["readback_seconds"] = r.timings.readbackSeconds;
+  d["timed_frames"] = timedFrames;
+  return d;
+}
+#endif
+
 py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
   py::object color, double unitDistance, py::object scalarRange, py::object field, int width,
   int height, double azimuth, double elevation, double viewAngle, double dim1, double dim2,
   const std::string& mode, const std::string& interpolation, double sampleDistance,
-  double earlyTermination, bool linear, py::object background, int threads, py::object camera)
+  double earlyTermination, bool linear, py::object background, int threads, py::object camera,
+  const std::string& backend, int timedFrames)
 {
   const std::string fn = "render";
+  const bool onGL = backend != "cpu";
+  if (onGL && backend != "egl" && backend != "osmesa" && backend != "auto")
+  {
+    valueError(fn + ": backend='" + backend + "' is not one of cpu, egl, osmesa, auto");
+  }
+  if (timedFrames < 0 || timedFrames > 1000)
+  {
+    valueError(fn + ": timed_frames=" + std::to_string(timedFrames) + " must be in [0, 1000]");
+  }
+#ifndef SHADOWLESS_WITH_GLHOST
+  if (onGL)
+  {
+    raise(PyExc_RuntimeError, fn + ": backend='" + backend + "' needs the GL host, which this build left out "
+      "(configure with -DSHADOWLESS_BUILD_GLHOST=ON)");
+  }
+#endif
   VolumeArg vol = volumeArg(fn, volume, spacing, origin);
   const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
   const auto range = rangeArg(fn, scalarRange, vol.view);
@@ -755,11 +841,21 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   Image image;
   RenderStats stats;
   std::uint64_t opacityHash = 0;
+  py::dict glStats;
   {
-    py::gil_scoped_release release;
     const TransferTable table(tf, range[0], range[1]);
     opacityHash = table.opacityHash();
-    image = renderFusion(vol.view, table, f, cam, rp, &stats);
+    if (!onGL)
+    {
+      py::gil_scoped_release release;
+      image = renderFusion(vol.view, table, f, cam, rp, &stats);
+    }
+#ifdef SHADOWLESS_WITH_GLHOST
+    else
+    {
+      glStats = glRender(backend, vol.view, table, f, cam, rp, timedFrames, image, stats);
+    }
+#endif
   }
   if (fieldOpacityHash != 0 && opacityHash != fieldOpacityHash &&
     (rp.mode == ShadingMode::Fusion || rp.mode == ShadingMode::AmbientOnly))
@@ -792,8 +888,13 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   }
   py::dict s;
   s["seconds"] = stats.seconds;
-  s["samples"] = stats.samples;
+  s["samples"] = onGL ? py::object(py::none()) : py::object(py::int_(stats.samples));
   s["sample_distance"] = stats.sampleDistance;
+  s["backend"] = backend;
+  for (auto item : glStats)
+  {
+    s[item.first] = item.second;
+  }
   return py::make_tuple(out, s);
 }
 
@@ -1007,8 +1108,17 @@ volume: 3-D numpy array [z, y, x] of uint8, int16, uint16, int32, float32 or flo
     py::arg("interpolation") = std::string(shadowless::interpolationName(RenderParams{}.interpolation)), py::arg("sample_distance") = limits::SampleDistanceDefault,
     py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
     py::arg("linear") = true, py::arg("background") = py::make_tuple(0.0, 0.0, 0.0),
-    py::arg("threads") = 0, py::arg("camera") = py::none(),
+    py::arg("threads") = 0, py::arg("camera") = py::none(), py::arg("backend") = "cpu",
+    py::arg("timed_frames") = 0,
     R"doc(Render a volume with the CPU fusion ray caster; returns (image, stats).
+
+backend: 'cpu' (the core's ray caster), or the fusion shader of the VTK mapper through
+the VTK-free headless GL host: 'egl', 'osmesa' or 'auto' (EGL, else OSMesa); no display
+is needed. A missing library raises RuntimeError naming the Debian packages to install.
+GL stats add gl_backend, egl_platform, gl_renderer, gl_version, upload_seconds,
+compile_seconds, first_draw_seconds, draw_seconds (timed_frames further draws, each
+draw + glFinish), readback_seconds; seconds is their median (the first draw alone when
+timed_frames is 0).
 
 image: float32 array (height, width, 4), rows top to bottom, RGB composited over the
 background (rgb = C + (1 - A) bg) and A. stats: dict(seconds, samples, sample_distance).
@@ -1020,6 +1130,25 @@ or a dict with any of position, focal_point, view_up, view_angle, parallel,
 parallel_scale, clipping_range (overriding that framing).)doc");
 
   m.def("presets", []() { return presetNames(); }, "Names of the transfer-function presets.");
+  m.def("gl_backends",
+    []()
+    {
+      py::list out;
+#ifdef SHADOWLESS_WITH_GLHOST
+      for (const gl::BackendStatus& st : gl::probeBackends())
+      {
+        py::dict d;
+        d["backend"] = gl::backendName(st.backend);
+        d["available"] = st.available;
+        d["description"] = st.description;
+        d["packages"] = gl::backendPackages(st.backend);
+        out.append(d);
+      }
+#endif
+      return out;
+    },
+    "The GL host's backends (egl, osmesa): list of dict(backend, available, description, "
+    "packages); empty when the build has no GL host. Creates and destroys a context each.");
   m.def("preset",
     [](const std::string& name, double dataMin, double dataMax) {
       const TransferFunction tf = preset(name, dataMin, dataMax);
