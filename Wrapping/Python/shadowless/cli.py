@@ -6,7 +6,9 @@
 ``render --backend gpu`` (the default) renders through the VTK mapper
 (shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow, which needs an
 X display (run under xvfb-run on a headless machine); ``--backend cpu`` renders with the
-core's CPU ray caster (numpy, no display). Both write the same PNG, EXR and --stats JSON.
+core's CPU ray caster (numpy, no display); ``--backend egl`` and ``--backend osmesa`` run
+the mapper's fusion shader through the VTK-free headless GL host (no display, no VTK).
+All write the same PNG, EXR and --stats JSON.
 
 Run as ``python -m shadowless.cli`` (``.venv/bin/shadowless`` after scripts/setup.sh).
 The ranges and defaults of the numeric options come from shadowless.core's
@@ -57,7 +59,8 @@ MODES_NEEDING_FIELD = ("fusion", "ambient")
 INTERPOLATIONS = ("idw", "masked-trilinear", "trilinear")
 LIGHT_SETS = ("antipodal", "fibonacci")
 PRECISIONS = ("float32", "float16")
-BACKENDS = ("gpu", "cpu")
+BACKENDS = ("gpu", "cpu", "egl", "osmesa")
+GL_HOST_BACKENDS = ("egl", "osmesa")  # the headless GL host (shadowless.core.render(backend=...))
 # --mode / --interpolation -> the mapper's enum names.
 MAPPER_MODES = dict(fusion="FUSION", ambient="AMBIENT_ONLY", transmitted="TRANSMITTED_ONLY", dvr="PLAIN_DVR")
 MAPPER_INTERPOLATIONS = {"idw": "INVERSE_DISTANCE", "masked-trilinear": "MASKED_TRILINEAR",
@@ -323,7 +326,9 @@ def build_parser(core):
         choices=BACKENDS,
         default=BACKENDS[0],
         help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (needs an X "
-        "display); cpu: the core's CPU ray caster (default %(default)s)",
+        "display); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
+        "through the VTK-free headless GL host, on an EGL (NVIDIA or Mesa) or OSMesa context, "
+        "no display needed (default %(default)s)",
     )
     rnd.add_argument("--exr", metavar="IMAGE.exr", help="also write float32 RGBA OpenEXR")
     rnd.add_argument(
@@ -717,6 +722,15 @@ def run(args, core, sio):
         except scene.NoDisplayError as e:
             raise CLIError(str(e)) from None
 
+    if backend in GL_HOST_BACKENDS:
+        # Before the precompute: a missing EGL or OSMesa library is bad input, said at once.
+        status = {b["backend"]: b for b in core.gl_backends()}
+        if backend not in status:
+            raise CLIError(f"--backend {backend} needs the headless GL host, which this build "
+                           "left out (configure with -DSHADOWLESS_BUILD_GLHOST=ON)")
+        if not status[backend]["available"]:
+            raise CLIError(status[backend]["description"])
+
     data_range = tuple(core.finite_range(volume))
     scalar_range = tuple(args.scalar_range) if args.scalar_range else data_range
     if scalar_range[0] > scalar_range[1]:
@@ -739,7 +753,7 @@ def run(args, core, sio):
             raise CLIError(f"--field '{args.field}' does not exist")
         field = sio.read_field_vti(args.field)
         field_source = str(args.field)
-    elif needs_field and backend == "cpu":
+    elif needs_field and backend != "gpu":
         bar = ProgressBar("precompute", enabled=not args.no_progress)
         try:
             field = core.compute_field(volume, progress=bar, **tf, **_field_kwargs(args))
@@ -797,6 +811,8 @@ def run(args, core, sio):
                 background=args.background,
                 threads=args.threads,
                 **tf,
+                **(dict(backend=backend, timed_frames=GPU_TIMED_RENDERS)
+                   if backend in GL_HOST_BACKENDS else {}),
             )
         sio.write_png(out, image)
         if exr is not None:
@@ -874,6 +890,14 @@ def run(args, core, sio):
                         "camera"):
                 stats[key] = gpu_stats.get(key)
             stats["exr_note"] = "read back from the 8-bit RGBA framebuffer (values k / 255)"
+        if backend in GL_HOST_BACKENDS and command == "render":
+            stats["first_render_ms"] = 1000.0 * render_stats["first_draw_seconds"]
+            stats["upload_ms"] = 1000.0 * render_stats["upload_seconds"]
+            stats["render_ms_method"] = (
+                f"median of {GPU_TIMED_RENDERS} draws (draw + glFinish) after a first one; "
+                "texture upload and shader compile timed apart")
+            for key in ("gl_backend", "egl_platform", "gl_vendor", "gl_renderer", "gl_version"):
+                stats[key] = render_stats.get(key)
         try:
             with open(stats_path, "w", encoding="utf-8") as f:
                 json.dump(_jsonable(stats), f, indent=2, allow_nan=False)
@@ -892,7 +916,7 @@ def run(args, core, sio):
     elif field is not None:
         parts.append(f"field from {field_source}")
     if render_ms is not None:
-        how = f", median of {GPU_TIMED_RENDERS}" if backend == "gpu" else ""
+        how = f", median of {GPU_TIMED_RENDERS}" if backend != "cpu" else ""
         parts.append(f"render {size[0]}x{size[1]} {args.mode} ({backend}) {render_ms:.1f} ms{how}")
     outputs = [str(out)] + ([str(exr)] if exr else []) + ([str(stats_path)] if stats_path else [])
     parts.append(f"wrote {', '.join(outputs)}")
