@@ -12,7 +12,9 @@ set(SHADOWLESS_VTK_DIR "${VTK_DIR}")
 # name these VTK targets.
 set(SHADOWLESS_VTK_COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel CommonMath
-  RenderingCore RenderingVolume RenderingOpenGL2 opengl)
+  RenderingCore RenderingVolume RenderingOpenGL2 RenderingUI opengl)
+# The modules this build made, for Shadowless_VTK_MODULES (RenderingHeadless is optional).
+set(SHADOWLESS_CONFIG_MODULES ${shadowless_vtk_modules})
 string(REPLACE ";" " " SHADOWLESS_VTK_COMPONENTS "${SHADOWLESS_VTK_COMPONENTS}")
 
 set(_shadowless_config_dir "${CMAKE_BINARY_DIR}/${SHADOWLESS_CMAKE_DESTINATION}")

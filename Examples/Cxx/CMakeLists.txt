@@ -3,7 +3,8 @@
 #   cmake --install build --prefix "$PWD/out/prefix"
 #   cmake -S Examples/Cxx -B out/example -G Ninja -DCMAKE_PREFIX_PATH="$PWD/out/prefix"
 #   cmake --build out/example
-#   xvfb-run -a -s "-screen 0 1280x1024x24" out/example/RenderCT .cache/data/lung1_image.nrrd out/lung1.png
+#   out/example/RenderCT .cache/data/lung1_image.nrrd out/lung1.png
+# Without a DISPLAY it renders through EGL (Shadowless::RenderingHeadless, when built).
 cmake_minimum_required(VERSION 3.16)
 # C as well: VTK's exported MPI targets need MPI_C.
 project(ShadowlessExamples LANGUAGES C CXX)
@@ -22,9 +23,10 @@ find_package(VTK REQUIRED COMPONENTS
 
 add_executable(RenderCT RenderCT.cxx)
 target_link_libraries(RenderCT PRIVATE
-  Shadowless::RenderingVolume Shadowless::RenderingVolumeOpenGL2
+  ${Shadowless_VTK_MODULES}
   VTK::CommonCore VTK::CommonDataModel VTK::IOImage VTK::ImagingCore VTK::RenderingCore
   VTK::RenderingOpenGL2 VTK::RenderingVolume)
 # Registers the object-factory overrides: vtkAmbientFieldVolumeMapper::New() returns
-# vtkOpenGLAmbientFieldVolumeMapper, vtkRenderWindow::New() the OpenGL window.
+# vtkOpenGLAmbientFieldVolumeMapper, vtkRenderWindow::New() the OpenGL window (the headless
+# EGL one when there is no DISPLAY and Shadowless::RenderingHeadless is in the package).
 vtk_module_autoinit(TARGETS RenderCT MODULES ${Shadowless_VTK_MODULES} VTK::RenderingOpenGL2)

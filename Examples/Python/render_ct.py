@@ -8,8 +8,9 @@ as an 8-bit PNG and a float32 OpenEXR. Prints what each step took: loading, the 
 field precompute (once), the first frame (texture upload and shader compile), the median
 of the next frames (the camera orbiting, no recompute), the read-back.
 
-Needs an X display (VTK here has no OSMesa/EGL): run under
-    xvfb-run -a -s "-screen 0 1280x1024x24" .venv/bin/python Examples/Python/render_ct.py
+Needs OpenGL: without a DISPLAY it renders through EGL (shadowless.vtkHeadlessEGLRenderWindow,
+no X server), with one on X:
+    .venv/bin/python Examples/Python/render_ct.py
 Default input: the chest CT scripts/fetch_data.sh puts in .cache/data/lung1_image.nrrd.
 Writes OUT.png and OUT.exr (default out/render_ct.{png,exr}).
 """
@@ -37,9 +38,12 @@ def main(argv=None):
     ap.add_argument("--lights", type=int, default=72)
     args = ap.parse_args(argv)
 
-    if not os.environ.get("DISPLAY"):
-        sys.exit("render_ct.py: needs an X display: run it under xvfb-run "
-                 "(or use the CLI: shadowless render --backend cpu)")
+    from shadowless import scene
+
+    try:  # EGL without DISPLAY (vtkRenderWindow() is then the headless window), else X
+        scene.require_display()
+    except scene.NoDisplayError as e:
+        sys.exit(f"render_ct.py: {e}")
 
     import numpy as np
     import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the OpenGL render window)

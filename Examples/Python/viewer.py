@@ -12,11 +12,11 @@
     r     reset the camera              h   print this help
     q, e  quit                          mouse: VTK's trackball camera
 
-Needs an X display. Run:
+The interactive viewer needs an X display. Run:
     .venv/bin/python Examples/Python/viewer.py [VOLUME]      (default: the lung1 CT)
 On a headless machine, `--offscreen-test` renders two presets off screen (driving the same
-key handler), checks that they differ, prints the timings and exits (0 on success): run it
-under xvfb-run. `--save DIR` also writes the two test images there.
+key handler), checks that they differ, prints the timings and exits (0 on success): without
+a DISPLAY it renders through EGL (no X server). `--save DIR` also writes the two images.
 """
 import argparse
 import os
@@ -239,12 +239,18 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=640, help="window size (default 640; test 256)")
     ap.add_argument("--lights", type=int, default=72)
     ap.add_argument("--offscreen-test", action="store_true",
-                    help="render two presets off screen and exit (for tests; needs xvfb-run)")
+                    help="render two presets off screen and exit (for tests; EGL without DISPLAY)")
     ap.add_argument("--save", metavar="DIR", help="with --offscreen-test: write the images here")
     args = ap.parse_args(argv)
-    if not os.environ.get("DISPLAY"):
-        sys.exit("viewer.py: needs an X display (on a headless machine: xvfb-run -a "
-                 "viewer.py --offscreen-test)")
+    if not args.offscreen_test and not os.environ.get("DISPLAY"):
+        sys.exit("viewer.py: the interactive viewer needs an X display (on a headless "
+                 "machine: viewer.py --offscreen-test renders through EGL)")
+    from shadowless import scene
+
+    try:
+        scene.require_display()
+    except scene.NoDisplayError as e:
+        sys.exit(f"viewer.py: {e}")
     size = args.size if not args.offscreen_test or args.size != 640 else 256
     viewer = Viewer(args.input, size, args.offscreen_test, args.lights)
     if args.offscreen_test:

@@ -21,8 +21,15 @@ find_package(VTK 9.2 REQUIRED COMPONENTS
   RenderingCore RenderingOpenGL2 RenderingVolume TestingRendering)
 
 set(_vtk_build_test Shadowless::RenderingVolumeOpenGL2)
+# Shadowless::RenderingHeadless, when built: with no DISPLAY its autoinit makes the tests'
+# vtkRenderWindow an EGL window, so they run without an X server (issue 5).
+set(_shadowless_headless_module)
+if (TARGET Shadowless::RenderingHeadless)
+  set(_shadowless_headless_module Shadowless::RenderingHeadless)
+endif ()
 set_property(GLOBAL PROPERTY "_vtk_module_${_vtk_build_test}_test_depends"
   Shadowless::RenderingVolume
+  ${_shadowless_headless_module}
   VTK::CommonCore
   VTK::CommonDataModel
   VTK::FiltersSources

@@ -1,8 +1,9 @@
 """The shadowless command line (python -m shadowless.cli), run as a subprocess, and the
 Python examples that render through the VTK mapper (Examples/Python).
 
-`render --backend gpu` (the default) needs an X display: ctest runs these tests under
-Xvfb (scripts/test.sh); without a DISPLAY the gpu tests are skipped."""
+`render --backend gpu` (the default) needs OpenGL for VTK: without a DISPLAY it renders
+through EGL (vtkHeadlessEGLRenderWindow), with one on X; scripts/test.sh falls back to Xvfb
+only where EGL is missing. Without either the gpu tests fail."""
 
 import json
 import os
@@ -26,17 +27,26 @@ from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLImageDataWriter  # 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "Examples" / "Python"
-NO_DISPLAY = "the gpu backend needs an X display: run under xvfb-run or use --backend cpu"
-# The gpu cases fail (not skip) without an X display: scripts/test.sh and CI run them
-# under xvfb-run, so a missing display is a broken set-up, never a reason to pass.
-needs_display = pytest.mark.usefixtures("x_display")
+NO_DISPLAY = ("the gpu backend needs OpenGL: an EGL driver without DISPLAY, or an X display "
+              "(xvfb-run); or use --backend cpu")
+# The gpu cases fail (not skip) without OpenGL: CI renders through EGL (or Xvfb where EGL
+# is missing), so a missing one is a broken set-up, never a reason to pass.
+needs_display = pytest.mark.usefixtures("vtk_opengl")
+
+
+def _require_vtk_opengl():
+    from shadowless import scene
+
+    try:
+        scene.require_display()
+    except scene.NoDisplayError as e:
+        pytest.fail(f"this test renders through the gpu backend (VTK/OpenGL): {e}",
+                    pytrace=False)
 
 
 @pytest.fixture
-def x_display():
-    if not os.environ.get("DISPLAY"):
-        pytest.fail("this test renders through the gpu backend (VTK/OpenGL): run it under "
-                    "xvfb-run (scripts/test.sh does)", pytrace=False)
+def vtk_opengl():
+    _require_vtk_opengl()
 
 SPACING = (0.8, 0.8, 1.5)
 ORIGIN = (-10.0, 5.0, 2.0)
@@ -258,9 +268,8 @@ REQUIRED_STATS = ("precompute_seconds", "field_dims", "field_bytes", "lights",
 
 @pytest.mark.parametrize("backend", ["cpu", "gpu"])
 def test_render_command(inputs, tmp_path, backend):
-    if backend == "gpu" and not os.environ.get("DISPLAY"):
-        pytest.fail("the gpu case renders through VTK/OpenGL: run it under xvfb-run "
-                    "(scripts/test.sh does)", pytrace=False)
+    if backend == "gpu":
+        _require_vtk_opengl()
     png = tmp_path / "img.png"
     exr = tmp_path / "img.exr"
     stats = tmp_path / "stats.json"
@@ -462,11 +471,16 @@ def _free_display():
 
 
 def test_gpu_needs_display(inputs, tmp_path):
-    # VTK aborts the process without an X server; the CLI says so on one line instead.
+    # Without DISPLAY the gpu backend renders through EGL; with no EGL either it fails on
+    # one line naming the packages (VTK's X window would abort the process instead).
     env = os.environ.copy()
     env.pop("DISPLAY", None)
+    env.pop("SHADOWLESS_EGL", None)
+    env["SHADOWLESS_LIBEGL"] = "libEGL_missing.so.1"  # as on a machine without libegl1
     out = tmp_path / "x.png"
-    _bad(run_cli("render", inputs["vti"], "-o", out, env=env), NO_DISPLAY)
+    _bad(run_cli("render", inputs["vti"], "-o", out, env=env), "libEGL_missing.so.1",
+         "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri", NO_DISPLAY)
+    env.pop("SHADOWLESS_LIBEGL")
     env["DISPLAY"] = _free_display()  # set, but no server answers
     _bad(run_cli("render", inputs["vti"], "-o", out, env=env), "cannot open the X display",
          NO_DISPLAY)

@@ -3,7 +3,8 @@ against the core's limits, the field cache (what recomputes and what must not), 
 shader against the CPU reference, plain emission-absorption against VTK's own
 vtkGPUVolumeRayCastMapper, opaque geometry, and bad input.
 
-Rendering needs an X display: ctest runs under xvfb-run (scripts/test.sh). Windows are
+Rendering needs OpenGL: an EGL context without DISPLAY (vtkHeadlessEGLRenderWindow), or
+an X display (scripts/test.sh falls back to Xvfb where EGL is missing). Windows are
 small so the file runs in seconds on llvmpipe.
 """
 
@@ -35,8 +36,12 @@ from vtkmodules.vtkRenderingVolume import vtkGPUVolumeRayCastMapper
 import shadowless
 from shadowless import core
 
-if not os.environ.get("DISPLAY"):
-    pytest.fail("these tests render: run them under xvfb-run (scripts/test.sh does)", pytrace=False)
+from shadowless import scene as _scene  # noqa: E402
+
+try:  # EGL without DISPLAY, else the X display (scripts/test.sh falls back to Xvfb)
+    _scene.require_display()
+except _scene.NoDisplayError as _e:
+    pytest.fail(f"these tests render through VTK/OpenGL: {_e}", pytrace=False)
 
 from mapper_scenes import SIZE, Mapper, Scene, image_data, new_mapper, shell_phantom, volume_property
 

@@ -20,8 +20,12 @@ from vtkmodules.vtkCommonDataModel import vtkPlane
 
 from mapper_scenes import Mapper, Scene, image_data, new_mapper, shell_phantom
 
-if not os.environ.get("DISPLAY"):
-    pytest.fail("these tests render: run them under xvfb-run (scripts/test.sh does)", pytrace=False)
+from shadowless import scene as _scene  # noqa: E402
+
+try:  # EGL without DISPLAY, else the X display (scripts/test.sh falls back to Xvfb)
+    _scene.require_display()
+except _scene.NoDisplayError as _e:
+    pytest.fail(f"these tests render through VTK/OpenGL: {_e}", pytrace=False)
 
 BASELINES = pathlib.Path(__file__).resolve().parents[1] / "Data" / "Baseline" / "Python"
 

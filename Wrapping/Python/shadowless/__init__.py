@@ -10,7 +10,10 @@ nor the compiled core; the submodules load on first use:
 - ``shadowless.vtkAmbientFieldVolumeMapper``: the VTK volume mapper (first access imports
   the VTK wrappers and registers the OpenGL override, so ``New()`` returns
   ``vtkOpenGLAmbientFieldVolumeMapper``); usable next to ``vtkmodules`` in
-  /usr/bin/python3, the project's .venv and pvpython.
+  /usr/bin/python3, the project's .venv and pvpython;
+- ``shadowless.vtkHeadlessEGLRenderWindow``: VTK rendering without X through EGL. Any
+  first access to a VTK class here also loads it, so without a DISPLAY
+  ``vtkRenderWindow()`` becomes this headless window (``SHADOWLESS_EGL=0`` keeps X).
 """
 
 import importlib
@@ -23,6 +26,7 @@ _LAZY_SUBMODULES = ("core", "io", "cli")
 _VTK_CLASSES = {
     "vtkAmbientFieldVolumeMapper": "shadowlessRenderingVolume",
     "vtkOpenGLAmbientFieldVolumeMapper": "shadowlessRenderingVolumeOpenGL2",
+    "vtkHeadlessEGLRenderWindow": "shadowlessRenderingHeadless",
 }
 
 __all__ = ["__version__", *_LAZY_SUBMODULES, *_VTK_CLASSES]
@@ -36,6 +40,11 @@ def __getattr__(name):
         return module
     if name in _VTK_CLASSES:
         importlib.import_module(".shadowlessRenderingVolumeOpenGL2", __name__)
+        try:  # its autoinit: headless vtkRenderWindow without a DISPLAY
+            importlib.import_module(".shadowlessRenderingHeadless", __name__)
+        except ImportError:  # built with SHADOWLESS_BUILD_HEADLESS=OFF
+            if name == "vtkHeadlessEGLRenderWindow":
+                raise
         cls = getattr(importlib.import_module(f".{_VTK_CLASSES[name]}", __name__), name)
         globals()[name] = cls
         return cls

@@ -1,8 +1,13 @@
 """Small VTK scene helpers shared by the CLI's gpu backend, the examples and the benchmarks.
 
-Everything here renders through a real vtkRenderWindow (OpenGL), so it needs an X display:
-this VTK build has neither OSMesa nor EGL (docs: toolchain.md section 4). Call
-``require_display()`` first; without a display VTK aborts the process instead of raising.
+Everything here renders through a real vtkRenderWindow (OpenGL). ParaView 5.11's VTK is
+X-only, so without a DISPLAY the windows are ``vtkHeadlessEGLRenderWindow``s (module
+Shadowless::RenderingHeadless: an EGL context, no X server; docs/headless.md); with a
+DISPLAY they are VTK's X windows. ``SHADOWLESS_EGL=1`` / ``0`` forces / forbids EGL.
+Call ``require_display()`` first: it raises NoDisplayError naming what is missing, where
+VTK's X window would abort the process.
+
+- ``uses_egl()``: whether this process renders through EGL;
 
 - ``image_data(volume, spacing, origin)``: a numpy volume [z, y, x] as vtkImageData;
 - ``volume_property(opacity, color, ...)``: transfer-function nodes (as shadowless.core's
@@ -17,11 +22,52 @@ this VTK build has neither OSMesa nor EGL (docs: toolchain.md section 4). Call
 
 import os
 
-NO_DISPLAY_MESSAGE = "the gpu backend needs an X display: run under xvfb-run or use --backend cpu"
+NO_DISPLAY_MESSAGE = ("the gpu backend needs OpenGL: an EGL driver without DISPLAY, or an X "
+                      "display (xvfb-run); or use --backend cpu")
 
 
 class NoDisplayError(RuntimeError):
-    """No X display: VTK's X render window would abort the process."""
+    """No OpenGL for VTK: no EGL context and no X display (VTK's X window would abort)."""
+
+
+def _headless_window_class():
+    """vtkHeadlessEGLRenderWindow, or None when the module was not built. Importing it
+    runs the module's autoinit: without a display, vtkRenderWindow() becomes this class."""
+    try:
+        from .shadowlessRenderingHeadless import vtkHeadlessEGLRenderWindow
+    except ImportError:
+        return None
+    return vtkHeadlessEGLRenderWindow
+
+
+def uses_egl():
+    """True when this process's VTK windows are headless EGL ones: no DISPLAY (or
+    SHADOWLESS_EGL=1) and the headless module built. The rule itself is the C++ one,
+    vtkHeadlessEGLRenderWindow::IsDefaultForThisProcess()."""
+    cls = _headless_window_class()
+    return cls is not None and bool(cls.IsDefaultForThisProcess())
+
+
+_EGL_PROBE = {}  # "error" -> "" (a context was made) or why not; probed once per process
+
+
+def _egl_error():
+    """"" when an EGL context can be created here, else the window's error text."""
+    if "error" not in _EGL_PROBE:
+        from vtkmodules.vtkCommonCore import vtkObject
+
+        cls = _headless_window_class()
+        shown = vtkObject.GetGlobalWarningDisplay()
+        vtkObject.GlobalWarningDisplayOff()  # the error is raised below, not logged
+        try:
+            probe = cls()
+            ok = probe.InitializeContext()
+            _EGL_PROBE["error"] = "" if ok else probe.GetLastErrorText()
+            probe.Finalize()
+            del probe
+        finally:
+            vtkObject.SetGlobalWarningDisplay(shown)
+    return _EGL_PROBE["error"]
 
 
 _X_PROBES = {}  # display name -> an open Xlib connection, kept for the process's lifetime
@@ -52,8 +98,14 @@ def _x_display_opens(name):
 
 
 def require_display(message=NO_DISPLAY_MESSAGE):
-    """Raise NoDisplayError unless DISPLAY names an X display that opens: VTK's X render
-    window calls abort() when it cannot connect, which no Python code could catch."""
+    """Raise NoDisplayError unless VTK can render here: through EGL when uses_egl() (the
+    error names the packages to install), else on an X display that opens (VTK's X render
+    window calls abort() when it cannot connect, which no Python code could catch)."""
+    if uses_egl():
+        error = _egl_error()
+        if error:
+            raise NoDisplayError(f"{error}; {message}")
+        return
     name = os.environ.get("DISPLAY", "").strip()
     if not name:
         raise NoDisplayError(message)
@@ -147,13 +199,13 @@ def camera_dict(camera):
 def offscreen_window(width, height, background=(0.0, 0.0, 0.0)):
     """(vtkRenderWindow, vtkRenderer): off screen, no multisampling, one renderer with the
     given background (alpha 0, so the read-back alpha is the volume's accumulated alpha)."""
-    # The OpenGL factories: the X render window and the GPU volume mapper.
+    # The OpenGL factories: the render window and the GPU volume mapper.
     import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
     import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
     from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
 
-    require_display("rendering with VTK needs an X display: run under xvfb-run")
-    window = vtkRenderWindow()
+    require_display("rendering with VTK needs OpenGL: EGL without DISPLAY, or an X display")
+    window = _headless_window_class()() if uses_egl() else vtkRenderWindow()
     window.SetOffScreenRendering(1)
     window.SetMultiSamples(0)
     window.SetSize(int(width), int(height))
