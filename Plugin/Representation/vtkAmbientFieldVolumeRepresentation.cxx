@@ -1,0 +1,338 @@
+#include "vtkAmbientFieldVolumeRepresentation.h"
+
+#include "vtkAlgorithm.h"
+#include "vtkCommand.h"
+#include "vtkImageData.h"
+#include "vtkInformation.h"
+#include "vtkObjectFactory.h"
+#include "vtkPVAmbientFieldVolumeMapper.h"
+#include "vtkPVLODVolume.h"
+#include "vtkPVView.h"
+
+vtkStandardNewMacro(vtkAmbientFieldVolumeRepresentation);
+
+//----------------------------------------------------------------------------
+vtkAmbientFieldVolumeRepresentation::vtkAmbientFieldVolumeRepresentation()
+{
+  this->Mapper = vtkSmartPointer<vtkPVAmbientFieldVolumeMapper>::New();
+  // The superclass drives VolumeMapper (input, scalar array, blend mode, actor); it only
+  // downcasts it to its own mapper types, with SafeDownCast, so ours is left alone there.
+  this->VolumeMapper = this->Mapper;
+  this->Mapper->AddObserver(
+    vtkCommand::StartEvent, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent);
+  this->Mapper->AddObserver(
+    vtkCommand::ProgressEvent, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent);
+  this->Mapper->AddObserver(
+    vtkCommand::EndEvent, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent);
+}
+
+//----------------------------------------------------------------------------
+vtkAmbientFieldVolumeRepresentation::~vtkAmbientFieldVolumeRepresentation()
+{
+  this->Mapper->RemoveObservers(vtkCommand::StartEvent);
+  this->Mapper->RemoveObservers(vtkCommand::ProgressEvent);
+  this->Mapper->RemoveObservers(vtkCommand::EndEvent);
+}
+
+//----------------------------------------------------------------------------
+vtkAmbientFieldVolumeMapper* vtkAmbientFieldVolumeRepresentation::GetAmbientFieldMapper()
+{
+  return this->Mapper;
+}
+
+//----------------------------------------------------------------------------
+int vtkAmbientFieldVolumeRepresentation::ProcessViewRequest(
+  vtkInformationRequestKey* request_type, vtkInformation* inInfo, vtkInformation* outInfo)
+{
+  if (!this->Superclass::ProcessViewRequest(request_type, inInfo, outInfo))
+  {
+    return 0;
+  }
+  if (request_type == vtkPVView::REQUEST_RENDER())
+  {
+    // The superclass has connected the delivered piece and passed the parameters on.
+    this->PrepareField();
+  }
+  return 1;
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::UpdateMapperParameters()
+{
+  this->Superclass::UpdateMapperParameters();
+  if (this->UseTransfer2D)
+  {
+    vtkWarningMacro("Shadowless Volume uses the 1D colour and opacity maps; the 2D transfer "
+                    "function (UseTransfer2D) is ignored.");
+  }
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::PrepareField()
+{
+  if (!this->GetVisibility() || !this->Actor->GetVisibility())
+  {
+    return;
+  }
+  vtkAlgorithm* producer = this->Mapper->GetInputAlgorithm();
+  if (!producer)
+  {
+    return;
+  }
+  producer->Update();
+  vtkImageData* image = vtkImageData::SafeDownCast(this->Mapper->GetInputDataObject(0, 0));
+  if (!image || image->GetNumberOfPoints() == 0)
+  {
+    return; // a process without data (client, render server): the outline is drawn
+  }
+  this->InPrepare = true;
+  this->Mapper->PrepareForRender(this->Actor); // errors: the mapper's error event and text
+  this->InPrepare = false;
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned long event, void*)
+{
+  // Progress of a precompute run from PrepareField() becomes this algorithm's progress,
+  // which vtkPVProgressHandler (registered for every proxy's VTK object) sends to the
+  // client's progress bar.
+  if (!this->InPrepare)
+  {
+    return;
+  }
+  switch (event)
+  {
+    case vtkCommand::StartEvent:
+      this->SetProgressText("Shadowless: ambient light field");
+      this->UpdateProgress(0.0);
+      break;
+    case vtkCommand::ProgressEvent:
+      this->UpdateProgress(this->Mapper->GetProgress());
+      // ParaView's abort request reaches this algorithm; pass it to the precompute.
+      if (this->GetAbortExecute())
+      {
+        this->Mapper->SetAbortExecute(1);
+        this->SetAbortExecute(0);
+      }
+      break;
+    case vtkCommand::EndEvent:
+      this->UpdateProgress(1.0);
+      this->SetProgressText(nullptr);
+      break;
+    default:
+      break;
+  }
+}
+
+//----------------------------------------------------------------------------
+int vtkAmbientFieldVolumeRepresentation::GetPrecomputeCount()
+{
+  return this->Mapper->GetPrecomputeCount();
+}
+
+//----------------------------------------------------------------------------
+double vtkAmbientFieldVolumeRepresentation::GetLastPrecomputeSeconds()
+{
+  return this->Mapper->GetLastPrecomputeSeconds();
+}
+
+//----------------------------------------------------------------------------
+vtkIdType vtkAmbientFieldVolumeRepresentation::GetFieldMemoryBytes()
+{
+  return this->Mapper->GetFieldMemoryBytes();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetNumberOfLights(int value)
+{
+  this->Mapper->SetNumberOfLights(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetNumberOfLights()
+{
+  return this->Mapper->GetNumberOfLights();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetLightSet(int value)
+{
+  this->Mapper->SetLightSet(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetLightSet()
+{
+  return this->Mapper->GetLightSet();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetDiscRadiusScale(double value)
+{
+  this->Mapper->SetDiscRadiusScale(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetDiscRadiusScale()
+{
+  return this->Mapper->GetDiscRadiusScale();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetF0(double value)
+{
+  this->Mapper->SetF0(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetF0()
+{
+  return this->Mapper->GetF0();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetEpsilon(double value)
+{
+  this->Mapper->SetEpsilon(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetEpsilon()
+{
+  return this->Mapper->GetEpsilon();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetSpawnEpsilon(double value)
+{
+  this->Mapper->SetSpawnEpsilon(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetSpawnEpsilon()
+{
+  return this->Mapper->GetSpawnEpsilon();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetReflectionGenerations(int value)
+{
+  this->Mapper->SetReflectionGenerations(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetReflectionGenerations()
+{
+  return this->Mapper->GetReflectionGenerations();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetFieldResolutionScale(double value)
+{
+  this->Mapper->SetFieldResolutionScale(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetFieldResolutionScale()
+{
+  return this->Mapper->GetFieldResolutionScale();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetFieldPrecision(int value)
+{
+  this->Mapper->SetFieldPrecision(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetFieldPrecision()
+{
+  return this->Mapper->GetFieldPrecision();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetAmbientInterpolation(int value)
+{
+  this->Mapper->SetAmbientInterpolation(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetAmbientInterpolation()
+{
+  return this->Mapper->GetAmbientInterpolation();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetDim1(double value)
+{
+  this->Mapper->SetDim1(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetDim1()
+{
+  return this->Mapper->GetDim1();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetDim2(double value)
+{
+  this->Mapper->SetDim2(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetDim2()
+{
+  return this->Mapper->GetDim2();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetSampleDistance(double value)
+{
+  this->Mapper->SetSampleDistance(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetSampleDistance()
+{
+  return this->Mapper->GetSampleDistance();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetEarlyTerminationThreshold(double value)
+{
+  this->Mapper->SetEarlyTerminationThreshold(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetEarlyTerminationThreshold()
+{
+  return this->Mapper->GetEarlyTerminationThreshold();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetShadingMode(int value)
+{
+  this->Mapper->SetShadingMode(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetShadingMode()
+{
+  return this->Mapper->GetShadingMode();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetRenderBackend(int value)
+{
+  this->Mapper->SetRenderBackend(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetRenderBackend()
+{
+  return this->Mapper->GetRenderBackend();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetNumberOfThreads(int value)
+{
+  this->Mapper->SetNumberOfThreads(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetNumberOfThreads()
+{
+  return this->Mapper->GetNumberOfThreads();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "Mapper:\n";
+  this->Mapper->PrintSelf(os, indent.GetNextIndent());
+}

@@ -1,0 +1,133 @@
+/**
+ * @class   vtkAmbientFieldVolumeRepresentation
+ * @brief   ParaView's "Shadowless Volume": image data volume-rendered with a precomputed
+ *          ambient light field
+ *
+ * vtkAmbientFieldVolumeRepresentation is vtkImageVolumeRepresentation (ParaView's Volume
+ * representation of image data) with vtkAmbientFieldVolumeMapper in place of ParaView's
+ * volume mapper. Everything the Volume representation shares through the server-manager
+ * XML keeps working: the colour map (LookupTable), the opacity map
+ * (ScalarOpacityFunction), ScalarOpacityUnitDistance, the coloured array, point or cell
+ * data, the actor transform. The mapper's own properties are forwarded one-to-one by
+ * setters named as the mapper's (SetNumberOfLights() calls
+ * vtkAmbientFieldVolumeMapper::SetNumberOfLights(), and so on).
+ *
+ * The field precompute runs in the view's render-request pass
+ * (ProcessViewRequest(REQUEST_RENDER)), before the draw, and its progress is reported as
+ * this algorithm's progress, which ParaView's progress handler shows in the progress bar.
+ * It runs only when something the field depends on changed (see
+ * vtkAmbientFieldVolumeMapper::FieldNeedsUpdate()): colour-map edits, camera moves and the
+ * fusion weights never recompute it; opacity edits do.
+ *
+ * @warning The precompute is synchronous: the process that holds the data (the builtin
+ * server of the GUI, pvserver, each pvbatch rank) is busy until it finishes. In parallel
+ * runs each rank lights only its own piece, so lighting differs near piece boundaries.
+ * The properties of the Volume representation that only ParaView's mappers understand
+ * (VolumeRenderingMode, Shade, GlobalIlluminationReach, VolumetricScatteringBlending,
+ * 2D transfer functions, cropping) have no effect here; a blend mode other than composite
+ * is reported as an error and draws nothing.
+ */
+#ifndef vtkAmbientFieldVolumeRepresentation_h
+#define vtkAmbientFieldVolumeRepresentation_h
+
+#include "shadowlessParaViewRepresentationModule.h" // for export macro
+#include "vtkImageVolumeRepresentation.h"
+#include "vtkSmartPointer.h" // for vtkSmartPointer
+
+class vtkAmbientFieldVolumeMapper;
+class vtkPVAmbientFieldVolumeMapper;
+
+class SHADOWLESSPARAVIEWREPRESENTATION_EXPORT vtkAmbientFieldVolumeRepresentation
+  : public vtkImageVolumeRepresentation
+{
+public:
+  static vtkAmbientFieldVolumeRepresentation* New();
+  vtkTypeMacro(vtkAmbientFieldVolumeRepresentation, vtkImageVolumeRepresentation);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  /**
+   * Runs the field precompute, when needed, in the REQUEST_RENDER pass (see the class
+   * description); the other passes are the superclass's.
+   */
+  int ProcessViewRequest(vtkInformationRequestKey* request_type, vtkInformation* inInfo,
+    vtkInformation* outInfo) override;
+
+  /**
+   * The mapper this representation renders with.
+   */
+  vtkAmbientFieldVolumeMapper* GetAmbientFieldMapper();
+
+  ///@{
+  /**
+   * Forwarded to vtkAmbientFieldVolumeMapper (same names, same clamps and defaults; see
+   * its documentation and Rendering/Core/shadowless/Limits.h).
+   */
+  void SetNumberOfLights(int value);
+  int GetNumberOfLights();
+  void SetLightSet(int value);
+  int GetLightSet();
+  void SetDiscRadiusScale(double value);
+  double GetDiscRadiusScale();
+  void SetF0(double value);
+  double GetF0();
+  void SetEpsilon(double value);
+  double GetEpsilon();
+  void SetSpawnEpsilon(double value);
+  double GetSpawnEpsilon();
+  void SetReflectionGenerations(int value);
+  int GetReflectionGenerations();
+  void SetFieldResolutionScale(double value);
+  double GetFieldResolutionScale();
+  void SetFieldPrecision(int value);
+  int GetFieldPrecision();
+  void SetAmbientInterpolation(int value);
+  int GetAmbientInterpolation();
+  void SetDim1(double value);
+  double GetDim1();
+  void SetDim2(double value);
+  double GetDim2();
+  void SetSampleDistance(double value);
+  double GetSampleDistance();
+  void SetEarlyTerminationThreshold(double value);
+  double GetEarlyTerminationThreshold();
+  void SetShadingMode(int value);
+  int GetShadingMode();
+  void SetRenderBackend(int value);
+  int GetRenderBackend();
+  void SetNumberOfThreads(int value);
+  int GetNumberOfThreads();
+  ///@}
+
+  ///@{
+  /**
+   * Read-only, from the mapper: how many precomputes it has run, the wall time of the
+   * last one in seconds, and the bytes of the stored field.
+   */
+  int GetPrecomputeCount();
+  double GetLastPrecomputeSeconds();
+  vtkIdType GetFieldMemoryBytes();
+  ///@}
+
+protected:
+  vtkAmbientFieldVolumeRepresentation();
+  ~vtkAmbientFieldVolumeRepresentation() override;
+
+  void UpdateMapperParameters() override;
+
+  /**
+   * Brings the mapper's field up to date on a process that holds a non-empty image
+   * (ranks without data render only the outline); errors are reported by the mapper.
+   */
+  void PrepareField();
+
+  vtkSmartPointer<vtkPVAmbientFieldVolumeMapper> Mapper;
+
+private:
+  vtkAmbientFieldVolumeRepresentation(const vtkAmbientFieldVolumeRepresentation&) = delete;
+  void operator=(const vtkAmbientFieldVolumeRepresentation&) = delete;
+
+  void OnMapperEvent(vtkObject* caller, unsigned long event, void* data);
+  bool InPrepare = false;
+};
+
+#endif

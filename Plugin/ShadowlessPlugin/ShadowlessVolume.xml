@@ -1,0 +1,227 @@
+<ServerManagerConfiguration>
+  <!-- "Shadowless Volume": ParaView's Volume representation of image data with
+       vtkAmbientFieldVolumeMapper (docs/plugin.md). Each property maps one-to-one onto the
+       mapper's setter of the same name (forwarded by vtkAmbientFieldVolumeRepresentation);
+       ranges and defaults are those of Rendering/Core/shadowless/Limits.h, and
+       Plugin/Testing/Python/test_plugin_xml.py fails when they drift apart. -->
+  <ProxyGroup name="representations">
+    <RepresentationProxy name="ShadowlessVolumeRepresentation"
+                         class="vtkAmbientFieldVolumeRepresentation"
+                         processes="client|renderserver|dataserver"
+                         base_proxygroup="representations"
+                         base_proxyname="UniformGridVolumeRepresentation">
+      <Documentation>
+        The UniformGridVolumeRepresentation (Volume) with vtkAmbientFieldVolumeMapper:
+        volume rendering lit by a precomputed ambient light field from many disc lights
+        around the volume (Yuan et al., PLoS ONE 19(10) e0312339, 2024), fused with the
+        light transmitted from the camera.
+      </Documentation>
+      <IntVectorProperty name="NumberOfLights"
+                            command="SetNumberOfLights"
+                            number_of_elements="1"
+                            default_values="72">
+        <IntRangeDomain name="range" min="1" max="4096" />
+        <Documentation>Number of disc lights on the sphere around the volume (the paper's Eq 6; it uses 72). More lights give smoother, slower-to-compute ambient light. Recomputes the field.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="LightSet"
+                            command="SetLightSet"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Antipodal" />
+          <Entry value="1" text="Fibonacci" />
+        </EnumerationDomain>
+        <Documentation>Placement of the light directions: Antipodal (N/2 relaxed points plus their antipodes, so every hemisphere holds N/2) or the Fibonacci sphere. Recomputes the field.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="DiscRadiusScale"
+                            command="SetDiscRadiusScale"
+                            number_of_elements="1"
+                            default_values="1.001" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0.01" max="4" />
+        <Documentation>Disc radius relative to the radius of the volume's bounding sphere. Below 1 some lights leave the rim of the volume unlit (the paper's Figs 5 and 9). Recomputes the field.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="F0"
+                            command="SetF0"
+                            number_of_elements="1"
+                            default_values="0">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Schlick reflectance at normal incidence for the reflected rays of the precompute; 0 skips the reflection pass. Recomputes the field.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="Epsilon"
+                            command="SetEpsilon"
+                            number_of_elements="1"
+                            default_values="0.001" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="1e-06" max="0.5" />
+        <Documentation>Intensity below which a reflected ray stops. Recomputes the field when F0 &gt; 0.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="SpawnEpsilon"
+                            command="SetSpawnEpsilon"
+                            number_of_elements="1"
+                            default_values="0.01" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="1e-06" max="0.5" />
+        <Documentation>Reflected intensity below which no secondary ray is spawned. Recomputes the field when F0 &gt; 0.</Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="ReflectionGenerations"
+                            command="SetReflectionGenerations"
+                            number_of_elements="1"
+                            default_values="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="1" max="4" />
+        <Documentation>Generations of reflected rays. Recomputes the field when F0 &gt; 0.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="FieldResolutionScale"
+                            command="SetFieldResolutionScale"
+                            number_of_elements="1"
+                            default_values="0.5">
+        <DoubleRangeDomain name="range" min="0.25" max="1" />
+        <Documentation>Resolution of the ambient field relative to the grid of the paper's Eq 7 (isotropic cells of the in-plane pixel spacing): 1, 0.5 or 0.25; other values snap to the nearest of these. Recomputes the field.</Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="FieldPrecision"
+                            command="SetFieldPrecision"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Float32" />
+          <Entry value="1" text="Float16" />
+        </EnumerationDomain>
+        <Documentation>Storage of the field: Float32, or Float16 for half the memory. Recomputes the field.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="AmbientInterpolation"
+                            command="SetAmbientInterpolation"
+                            number_of_elements="1"
+                            default_values="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Inverse distance (Eq 13)" />
+          <Entry value="1" text="Masked trilinear" />
+          <Entry value="2" text="Trilinear" />
+        </EnumerationDomain>
+        <Documentation>Interpolation of the field at a ray sample: masked trilinear (trilinear over the non-zero neighbours, renormalised), the paper's inverse-distance weights (Eq 13), or plain trilinear (darkens surfaces; for comparison). Does not recompute the field.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="Dim1"
+                            command="SetDim1"
+                            number_of_elements="1"
+                            default_values="0.6">
+        <DoubleRangeDomain name="range" min="0" max="8" />
+        <Documentation>Weight of the ambient light in the fusion (Eq 15: Dim1 * ambient + Dim2 * transmitted). Does not recompute the field.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="Dim2"
+                            command="SetDim2"
+                            number_of_elements="1"
+                            default_values="0.4">
+        <DoubleRangeDomain name="range" min="0" max="8" />
+        <Documentation>Weight of the light transmitted from the camera in the fusion (Eq 15). Does not recompute the field.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="SampleDistance"
+                            command="SetSampleDistance"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1000" />
+        <Documentation>Distance between samples along a ray, in dataset units; 0 chooses half the smallest in-plane spacing. Does not recompute the field.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="EarlyTerminationThreshold"
+                            command="SetEarlyTerminationThreshold"
+                            number_of_elements="1"
+                            default_values="0.996078431372549" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0.5" max="1" />
+        <Documentation>Accumulated opacity at which a ray stops (VTK's default is 1 - 1/255). Does not recompute the field.</Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="ShadingMode"
+                            command="SetShadingMode"
+                            number_of_elements="1"
+                            default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Fusion" />
+          <Entry value="1" text="Ambient only" />
+          <Entry value="2" text="Transmitted only" />
+          <Entry value="3" text="Plain DVR" />
+        </EnumerationDomain>
+        <Documentation>Fusion (Eq 15), the ambient term alone, the transmitted term alone (needs no field), or plain emission-absorption volume rendering as ParaView's Volume unshaded (needs no field). Does not recompute the field.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="RenderBackend"
+                            command="SetRenderBackend"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="GPU" />
+          <Entry value="1" text="CPU" />
+        </EnumerationDomain>
+        <Documentation>GPU: the fusion shader; CPU: the reference ray caster of the core, drawn as an image (slow; for comparison).</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="NumberOfThreads"
+                            command="SetNumberOfThreads"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="256" />
+        <Documentation>Threads for the precompute and the CPU backend; 0 uses every core.</Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="PrecomputeCount"
+                         command="GetPrecomputeCount"
+                         information_only="1">
+        <SimpleIntInformationHelper />
+        <Documentation>Read-only: how many field precomputes this representation has run.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="LastPrecomputeSeconds"
+                            command="GetLastPrecomputeSeconds"
+                            information_only="1">
+        <SimpleDoubleInformationHelper />
+        <Documentation>Read-only: wall time of the last field precompute, in seconds.</Documentation>
+      </DoubleVectorProperty>
+      <IdTypeVectorProperty name="FieldMemoryBytes"
+                            command="GetFieldMemoryBytes"
+                            information_only="1">
+        <SimpleIdTypeInformationHelper />
+        <Documentation>Read-only: bytes of the stored ambient field.</Documentation>
+      </IdTypeVectorProperty>
+    </RepresentationProxy>
+
+    <Extension name="UniformGridRepresentation">
+      <Documentation>
+        Adds "Shadowless Volume" to the Representation menu of image data, next to Volume.
+      </Documentation>
+      <RepresentationType subproxy="ShadowlessVolumeRepresentation" text="Shadowless Volume" />
+      <SubProxy>
+        <Proxy name="ShadowlessVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="ShadowlessVolumeRepresentation" />
+        <!-- Colour map, opacity map, unit distance, coloured array, transform: the Volume
+             representation's own properties, so ParaView's transfer-function editor drives
+             this representation too. -->
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="Shadowless (ambient field)">
+          <Property name="NumberOfLights" />
+          <Property name="LightSet" />
+          <Property name="DiscRadiusScale" />
+          <Property name="F0" />
+          <Property name="Epsilon" />
+          <Property name="SpawnEpsilon" />
+          <Property name="ReflectionGenerations" />
+          <Property name="FieldResolutionScale" />
+          <Property name="FieldPrecision" />
+          <Property name="AmbientInterpolation" />
+          <Property name="Dim1" />
+          <Property name="Dim2" />
+          <Property name="SampleDistance" />
+          <Property name="EarlyTerminationThreshold" />
+          <Property name="ShadingMode" />
+          <Property name="RenderBackend" />
+          <Property name="NumberOfThreads" />
+            <Hints>
+              <PropertyWidgetDecorator type="GenericDecorator"
+                                       mode="visibility"
+                                       property="Representation"
+                                       value="Shadowless Volume" />
+            </Hints>
+          </PropertyGroup>
+          <Property name="PrecomputeCount" />
+          <Property name="LastPrecomputeSeconds" />
+          <Property name="FieldMemoryBytes" />
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+  </ProxyGroup>
+</ServerManagerConfiguration>

@@ -1,0 +1,66 @@
+"""What recomputes the ambient field in ParaView: camera moves, colour-map edits and the
+fusion weights never do; opacity-map edits and field parameters do, once each. The
+precompute's progress reaches ParaView's progress handler (the GUI's progress bar).
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plugin_common as pc  # noqa: E402
+
+pc.require_environment()
+from paraview import simple  # noqa: E402
+
+pc.load_plugin()
+view, display, source, lut, pwf = pc.show_ct()
+rep, mapper = pc.server_mapper(display)
+
+
+def expect(count, what):
+    simple.Render(view)
+    if mapper.GetLastErrorText():
+        pc.fail(f"after {what}: mapper error {mapper.GetLastErrorText()}")
+    got = pc.precompute_count(display)
+    if got != mapper.GetPrecomputeCount():
+        pc.fail(f"PrecomputeCount property {got} != mapper's {mapper.GetPrecomputeCount()}")
+    if got != count:
+        pc.fail(f"after {what}: {got} precomputes, expected {count}")
+    print(f"{what}: {got} precomputes (expected {count})", flush=True)
+
+
+expect(1, "first render")
+cam = view.GetActiveCamera()
+for _ in range(3):
+    cam.Azimuth(20)
+    cam.Elevation(5)
+    expect(1, "camera move")
+lut.RGBPoints = [-1024, 0.1, 0.2, 0.9, 300, 0.9, 0.2, 0.1, 3071, 1, 1, 0]
+expect(1, "colour-map edit (RGBPoints)")
+lut.ApplyPreset("Cool to Warm", True)
+lut.RescaleTransferFunction(-1024.0, 3071.0)
+expect(1, "colour-map preset")
+display.Dim1 = 0.8
+display.Dim2 = 0.5
+display.SampleDistance = 3.0
+expect(1, "Dim1, Dim2, SampleDistance")
+pwf.Points = [-1024, 0, 0.5, 0, 200, 0, 0.5, 0, 400, 0.3, 0.5, 0, 3071, 0.9, 0.5, 0]
+expect(2, "opacity-map edit")
+display.ScalarOpacityUnitDistance = 2.0
+expect(3, "ScalarOpacityUnitDistance")
+display.NumberOfLights = 36
+expect(4, "NumberOfLights")
+cam.Azimuth(30)
+expect(4, "camera move")
+
+# Progress: a precompute long enough for ParaView's progress interval (0.1 s).
+handler = simple.servermanager.ActiveConnection.Session.GetProgressHandler()
+seen = []
+handler.AddObserver("ProgressEvent",
+                    lambda h, e: seen.append((h.GetLastProgressText(), h.GetLastProgress())))
+display.NumberOfLights = 1024
+expect(5, "NumberOfLights = 1024")
+ours = [p for text, p in seen if text and "Shadowless" in text]
+print(f"progress events: {len(seen)}, from the precompute: {ours}", flush=True)
+if not any(0 < p < 100 for p in ours):
+    pc.fail(f"no intermediate precompute progress reached the progress handler: {seen}")
+print("TestShadowlessPrecomputeCount: ok")
