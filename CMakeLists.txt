@@ -95,6 +95,9 @@ endif ()
 
 if (SHADOWLESS_BUILD_TESTING)
   add_subdirectory(Testing/Core)
+  if (SHADOWLESS_BUILD_GLHOST)
+    add_subdirectory(Testing/GLHost) # glhost.*: the headless GL host, with DISPLAY unset
+  endif ()
   if (SHADOWLESS_BUILD_PYTHON)
     add_subdirectory(Testing/Python)
   endif ()

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 namespace shadowless
@@ -263,8 +264,20 @@ std::unique_ptr<Context> createEglContext()
     unavailable(Backend::Egl, libName, std::string("no EGL_EXT_platform_base (client extensions: ") + clientExt + ")");
   }
   std::vector<std::string> tried;
+  // SHADOWLESS_EGL_PLATFORM=device or surfaceless restricts the search (tests, diagnosis).
+  const char* only = std::getenv("SHADOWLESS_EGL_PLATFORM");
+  const std::string platform = only ? only : "";
+  if (!platform.empty() && platform != "device" && platform != "surfaceless")
+  {
+    throw std::invalid_argument(
+      "SHADOWLESS_EGL_PLATFORM='" + platform + "' is not one of device, surfaceless (or unset for both)");
+  }
   // 1. The device platform: hardware devices first, then software ones.
-  if (hasExtension(clientExt, "EGL_EXT_platform_device") && hasExtension(clientExt, "EGL_EXT_device_enumeration"))
+  if (platform == "surfaceless")
+  {
+    tried.push_back("device platform skipped (SHADOWLESS_EGL_PLATFORM=surfaceless)");
+  }
+  else if (hasExtension(clientExt, "EGL_EXT_platform_device") && hasExtension(clientExt, "EGL_EXT_device_enumeration"))
   {
     e.QueryDevicesEXT = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(e.GetProcAddress("eglQueryDevicesEXT"));
     e.QueryDeviceStringEXT =
@@ -316,7 +329,11 @@ std::unique_ptr<Context> createEglContext()
     tried.push_back("no EGL_EXT_platform_device / EGL_EXT_device_enumeration");
   }
   // 2. Mesa's surfaceless platform.
-  if (hasExtension(clientExt, "EGL_MESA_platform_surfaceless"))
+  if (platform == "device")
+  {
+    tried.push_back("surfaceless platform skipped (SHADOWLESS_EGL_PLATFORM=device)");
+  }
+  else if (hasExtension(clientExt, "EGL_MESA_platform_surfaceless"))
   {
     const std::string why =
       ctx->tryDisplay(e.GetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr));

@@ -1149,6 +1149,19 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     },
     "The GL host's backends (egl, osmesa): list of dict(backend, available, description, "
     "packages); empty when the build has no GL host. Creates and destroys a context each.");
+#ifdef SHADOWLESS_WITH_GLHOST
+  m.def("gl_shader_sources",
+    []()
+    {
+      const gl::ShaderSources src = gl::fusionShaderSources();
+      py::dict d;
+      d["vertex"] = src.vertex;
+      d["fragment"] = src.fragment;
+      return d;
+    },
+    "The GL host's fusion shaders as compiled (the mapper's shadowlessFusionFS.glsl after "
+    "VTK 9.2's substitutions): dict(vertex, fragment). Needs no GL.");
+#endif
   m.def("preset",
     [](const std::string& name, double dataMin, double dataMax) {
       const TransferFunction tf = preset(name, dataMin, dataMax);

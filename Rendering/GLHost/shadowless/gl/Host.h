@@ -114,6 +114,7 @@ public:
   /**
    * Create a headless context. Auto tries EGL and falls back to OSMesa. Throws
    * UnavailableError naming the libraries, what failed and the Debian packages to install.
+   * SHADOWLESS_EGL_PLATFORM=device or surfaceless restricts EGL to one platform.
    */
   static std::unique_ptr<Host> create(Backend backend = Backend::Auto);
   ~Host();
