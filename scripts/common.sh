@@ -27,18 +27,39 @@ python_version_dir() {
   "${SYSTEM_PYTHON}" -c 'import sys; print(f"python{sys.version_info[0]}.{sys.version_info[1]}")'
 }
 
+# egl_available: whether VTK can render here without X, through the project's headless
+# EGL window (vtkHeadlessEGLRenderWindow): DISPLAY unset, make a context, say why not.
+# Needs the build (the Python package in build/). Prints the reason on failure.
+egl_available() {
+  local py="${VENV}/bin/python"
+  [[ -x "${py}" ]] || py="${SYSTEM_PYTHON}"
+  env -u DISPLAY PYTHONPATH="${BUILD_DIR}/lib/$(python_version_dir)/site-packages" \
+    "${py}" -c 'from shadowless import scene; scene.require_display()' 2>&1 >/dev/null
+}
+
 # run_display CMD [ARGS...]
-# Runs CMD directly when an X display is available (DISPLAY set and non-empty),
-# otherwise under a private Xvfb server. This VTK is X-only (no OSMesa, no EGL),
-# so every VTK/OpenGL render needs an X server; with a real DISPLAY the real
-# (GPU) driver is used. SHADOWLESS_FORCE_XVFB=1 uses Xvfb even with a DISPLAY.
+# Runs CMD where VTK/OpenGL can render:
+#   - directly when an X display is set (DISPLAY non-empty): the real (GPU) driver;
+#   - directly without DISPLAY when EGL works (vtkHeadlessEGLRenderWindow renders with no
+#     X server: the tests, the CLI and the examples pick it when DISPLAY is unset);
+#   - under a private Xvfb server only where EGL is missing (or SHADOWLESS_FORCE_XVFB=1).
+# ParaView's pvpython/pvbatch/paraview are X-only: their tests start Xvfb themselves.
 # Returns CMD's exit status.
 run_display() {
-  if [[ -n "${DISPLAY:-}" && "${SHADOWLESS_FORCE_XVFB:-0}" != 1 ]]; then
-    "$@"
-  else
-    command -v xvfb-run >/dev/null 2>&1 \
-      || die "no DISPLAY and xvfb-run not found (install xvfb xauth, or run scripts/setup.sh)"
-    xvfb-run -a -s "${XVFB_SERVER_ARGS}" "$@"
+  if [[ "${SHADOWLESS_FORCE_XVFB:-0}" != 1 ]]; then
+    if [[ -n "${DISPLAY:-}" ]]; then
+      "$@"
+      return
+    fi
+    local why
+    if why="$(egl_available)"; then
+      log "no DISPLAY: rendering through EGL (no X server)"
+      env -u DISPLAY "$@"
+      return
+    fi
+    warn "EGL unavailable (${why##*NoDisplayError: }); falling back to Xvfb"
   fi
+  command -v xvfb-run >/dev/null 2>&1 \
+    || die "no DISPLAY, no EGL and xvfb-run not found (install libegl1 libegl-mesa0 libgl1-mesa-dri, or xvfb xauth; scripts/setup.sh does)"
+  xvfb-run -a -s "${XVFB_SERVER_ARGS}" "$@"
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Run every test of the build in build/ (C++ and Python), under Xvfb when there
-# is no DISPLAY. Run scripts/setup.sh first. Extra arguments go to ctest,
+# Run every test of the build in build/ (C++ and Python). Without a DISPLAY the
+# tests render through EGL (no X server); Xvfb only where EGL is missing (common.sh,
+# run_display); the ParaView tests start their own Xvfb (ParaView 5.11 is X-only). Run scripts/setup.sh first. Extra arguments go to ctest,
 # e.g. ./scripts/test.sh -j2   or   ./scripts/test.sh -R Python
 # Exits with ctest's status; fails when no tests are found.
 set -euo pipefail

@@ -134,11 +134,13 @@ inline bool IsOpenGLMapper(vtkAmbientFieldVolumeMapper* mapper)
 struct Scene
 {
   vtkNew<vtkRenderer> Renderer;
-  vtkNew<vtkRenderWindow> Window;
+  vtkSmartPointer<vtkRenderWindow> Window; // vtkRenderWindow::New() unless one is given
   vtkNew<vtkVolume> Volume;
 
   Scene(vtkAmbientFieldVolumeMapper* mapper, vtkVolumeProperty* prop, int width = WindowSize,
-    int height = WindowSize)
+    int height = WindowSize, vtkRenderWindow* window = nullptr)
+    : Window(window ? vtkSmartPointer<vtkRenderWindow>(window)
+                    : vtkSmartPointer<vtkRenderWindow>::New())
   {
     this->Volume->SetMapper(mapper);
     this->Volume->SetProperty(prop);

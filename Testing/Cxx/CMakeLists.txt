@@ -53,7 +53,16 @@ set(TestAmbientFieldCTSkin_ARGS --ct "${_shadowless_ct}" --preset skin)
 set(TestAmbientFieldAmbientOnly_ARGS --mode ambient)
 set(TestAmbientFieldTransmittedOnly_ARGS --mode transmitted)
 
+if (TARGET Shadowless::RenderingHeadless)
+  # The EGL window against the Xvfb-made baseline of TestAmbientFieldPhantom (NO_VALID:
+  # the baseline is named here, not after this test).
+  set(TestHeadlessEGLRenderWindow_ARGS
+    -V "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline/TestAmbientFieldPhantom.png"
+    -T "${_vtk_build_TEST_OUTPUT_DIRECTORY}")
+  set(_shadowless_headless_tests TestHeadlessEGLRenderWindow.cxx,NO_VALID)
+endif ()
 vtk_add_test_cxx(shadowlessRenderingCxxTests tests
+  ${_shadowless_headless_tests}
   TestAmbientFieldPhantom.cxx
   TestAmbientFieldCTBone,TestAmbientFieldCT.cxx
   TestAmbientFieldCTSkin,TestAmbientFieldCT.cxx
@@ -74,7 +83,9 @@ target_compile_options(shadowlessRenderingCxxTests PRIVATE -Wall -Wextra)
 set(_shadowless_cxx_test_prefix "${_vtk_build_test}Cxx-")
 foreach (_t IN ITEMS TestAmbientFieldPhantom TestAmbientFieldCTBone TestAmbientFieldCTSkin
     TestAmbientFieldGeometry TestAmbientFieldAmbientOnly TestAmbientFieldTransmittedOnly
-    TestAmbientFieldCPUBackend TestAmbientFieldMultisample TestAmbientFieldPhantomWrongBaseline)
+    TestAmbientFieldCPUBackend TestAmbientFieldMultisample TestAmbientFieldPhantomWrongBaseline
+    ${_shadowless_headless_tests})
+  string(REGEX REPLACE "\\.cxx.*" "" _t "${_t}")
   set_property(TEST "${_shadowless_cxx_test_prefix}${_t}" PROPERTY TIMEOUT 120)
 endforeach ()
 
