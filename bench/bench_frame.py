@@ -26,7 +26,8 @@ On a machine without a GPU these are Mesa llvmpipe (software) timings: report th
 measured side by side, not the absolute times as GPU performance.
 
 Usage:  .venv/bin/python bench/bench_frame.py [--quick] [--ct PATH] [--out docs]
-It re-runs itself under xvfb-run when DISPLAY is unset. The default run takes about 4.5
+Without a DISPLAY it renders through EGL (vtkHeadlessEGLRenderWindow, no X server), and
+re-runs itself under xvfb-run only where EGL is missing. The default run takes about 4.5
 minutes on 2 cores (VTK's scattering frames are most of it); --quick (about 40 s): 256x256
 window, 1 warm-up and 4 frames, the 128^3 phantom instead of 256^3, no breakdown of the
 phantom. Writes OUT/bench-frame{,-quick}.md, .png (bar chart), -montage.png (one image per
@@ -45,7 +46,7 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DEFAULT_CT = ROOT / ".cache" / "data" / "lung1_image.nrrd"
-XVFB_ARGS = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24"]
+XVFB_ARGS = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24 -noreset"]
 AZIMUTH_STEP = 3.0
 START_ELEVATION = -90.0  # look at the patient from the front (as scripts/quickstart.sh)
 
@@ -622,9 +623,13 @@ def main():
     args = ap.parse_args()
     if args.report:
         return rewrite_report(args)
-    if not os.environ.get("DISPLAY", "").strip():
-        if not shutil.which("xvfb-run"):
-            sys.exit("bench_frame.py: no DISPLAY and no xvfb-run: VTK needs an X display")
+    from shadowless import scene
+
+    try:  # EGL without DISPLAY, else the X display
+        scene.require_display()
+    except scene.NoDisplayError as e:
+        if os.environ.get("DISPLAY", "").strip() or not shutil.which("xvfb-run"):
+            sys.exit(f"bench_frame.py: {e}")
         os.execvp(XVFB_ARGS[0], XVFB_ARGS + [sys.executable, *sys.argv])
     args.frames = args.frames or (4 if args.quick else 10)
     args.warmup = args.warmup if args.warmup is not None else (1 if args.quick else 2)
@@ -638,6 +643,7 @@ def main():
     from shadowless import scene
 
     window = scene.offscreen_window(args.size, args.size)
+    info["window"] = window.GetClassName()
     for v in args.volumes:
         run_volume(v, args, rows, info, window)
     info["total_seconds"] = time.perf_counter() - t0
