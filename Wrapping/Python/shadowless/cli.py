@@ -655,6 +655,10 @@ def _render_gpu(args, sio, volume, spacing, origin, tf, size):
         for line in (window.ReportCapabilities() or "").splitlines():
             if "renderer string" in line.lower():
                 gl = line.split(":", 1)[1].strip()
+        # Which window rendered: the headless EGL one (no DISPLAY) or VTK's X window.
+        vtk_window = window.GetClassName()
+        if hasattr(window, "GetContextDescription"):
+            vtk_window += f" ({window.GetContextDescription()})"
         if m.GetLastErrorText() or messages.first_error():
             raise failed("the render failed")
         counts = m.GetPrecomputeCount()
@@ -673,6 +677,7 @@ def _render_gpu(args, sio, volume, spacing, origin, tf, size):
         render_samples=None,
         sample_distance=sd,
         gl_renderer=gl,
+        vtk_window=vtk_window,
         precompute_count=counts,
         camera=scene.camera_dict(camera),
         field_bytes=field_bytes,
@@ -886,8 +891,8 @@ def run(args, core, sio):
             total_seconds=time.perf_counter() - t_start,
         )
         if backend == "gpu" and command == "render":
-            for key in ("first_render_ms", "render_ms_method", "gl_renderer", "precompute_count",
-                        "camera"):
+            for key in ("first_render_ms", "render_ms_method", "gl_renderer", "vtk_window",
+                        "precompute_count", "camera"):
                 stats[key] = gpu_stats.get(key)
             stats["exr_note"] = "read back from the 8-bit RGBA framebuffer (values k / 255)"
         if backend in GL_HOST_BACKENDS and command == "render":
