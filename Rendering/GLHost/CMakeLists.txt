@@ -7,8 +7,9 @@
 find_program(SHADOWLESS_GLAD_EXECUTABLE glad
   HINTS "${PROJECT_SOURCE_DIR}/.venv/bin"
   DOC "glad2's command line (pip install glad2==2.0.8), which generates the GL host's loader")
-if (NOT SHADOWLESS_GLAD_EXECUTABLE)
+if (NOT SHADOWLESS_GLAD_EXECUTABLE OR NOT EXISTS "${SHADOWLESS_GLAD_EXECUTABLE}")
   message(FATAL_ERROR "SHADOWLESS_BUILD_GLHOST is ON but the glad2 generator was not found "
+    "(SHADOWLESS_GLAD_EXECUTABLE=${SHADOWLESS_GLAD_EXECUTABLE}) "
     "(looked for 'glad' in ${PROJECT_SOURCE_DIR}/.venv/bin and on PATH). Run scripts/setup.sh "
     "(it installs glad2==2.0.8 into .venv), or '.venv/bin/python -m pip install glad2==2.0.8', "
     "or pass -DSHADOWLESS_GLAD_EXECUTABLE=/path/to/glad, or configure with "

@@ -26,9 +26,19 @@ if (SHADOWLESS_BUILD_PYTHON AND SHADOWLESS_BUILD_VTK)
   else ()
     set(_glhost_python "${Python3_EXECUTABLE}")
   endif ()
-  add_test(NAME glhost.mapper_agreement
-    COMMAND ${_glhost_env} "PYTHONPATH=${SHADOWLESS_PYTHON_SITE}" PYTHONDONTWRITEBYTECODE=1
-      "${_glhost_python}" -m pytest -q -s -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/test_glhost_mapper.py"
-    WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
-  set_tests_properties(glhost.mapper_agreement PROPERTIES LABELS "glhost;python" TIMEOUT 300)
+  # glhost.mapper_agreement: host vs mapper, shader text vs VTK's; glhost.cli: the CLI's
+  # egl/osmesa backends (identical PNGs, stats, missing-library errors).
+  foreach (_t IN ITEMS mapper_agreement cli)
+    if (_t STREQUAL "cli")
+      set(_k "cli")
+    else ()
+      set(_k "not cli")
+    endif ()
+    add_test(NAME glhost.${_t}
+      COMMAND ${_glhost_env} "PYTHONPATH=${SHADOWLESS_PYTHON_SITE}" PYTHONDONTWRITEBYTECODE=1
+        "${_glhost_python}" -m pytest -q -s -p no:cacheprovider -k "${_k}"
+        "${CMAKE_CURRENT_SOURCE_DIR}/test_glhost_mapper.py"
+      WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+    set_tests_properties(glhost.${_t} PROPERTIES LABELS "glhost;python" TIMEOUT 300)
+  endforeach ()
 endif ()

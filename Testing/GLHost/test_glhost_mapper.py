@@ -1,4 +1,5 @@
-"""glhost.mapper_agreement: the VTK-free GL host gives the VTK mapper's image.
+"""glhost.mapper_agreement and glhost.cli: the VTK-free GL host gives the VTK mapper's image;
+the CLI's egl and osmesa backends (identical PNGs, GL stats, missing-library errors).
 
 The same scene (mapper_scene.py: a ball with anisotropic spacing and an offset origin, a
 ramp-like TF, 24 lights, field scale 1/2) is rendered by vtkAmbientFieldVolumeMapper in a
@@ -89,3 +90,56 @@ def test_host_matches_mapper(mapper_images, field, backend, name):
           f"max {worst}/255, {lit} lit pixels, {stats['gl_renderer']}")
     assert lit > 0.1 * ref.shape[0] * ref.shape[1], "the scene must show the phantom"
     assert mean <= CRITERION and diff[..., 3].mean() <= CRITERION
+
+
+def _cli(args, env_extra=None):
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    env.update(env_extra or {})
+    return subprocess.run([sys.executable, "-m", "shadowless.cli"] + [str(a) for a in args],
+                          env=env, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def phantom_file(tmp_path_factory):
+    from shadowless import scene
+    from vtkmodules.vtkIOXML import vtkXMLImageDataWriter
+
+    path = tmp_path_factory.mktemp("cli") / "ball.vti"
+    w = vtkXMLImageDataWriter()
+    w.SetFileName(str(path))
+    w.SetInputData(scene.image_data(ms.volume(), ms.SPACING, ms.ORIGIN))
+    assert w.Write() == 1
+    return path
+
+
+def test_cli_egl_and_osmesa_write_identical_pngs(phantom_file, tmp_path):
+    """shadowless render --backend egl / osmesa: same PNG bytes, GL stats, no display."""
+    import json
+
+    outs = {}
+    for backend in ("egl", "osmesa"):
+        png, stats = tmp_path / f"{backend}.png", tmp_path / f"{backend}.json"
+        r = _cli(["render", phantom_file, "-o", png, "--backend", backend, "--size", "96x80",
+                  "--lights", "16", "--opacity", "0:0,0.3:0,1:0.35", "--stats", stats, "--no-progress"])
+        assert r.returncode == 0, r.stderr
+        assert f"({backend})" in r.stdout and "median of 3" in r.stdout
+        s = json.loads(stats.read_text())
+        assert s["backend"] == backend and s["gl_backend"] == backend and s["gl_renderer"]
+        assert s["render_ms"] > 0 and s["first_render_ms"] > 0 and s["upload_ms"] >= 0
+        outs[backend] = png.read_bytes()
+    assert outs["egl"] == outs["osmesa"]
+
+
+@pytest.mark.parametrize("backend,variable,package", [
+    ("egl", "SHADOWLESS_LIBEGL", "libegl1 libegl-mesa0 libgl1-mesa-dri"),
+    ("osmesa", "SHADOWLESS_LIBOSMESA", "libosmesa6"),
+])
+def test_cli_missing_library_names_the_package(phantom_file, tmp_path, backend, variable, package):
+    missing = f"lib{backend}_shadowless_missing.so.1"
+    r = _cli(["render", phantom_file, "-o", tmp_path / "x.png", "--backend", backend, "--size", "8x8"],
+             {variable: missing})
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    line = r.stderr.strip()
+    assert line.startswith("shadowless: error: ") and "\n" not in line
+    assert missing in line and package in line
+    assert "field" not in r.stdout  # refused before the precompute
