@@ -15,6 +15,7 @@ set(shadowless_core_tests
   TestFusionRayCaster
   TestDeterminism
   TestExtremes
+  TestOccupancy
 )
 foreach (t IN LISTS shadowless_core_tests)
   add_executable(${t} ${t}.cxx)
