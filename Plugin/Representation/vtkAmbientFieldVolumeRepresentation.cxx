@@ -7,6 +7,7 @@
 #include "vtkObjectFactory.h"
 #include "vtkPVAmbientFieldVolumeMapper.h"
 #include "vtkPVLODVolume.h"
+#include "vtkPVLogger.h"
 #include "vtkPVView.h"
 
 vtkStandardNewMacro(vtkAmbientFieldVolumeRepresentation);
@@ -85,9 +86,21 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField()
   {
     return; // a process without data (client, render server): the outline is drawn
   }
+  const int before = this->Mapper->GetPrecomputeCount();
   this->InPrepare = true;
   this->Mapper->PrepareForRender(this->Actor); // errors: the mapper's error event and text
   this->InPrepare = false;
+  if (this->Mapper->GetPrecomputeCount() != before)
+  {
+    // ParaView's rendering log category: PARAVIEW_LOG_RENDERING_VERBOSITY=INFO shows it
+    // (the client-server test reads the server's count from it).
+    const int* d = this->Mapper->GetFieldDimensions();
+    vtkVLogF(PARAVIEW_LOG_RENDERING_VERBOSITY(),
+      "Shadowless: ambient field precompute %d: %dx%dx%d cells, %lld bytes, %.3f s",
+      this->Mapper->GetPrecomputeCount(), d[0], d[1], d[2],
+      static_cast<long long>(this->Mapper->GetFieldMemoryBytes()),
+      this->Mapper->GetLastPrecomputeSeconds());
+  }
 }
 
 //----------------------------------------------------------------------------

@@ -3,6 +3,8 @@
 Environment (set by Plugin/Testing/CMakeLists.txt):
   SHADOWLESS_PLUGIN     the built ShadowlessPlugin.so
   SHADOWLESS_CT         the CT volume (lung1_image.nrrd)
+  SHADOWLESS_CT_VTI     the same CT subsampled as open_ct() does, as XML image data
+                        (make_ct_piece_data.py; the MPI test reads it piece by piece)
   SHADOWLESS_BASELINES  folder of the committed baseline PNGs
   SHADOWLESS_TEMP       folder for the test images (a failing comparison leaves its
                         image and difference there; a missing baseline writes the image
@@ -13,6 +15,7 @@ import sys
 
 PLUGIN = os.environ.get("SHADOWLESS_PLUGIN", "")
 CT = os.environ.get("SHADOWLESS_CT", "")
+CT_VTI = os.environ.get("SHADOWLESS_CT_VTI", "")
 BASELINES = os.environ.get("SHADOWLESS_BASELINES", "")
 TEMP = os.environ.get("SHADOWLESS_TEMP", os.getcwd())
 
@@ -58,6 +61,14 @@ def open_ct(sample_rate=SAMPLE_RATE):
     subset.VOI = reader.GetDataInformation().GetExtent()
     subset.SampleRateI, subset.SampleRateJ, subset.SampleRateK = sample_rate
     return subset
+
+
+def open_ct_pieces():
+    """open_ct()'s image, from the .vti fixture: readable in pieces on several ranks."""
+    from paraview import simple
+    if not CT_VTI or not os.path.exists(CT_VTI):
+        fail(f"SHADOWLESS_CT_VTI={CT_VTI!r} does not exist (the paraview.ct_pieces fixture makes it)")
+    return simple.XMLImageDataReader(FileName=[CT_VTI])
 
 
 def apply_ct_bone(display, array="ImageScalars"):
