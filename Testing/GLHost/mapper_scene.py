@@ -80,12 +80,7 @@ def render_mapper(out_path, fusion_glsl):
         renderer.RemoveAllViewProps()
         m.ReleaseGraphicsResources(window)
         window.Finalize()
-    result["renderer"] = np.array(_renderer_string())
     np.savez(out_path, **result)
-
-
-def _renderer_string():
-    return "VTK window"
 
 
 if __name__ == "__main__":
