@@ -29,6 +29,9 @@ endif ()
 
 # VTK-free core: the algorithm (docs/core.md).
 add_subdirectory(Rendering/Core)
+if (SHADOWLESS_BUILD_GLHOST OR (SHADOWLESS_BUILD_VTK AND SHADOWLESS_BUILD_HEADLESS))
+  add_subdirectory(Rendering/EGL) # VTK-free headless EGL context, for both of these
+endif ()
 if (SHADOWLESS_BUILD_GLHOST)
   add_subdirectory(Rendering/GLHost) # VTK-free headless GL host of the fusion shader
 endif ()

@@ -35,13 +35,6 @@ add_custom_command(
   COMMENT "Embedding the fusion shader (Rendering/VolumeOpenGL2/glsl) for the GL host"
   VERBATIM)
 
-# EGL/egl.h and eglext.h (Debian libegl-dev) give types and constants only.
-find_path(SHADOWLESS_EGL_INCLUDE_DIR EGL/egl.h DOC "Directory holding EGL/egl.h (Debian: libegl-dev)")
-if (NOT SHADOWLESS_EGL_INCLUDE_DIR)
-  message(FATAL_ERROR "SHADOWLESS_BUILD_GLHOST is ON but EGL/egl.h was not found: install the Debian "
-    "package libegl-dev (headers only; nothing links libEGL), or configure with -DSHADOWLESS_BUILD_GLHOST=OFF.")
-endif ()
-
 add_library(shadowless_glhost STATIC
   Context.cpp
   Host.cpp
@@ -51,8 +44,10 @@ add_library(shadowless_glhost STATIC
 add_library(Shadowless::GLHost ALIAS shadowless_glhost)
 target_include_directories(shadowless_glhost
   PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>"
-  PRIVATE "${_glad_dir}/include" "${CMAKE_CURRENT_BINARY_DIR}" "${SHADOWLESS_EGL_INCLUDE_DIR}")
-target_link_libraries(shadowless_glhost PUBLIC shadowless_core PRIVATE ${CMAKE_DL_LIBS})
+  PRIVATE "${_glad_dir}/include" "${CMAKE_CURRENT_BINARY_DIR}")
+# shadowless_egl (Rendering/EGL): the EGL context and the backend names, shared with the
+# VTK headless window.
+target_link_libraries(shadowless_glhost PUBLIC shadowless_core shadowless_egl PRIVATE ${CMAKE_DL_LIBS})
 target_compile_options(shadowless_glhost PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
 set_target_properties(shadowless_glhost PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

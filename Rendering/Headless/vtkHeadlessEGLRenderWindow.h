@@ -5,9 +5,10 @@
  * ParaView 5.11's VTK is built for X only (no VTK_OPENGL_HAS_EGL, no OSMesa), so every
  * render needs an X server. This window creates and owns its own EGL context instead:
  *
- * - libEGL.so.1 (glvnd) is opened at run time; a machine without it gets an error that
- *   names the Debian packages to install (libegl1 libegl-mesa0 libgl1-mesa-dri), never a
- *   loader failure or a crash.
+ * - The context is the project's VTK-free shadowless::gl::EglContext (Rendering/EGL),
+ *   the one the headless GL host uses too. libEGL.so.1 (glvnd) is opened at run time; a
+ *   machine without it gets an error that names the Debian packages to install
+ *   (libegl1 libegl-mesa0 libgl1-mesa-dri), never a loader failure or a crash.
  * - Display: the EGL device platform (EGL_EXT_platform_device), preferring the first
  *   hardware device (for example NVIDIA's, through glvnd's vendor files) over Mesa's
  *   software device, then Mesa's surfaceless platform. SetDeviceIndex() picks one device.
@@ -128,7 +129,6 @@ private:
   void operator=(const vtkHeadlessEGLRenderWindow&) = delete;
 
   bool CreateContext();
-  bool ResizePbuffer(int width, int height);
   void DestroyContext();
   void Fail(const std::string& message);
 

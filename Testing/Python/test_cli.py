@@ -479,7 +479,7 @@ def test_gpu_needs_display(inputs, tmp_path):
     env["SHADOWLESS_LIBEGL"] = "libEGL_missing.so.1"  # as on a machine without libegl1
     out = tmp_path / "x.png"
     _bad(run_cli("render", inputs["vti"], "-o", out, env=env), "libEGL_missing.so.1",
-         "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri", NO_DISPLAY)
+         "Install the Debian packages libegl1 libegl-mesa0 libgl1-mesa-dri", NO_DISPLAY)
     env.pop("SHADOWLESS_LIBEGL")
     env["DISPLAY"] = _free_display()  # set, but no server answers
     _bad(run_cli("render", inputs["vti"], "-o", out, env=env), "cannot open the X display",

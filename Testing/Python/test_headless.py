@@ -179,8 +179,8 @@ def test_missing_libegl_is_a_clear_error():
     """
     r, out = _run(code, _env(SHADOWLESS_LIBEGL="libEGL_missing.so.1"))
     assert out["ok"] is False
-    assert "cannot load libEGL_missing.so.1" in out["error"]
-    assert "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri" in out["error"]
+    assert "dlopen(libEGL_missing.so.1) failed" in out["error"]
+    assert "Install the Debian packages libegl1 libegl-mesa0 libgl1-mesa-dri" in out["error"]
     assert r.stderr.count("ERR|") == 1, r.stderr  # once, not once per Render()
 
 
@@ -195,5 +195,5 @@ def test_bad_device_index_is_a_clear_error():
     """
     _, out = _run(code, _env())
     assert out["ok"] is False and out["index"] == 1000
-    assert "DeviceIndex 1000 is out of range" in out["error"]
+    assert "EGL deviceIndex 1000 is out of range" in out["error"]
     assert "valid indices 0 to" in out["error"]

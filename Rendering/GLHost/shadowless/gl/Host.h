@@ -16,6 +16,7 @@
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/TransferFunction.h"
 #include "shadowless/Volume.h"
+#include "shadowless/gl/Backend.h" // Backend, UnavailableError, backendName/Library/Packages
 
 #include <cstdint>
 #include <memory>
@@ -27,31 +28,6 @@ namespace shadowless
 {
 namespace gl
 {
-enum class Backend
-{
-  Auto,  ///< EGL, else OSMesa
-  Egl,   ///< EGL: device platform (hardware first, then software), then surfaceless
-  OSMesa ///< Mesa's off-screen library (llvmpipe)
-};
-/// "auto", "egl", "osmesa".
-const char* backendName(Backend b);
-/// Throws std::invalid_argument naming the value and the known names.
-Backend backendFromName(const std::string& name);
-
-/// The library a backend opens (the environment variables SHADOWLESS_LIBEGL and
-/// SHADOWLESS_LIBOSMESA override "libEGL.so.1" and "libOSMesa.so.8").
-std::string backendLibrary(Backend b);
-/// The Debian packages that provide a backend at run time.
-const char* backendPackages(Backend b);
-
-/// A backend cannot give a context here: the message names the library, what failed
-/// and the packages to install.
-class UnavailableError : public std::runtime_error
-{
-public:
-  using std::runtime_error::runtime_error;
-};
-
 /// What context a Host got.
 struct ContextInfo
 {
