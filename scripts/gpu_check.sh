@@ -6,7 +6,7 @@
 #   scripts/gpu_check.sh prepare [BUILD]   here: stage .gpucheck/ (ignored by git) with what
 #                                          the GPU machine lacks: the prebuilt bench
 #                                          (BUILD/bin/shadowless-glhost-bench, BUILD
-#                                          default build-host) and libshadowlessCore, the
+#                                          default build) and libshadowlessCore, the
 #                                          CT, and the glvnd EGL/GL .debs (apt-get download)
 #   scripts/gpu_check.sh run               there, from the repository root, with .gpucheck
 #                                          carried: unpack the .debs, point glvnd at the
@@ -44,7 +44,7 @@ bench_args() {
 }
 
 prepare() {
-  local build="${1:-${ROOT}/build-host}"
+  local build="${1:-${ROOT}/build}"
   local bench="${build}/bin/shadowless-glhost-bench"
   [[ -x "${bench}" ]] || die "no ${bench}: build it first (cmake --build ${build} --target shadowless-glhost-bench)"
   local core
@@ -115,7 +115,7 @@ run_remote() {
 }
 
 run_local() {
-  local build="${1:-${ROOT}/build-host}"
+  local build="${1:-${ROOT}/build}"
   local ct="${ROOT}/.cache/data/${CT_NAME}"
   [[ -f "${ct}" ]] || die "no ${ct}: run scripts/fetch_data.sh"
   run_bench "${build}/bin/shadowless-glhost-bench" "${ct}" "${OUT:-${build}/gpu_check}" 0

@@ -130,6 +130,25 @@ inline bool IsOpenGLMapper(vtkAmbientFieldVolumeMapper* mapper)
   return true;
 }
 
+/// The mapper of TestAmbientFieldPhantom (and of the EGL window's test, which compares with
+/// its baseline): the 48^3 shell phantom, FUSION, GPU backend. nullptr (with a message on
+/// stderr) unless New() gave the OpenGL override.
+inline vtkSmartPointer<vtkAmbientFieldVolumeMapper> MakePhantomFusionMapper()
+{
+  auto mapper = MakeMapper();
+  if (!IsOpenGLMapper(mapper))
+  {
+    return nullptr;
+  }
+  mapper->SetInputData(MakeShellPhantom(48));
+  mapper->SetShadingMode(vtkAmbientFieldVolumeMapper::FUSION);
+  mapper->SetRenderBackendToGPU();
+  return mapper;
+}
+
+/// The camera of TestAmbientFieldPhantom's baseline.
+constexpr double PhantomAzimuth = 30.0, PhantomElevation = 20.0, PhantomZoom = 1.8;
+
 /// An off-screen window of WindowSize^2 without multisampling, holding one renderer.
 struct Scene
 {

@@ -8,17 +8,14 @@
 int TestAmbientFieldPhantom(int argc, char* argv[])
 {
   using namespace shadowless_test;
-  auto mapper = MakeMapper();
-  if (!IsOpenGLMapper(mapper))
+  auto mapper = MakePhantomFusionMapper();
+  if (!mapper)
   {
     return EXIT_FAILURE;
   }
-  mapper->SetInputData(MakeShellPhantom(48));
-  mapper->SetShadingMode(vtkAmbientFieldVolumeMapper::FUSION);
-  mapper->SetRenderBackendToGPU();
   auto prop = MakePhantomProperty();
   Scene scene(mapper, prop);
-  scene.View(30.0, 20.0, 1.8);
+  scene.View(PhantomAzimuth, PhantomElevation, PhantomZoom);
 
   const RGBImage img = Grab(scene.Window);
   const std::size_t covered = CountForeground(img, scene.Renderer->GetBackground());

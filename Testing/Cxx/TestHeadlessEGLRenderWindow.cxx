@@ -75,17 +75,14 @@ int TestHeadlessEGLRenderWindow(int argc, char* argv[])
     return EXIT_FAILURE;
   }
 
-  auto mapper = MakeMapper();
-  if (!IsOpenGLMapper(mapper))
+  auto mapper = MakePhantomFusionMapper();
+  if (!mapper)
   {
     return EXIT_FAILURE;
   }
-  mapper->SetInputData(MakeShellPhantom(48));
-  mapper->SetShadingMode(vtkAmbientFieldVolumeMapper::FUSION);
-  mapper->SetRenderBackendToGPU();
   auto prop = MakePhantomProperty();
   Scene scene(mapper, prop, WindowSize, WindowSize, window);
-  scene.View(30.0, 20.0, 1.8);
+  scene.View(PhantomAzimuth, PhantomElevation, PhantomZoom);
   const RGBImage img = Grab(scene.Window);
   const std::size_t covered = CountForeground(img, scene.Renderer->GetBackground());
   std::printf("%zu of %d pixels covered\n", covered, img.Width * img.Height);
