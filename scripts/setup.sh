@@ -26,6 +26,7 @@ APT_PACKAGES=(
   python3-dev python3-numpy python3-venv
   libglew-dev libgl1-mesa-dev libx11-dev mpi-default-dev mpi-default-bin
   libopenexr-dev pybind11-dev libglm-dev
+  libdouble-conversion-dev  # find_package(ParaView) for the plugin: VTK::doubleconversion
   xvfb xauth libgl1-mesa-dri mesa-utils
   libegl1 libegl-dev libegl-mesa0 libosmesa6 libosmesa6-dev
 )
