@@ -1,5 +1,5 @@
-"""What recomputes the ambient field in ParaView: camera moves, colour-map edits and the
-fusion weights never do; opacity-map edits and field parameters do, once each. The
+"""What recomputes the ambient field in ParaView: camera moves, colour-map edits, the
+fusion weights, hiding and showing, switching to Volume and back never do; opacity-map edits and field parameters do, once each. The
 precompute's progress reaches ParaView's progress handler (the GUI's progress bar).
 """
 import os
@@ -34,6 +34,14 @@ for _ in range(3):
     cam.Azimuth(20)
     cam.Elevation(5)
     expect(1, "camera move")
+simple.Hide(source, view)
+simple.Render(view)
+simple.Show(source, view)
+expect(1, "Hide and Show")
+display.SetRepresentationType("Volume")
+simple.Render(view)
+display.SetRepresentationType(pc.REPRESENTATION)
+expect(1, "switch to Volume and back")
 lut.RGBPoints = [-1024, 0.1, 0.2, 0.9, 300, 0.9, 0.2, 0.1, 3071, 1, 1, 0]
 expect(1, "colour-map edit (RGBPoints)")
 lut.ApplyPreset("Cool to Warm", True)
