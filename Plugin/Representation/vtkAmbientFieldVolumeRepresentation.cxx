@@ -19,20 +19,20 @@ vtkAmbientFieldVolumeRepresentation::vtkAmbientFieldVolumeRepresentation()
   // The superclass drives VolumeMapper (input, scalar array, blend mode, actor); it only
   // downcasts it to its own mapper types, with SafeDownCast, so ours is left alone there.
   this->VolumeMapper = this->Mapper;
-  this->Mapper->AddObserver(
-    vtkCommand::StartEvent, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent);
-  this->Mapper->AddObserver(
-    vtkCommand::ProgressEvent, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent);
-  this->Mapper->AddObserver(
-    vtkCommand::EndEvent, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent);
+  for (unsigned long event : { vtkCommand::StartEvent, vtkCommand::ProgressEvent, vtkCommand::EndEvent })
+  {
+    this->ObserverTags.push_back(
+      this->Mapper->AddObserver(event, this, &vtkAmbientFieldVolumeRepresentation::OnMapperEvent));
+  }
 }
 
 //----------------------------------------------------------------------------
 vtkAmbientFieldVolumeRepresentation::~vtkAmbientFieldVolumeRepresentation()
 {
-  this->Mapper->RemoveObservers(vtkCommand::StartEvent);
-  this->Mapper->RemoveObservers(vtkCommand::ProgressEvent);
-  this->Mapper->RemoveObservers(vtkCommand::EndEvent);
+  for (unsigned long tag : this->ObserverTags)
+  {
+    this->Mapper->RemoveObserver(tag);
+  }
 }
 
 //----------------------------------------------------------------------------

@@ -34,6 +34,8 @@
 #include "vtkImageVolumeRepresentation.h"
 #include "vtkSmartPointer.h" // for vtkSmartPointer
 
+#include <vector> // for std::vector
+
 class vtkAmbientFieldVolumeMapper;
 class vtkPVAmbientFieldVolumeMapper;
 
@@ -128,6 +130,7 @@ private:
 
   void OnMapperEvent(vtkObject* caller, unsigned long event, void* data);
   bool InPrepare = false;
+  std::vector<unsigned long> ObserverTags;
 };
 
 #endif

@@ -23,6 +23,19 @@ available = display.GetProperty("Representation").Available
 for wanted in ("Volume", pc.REPRESENTATION):
     if wanted not in available:
         pc.fail(f"{wanted!r} is not in the Representation menu: {available}")
+# The panel: the loaded proxy has the group with the mapper's properties, expert ones advanced.
+groups = {}
+for i in range(display.SMProxy.GetNumberOfPropertyGroups()):
+    g = display.SMProxy.GetPropertyGroup(i)
+    groups[g.GetXMLLabel()] = [g.GetPropertyName(j) for j in range(g.GetNumberOfProperties())]
+panel = groups.get("Shadowless (ambient field)")
+if not panel or len(panel) != 17 or "NumberOfLights" not in panel:
+    pc.fail(f"no panel group 'Shadowless (ambient field)' with the 17 properties: {sorted(groups)}")
+advanced = [n for n in panel if display.GetProperty(n).SMProperty.GetPanelVisibility() == "advanced"]
+if "NumberOfLights" in advanced or "DiscRadiusScale" not in advanced:
+    pc.fail(f"advanced properties: {advanced}")
+if "Volume Rendering" not in groups or "ScalarOpacityFunction" not in groups["Volume Rendering"]:
+    pc.fail("the Volume representation's opacity-map group is missing")
 rep, mapper = pc.server_mapper(display)
 if mapper.GetClassName() != "vtkPVAmbientFieldVolumeMapper":
     pc.fail(f"the representation renders with {mapper.GetClassName()}")
