@@ -1,14 +1,57 @@
 #include "vtkAmbientFieldVolumeRepresentation.h"
 
 #include "vtkAlgorithm.h"
+#include "vtkCellData.h"
 #include "vtkCommand.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
+#include "vtkMatrix3x3.h"
 #include "vtkObjectFactory.h"
 #include "vtkPVAmbientFieldVolumeMapper.h"
 #include "vtkPVLODVolume.h"
 #include "vtkPVLogger.h"
 #include "vtkPVView.h"
+#include "vtkPointData.h"
+
+#include <algorithm> // for std::equal
+
+namespace
+{
+bool SameArrays(vtkFieldData* a, vtkFieldData* b)
+{
+  if (a->GetNumberOfArrays() != b->GetNumberOfArrays())
+  {
+    return false;
+  }
+  for (int i = 0; i < a->GetNumberOfArrays(); ++i)
+  {
+    vtkAbstractArray* x = a->GetAbstractArray(i);
+    vtkAbstractArray* y = b->GetAbstractArray(i);
+    if (x != y || (x && x->GetMTime() != y->GetMTime()))
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Same grid (extent, origin, spacing, direction) and the very same arrays, unmodified.
+bool SameImage(vtkImageData* a, vtkImageData* b)
+{
+  int ea[6], eb[6];
+  a->GetExtent(ea);
+  b->GetExtent(eb);
+  if (!std::equal(ea, ea + 6, eb) || !std::equal(a->GetOrigin(), a->GetOrigin() + 3, b->GetOrigin()) ||
+    !std::equal(a->GetSpacing(), a->GetSpacing() + 3, b->GetSpacing()) ||
+    !std::equal(a->GetDirectionMatrix()->GetData(), a->GetDirectionMatrix()->GetData() + 9,
+      b->GetDirectionMatrix()->GetData()))
+  {
+    return false;
+  }
+  return SameArrays(a->GetPointData(), b->GetPointData()) &&
+    SameArrays(a->GetCellData(), b->GetCellData());
+}
+} // namespace
 
 vtkStandardNewMacro(vtkAmbientFieldVolumeRepresentation);
 
@@ -84,8 +127,18 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField()
   vtkImageData* image = vtkImageData::SafeDownCast(this->Mapper->GetInputDataObject(0, 0));
   if (!image || image->GetNumberOfPoints() == 0)
   {
+    this->StableInput = nullptr;
     return; // a process without data (client, render server): the outline is drawn
   }
+  // ParaView re-delivers the piece as a new vtkImageData (a shallow copy) whenever the
+  // representation re-executes, e.g. on each update under MPI. The mapper keys its field
+  // on the image it renders, so keep rendering the previous image while the new one holds
+  // the same arrays on the same grid: no precompute for unchanged data.
+  if (!this->StableInput || !SameImage(this->StableInput, image))
+  {
+    this->StableInput = image;
+  }
+  this->Mapper->SetInputData(this->StableInput);
   const int before = this->Mapper->GetPrecomputeCount();
   this->InPrepare = true;
   this->Mapper->PrepareForRender(this->Actor); // errors: the mapper's error event and text

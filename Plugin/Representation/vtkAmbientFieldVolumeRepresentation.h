@@ -37,6 +37,7 @@
 #include <vector> // for std::vector
 
 class vtkAmbientFieldVolumeMapper;
+class vtkImageData;
 class vtkPVAmbientFieldVolumeMapper;
 
 class SHADOWLESSPARAVIEWREPRESENTATION_EXPORT vtkAmbientFieldVolumeRepresentation
@@ -123,6 +124,8 @@ protected:
   void PrepareField();
 
   vtkSmartPointer<vtkPVAmbientFieldVolumeMapper> Mapper;
+  /// The image the mapper renders: kept while re-delivered pieces hold the same data.
+  vtkSmartPointer<vtkImageData> StableInput;
 
 private:
   vtkAmbientFieldVolumeRepresentation(const vtkAmbientFieldVolumeRepresentation&) = delete;

@@ -1,8 +1,8 @@
 """Under `mpiexec -n 2 pvbatch`: the plugin loads on every rank, the CT is split between
 the ranks and rendered as "Shadowless Volume" without a crash; each rank lights only its
 own piece (no boundary exchange yet), so the image differs from the single-process one.
-This test asserts that it renders (a bone image, every rank with a piece computed its
-field) and prints how much it differs from the single-process baseline; docs/plugin.md
+This test asserts that it renders (a bone image; rank 0 computed its piece's field once,
+and camera moves do not recompute it) and prints how much it differs from the single-process baseline; docs/plugin.md
 keeps the figures.
 
 Usage (ctest): mpiexec -n 2 pvbatch TestShadowlessMPI.py
@@ -28,10 +28,10 @@ print(f"ranks: {ranks}; rank 0 precomputes: {mapper.GetPrecomputeCount()}, field
       f"{mapper.GetFieldDimensions()} cells; error: {mapper.GetLastErrorText()!r}", flush=True)
 if ranks < 2:
     pc.fail(f"run with mpiexec -n 2 (got {ranks} rank)")
-if mapper.GetPrecomputeCount() < 1 or mapper.GetLastErrorText():
-    pc.fail("rank 0 did not precompute its piece's field without error")
-# Rank 0 computes its piece's field twice for the first frame (measured; the piece is
-# delivered twice before the first image); camera moves must not add any.
+# ParaView delivers the piece twice before the first image (a new shallow copy each
+# time); the representation keeps rendering the first copy, so one precompute.
+if mapper.GetPrecomputeCount() != 1 or mapper.GetLastErrorText():
+    pc.fail("rank 0 did not precompute its piece's field exactly once without error")
 first = mapper.GetPrecomputeCount()
 cam = view.GetActiveCamera()
 for _ in range(3):

@@ -1,5 +1,6 @@
 """What recomputes the ambient field in ParaView: camera moves, colour-map edits, the
-fusion weights, hiding and showing, switching to Volume and back never do; opacity-map edits and field parameters do, once each. The
+fusion weights, hiding and showing, switching to Volume and back never do; opacity-map
+edits, field parameters and new data do, once each. The
 precompute's progress reaches ParaView's progress handler (the GUI's progress bar).
 """
 import os
@@ -67,8 +68,20 @@ handler.AddObserver("ProgressEvent",
                     lambda h, e: seen.append((h.GetLastProgressText(), h.GetLastProgress())))
 display.NumberOfLights = 1024
 expect(5, "NumberOfLights = 1024")
+count = 5
+if mapper.GetLastPrecomputeSeconds() < 0.3:  # a fast machine: make it longer, once
+    display.FieldResolutionScale = 1.0
+    display.NumberOfLights = 4096
+    count += 1
+    expect(count, "FieldResolutionScale = 1, NumberOfLights = 4096")
+print(f"precompute for the progress check: {mapper.GetLastPrecomputeSeconds():.2f} s", flush=True)
 ours = [p for text, p in seen if text and "Shadowless" in text]
 print(f"progress events: {len(seen)}, from the precompute: {ours}", flush=True)
 if not any(0 < p < 100 for p in ours):
     pc.fail(f"no intermediate precompute progress reached the progress handler: {seen}")
+source.SampleRateI = 8  # new data on a coarser grid: recomputes (the piece is not reused)
+source.SampleRateJ = 8
+expect(count + 1, "new data (every 8th pixel)")
+if list(mapper.GetFieldDimensions())[0] >= 64:
+    pc.fail(f"the field {mapper.GetFieldDimensions()} was not made from the new, coarser data")
 print("TestShadowlessPrecomputeCount: ok")
