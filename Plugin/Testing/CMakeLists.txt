@@ -17,7 +17,6 @@ set(_env
   "SHADOWLESS_CT=${_ct}"
   "SHADOWLESS_CT_VTI=${_ct_vti}"
   "SHADOWLESS_BASELINES=${CMAKE_CURRENT_SOURCE_DIR}/Data/Baseline"
-  "SHADOWLESS_TEMP=${_temp}"
   "SHADOWLESS_TESTING_PYTHON=${_dir}"
   "PYTHONPATH=${SHADOWLESS_PYTHON_SITE}"
   "PYTHONDONTWRITEBYTECODE=1")
@@ -26,9 +25,12 @@ set(_crash "Signal: SIG;Segmentation fault;Traceback")
 
 function (shadowless_paraview_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "PASS" "COMMAND;FIXTURES;SETUP")
-  add_test(NAME "paraview.${name}" COMMAND ${arg_COMMAND} WORKING_DIRECTORY "${_temp}")
+  # Each test writes its images into its own folder, so ctest -j cannot mix them up.
+  set(test_temp "${_temp}/${name}")
+  file(MAKE_DIRECTORY "${test_temp}")
+  add_test(NAME "paraview.${name}" COMMAND ${arg_COMMAND} WORKING_DIRECTORY "${test_temp}")
   set_tests_properties("paraview.${name}" PROPERTIES
-    ENVIRONMENT "${_env}"
+    ENVIRONMENT "${_env};SHADOWLESS_TEMP=${test_temp}"
     LABELS "paraview"
     TIMEOUT 120
     FAIL_REGULAR_EXPRESSION "${_crash}")
