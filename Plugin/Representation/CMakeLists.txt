@@ -1,4 +1,3 @@
 vtk_module_add_module(Shadowless::ParaViewRepresentation
   CLASSES
-    vtkAmbientFieldVolumeRepresentation
-    vtkPVAmbientFieldVolumeMapper)
+    vtkAmbientFieldVolumeRepresentation)

@@ -7,7 +7,7 @@
 #include "vtkInformation.h"
 #include "vtkMatrix3x3.h"
 #include "vtkObjectFactory.h"
-#include "vtkPVAmbientFieldVolumeMapper.h"
+#include "vtkOpenGLAmbientFieldVolumeMapper.h"
 #include "vtkPVLODVolume.h"
 #include "vtkPVLogger.h"
 #include "vtkPVView.h"
@@ -58,7 +58,7 @@ vtkStandardNewMacro(vtkAmbientFieldVolumeRepresentation);
 //----------------------------------------------------------------------------
 vtkAmbientFieldVolumeRepresentation::vtkAmbientFieldVolumeRepresentation()
 {
-  this->Mapper = vtkSmartPointer<vtkPVAmbientFieldVolumeMapper>::New();
+  this->Mapper = vtkSmartPointer<vtkOpenGLAmbientFieldVolumeMapper>::New();
   // The superclass drives VolumeMapper (input, scalar array, blend mode, actor); it only
   // downcasts it to its own mapper types, with SafeDownCast, so ours is left alone there.
   this->VolumeMapper = this->Mapper;

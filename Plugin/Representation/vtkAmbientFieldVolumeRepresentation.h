@@ -38,7 +38,7 @@
 
 class vtkAmbientFieldVolumeMapper;
 class vtkImageData;
-class vtkPVAmbientFieldVolumeMapper;
+class vtkOpenGLAmbientFieldVolumeMapper;
 
 class SHADOWLESSPARAVIEWREPRESENTATION_EXPORT vtkAmbientFieldVolumeRepresentation
   : public vtkImageVolumeRepresentation
@@ -123,7 +123,7 @@ protected:
    */
   void PrepareField();
 
-  vtkSmartPointer<vtkPVAmbientFieldVolumeMapper> Mapper;
+  vtkSmartPointer<vtkOpenGLAmbientFieldVolumeMapper> Mapper;
   /// The image the mapper renders: kept while re-delivered pieces hold the same data.
   vtkSmartPointer<vtkImageData> StableInput;
 

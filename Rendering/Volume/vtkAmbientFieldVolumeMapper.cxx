@@ -621,6 +621,13 @@ bool vtkAmbientFieldVolumeMapper::FieldNeedsUpdate(vtkVolume* vol)
              in.table.opacityHash()) == in.key);
 }
 
+bool vtkAmbientFieldVolumeMapper::PrepareForRender(vtkVolume* vol)
+{
+  PreparedView view;
+  return this->PrepareInput(vol, view);
+}
+
+//------------------------------------------------------------------------------
 bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
 {
   Internals& in = *this->Internal;

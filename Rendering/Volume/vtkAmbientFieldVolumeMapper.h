@@ -279,6 +279,17 @@ public:
   bool UpdateField(vtkVolume* vol);
 
   /**
+   * Do what Render() does before it draws, and draw nothing: validate the input, refresh
+   * the transfer-function tables and, when the shading mode reads the field, recompute it
+   * if it is out of date. The Render() that follows finds everything current and only
+   * draws. Lets a host run the precompute outside the OpenGL draw, where its progress can
+   * be reported (ParaView's "Shadowless Volume" representation calls it in its
+   * render-request pass). Returns false, with the error reported and kept in
+   * GetLastErrorText(), when the input cannot be rendered.
+   */
+  bool PrepareForRender(vtkVolume* vol);
+
+  /**
    * Render with the CPU reference into a float RGBA buffer (premultiplied over the
    * renderer's background colour, rows bottom to top) of the renderer's size.
    * Returns false on error. Used by the CPU backend and by tests.

@@ -37,7 +37,7 @@ if "NumberOfLights" in advanced or "DiscRadiusScale" not in advanced:
 if "Volume Rendering" not in groups or "ScalarOpacityFunction" not in groups["Volume Rendering"]:
     pc.fail("the Volume representation's opacity-map group is missing")
 rep, mapper = pc.server_mapper(display)
-if mapper.GetClassName() != "vtkPVAmbientFieldVolumeMapper":
+if mapper.GetClassName() != "vtkOpenGLAmbientFieldVolumeMapper":
     pc.fail(f"the representation renders with {mapper.GetClassName()}")
 
 simple.Render(view)
