@@ -14,7 +14,10 @@
 #include "vtkPlane.h"
 #include "vtkPlaneCollection.h"
 #include "vtkPointData.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderWindowInteractor.h"
 #include "vtkRenderer.h"
+#include "vtkWeakPointer.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
@@ -28,8 +31,10 @@
 #include <glm/mat4x4.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <sstream>
 #include <tuple>
@@ -178,6 +183,26 @@ struct vtkAmbientFieldVolumeMapper::Internals
   unsigned long fieldVersion = 0;
 
   std::string lastError;
+
+  // Asynchronous precompute: at most one job; a newer key cancels it (the latest wins).
+  struct Job
+  {
+    FieldKey key;
+    std::vector<float> scalars; // the job's own copy: the render may replace in.scalars
+    shadowless::VolumeView view;
+    shadowless::TransferTable table;
+    std::atomic<double> progress{ 0.0 };
+    std::atomic<bool> cancel{ false };
+    std::future<shadowless::AmbientField> result;
+  };
+  std::unique_ptr<Job> job;
+  FieldKey storeKey; // the key of the field StoreComputedField() takes
+  FieldKey failedKey; // an asynchronous precompute that failed: not restarted for it
+  bool hasFailedKey = false;
+  vtkWeakPointer<vtkRenderWindowInteractor> interactor;
+  vtkWeakPointer<vtkRenderWindowInteractor> timerInteractor;
+  int timerId = -1;
+  unsigned long timerObserver = 0;
 };
 
 vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
@@ -201,6 +226,7 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , ShadingMode(FUSION)
   , RenderBackend(GPU)
   , NumberOfThreads(0)
+  , AsynchronousPrecompute(0)
   , LastPrecomputeSeconds(0.0)
   , FieldMemoryBytes(0)
   , PrecomputeCount(0)
@@ -210,7 +236,11 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   this->FieldSpacing[0] = this->FieldSpacing[1] = this->FieldSpacing[2] = 0.0;
 }
 
-vtkAmbientFieldVolumeMapper::~vtkAmbientFieldVolumeMapper() = default;
+vtkAmbientFieldVolumeMapper::~vtkAmbientFieldVolumeMapper()
+{
+  this->CancelPrecompute(); // joins the worker: it reads the job's own copies only
+  this->StopPrecomputeTimer();
+}
 
 const char* vtkAmbientFieldVolumeMapper::GetLastErrorText()
 {
@@ -265,6 +295,12 @@ int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r
   return std::max(1024, vtkMath::NearestPowerOfTwo(ideal));
 }
 } // namespace
+
+namespace
+{
+FieldKey currentKey(vtkAmbientFieldVolumeMapper* m, const void* image, vtkMTimeType imageTime,
+  const void* array, vtkMTimeType arrayTime, std::uint64_t opacityHash);
+}
 
 bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out)
 {
@@ -519,13 +555,19 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
   out.Color = in.table.colorTable().data();
   out.TableVersion = in.tableVersion * 1000003ul + static_cast<unsigned long>(sd * 1e6);
   out.LinearInterpolation = prop->GetInterpolationType() == VTK_LINEAR_INTERPOLATION;
-  out.UsesField = usesField;
-  out.Field = usesField ? in.fieldValues.data() : nullptr;
+  // While an asynchronous precompute runs: the previous field if it belongs to the same
+  // data and grid (stale light, same geometry), else no ambient term yet.
+  const FieldKey now =
+    currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
+  const bool fieldFits = in.hasField && in.key.image == now.image && in.key.imageTime == now.imageTime &&
+    in.key.array == now.array && in.key.arrayTime == now.arrayTime && in.key.divisor == now.divisor;
+  out.UsesField = usesField && fieldFits;
+  out.Field = out.UsesField ? in.fieldValues.data() : nullptr;
   out.FieldVersion = in.fieldVersion;
   const shadowless::FieldGrid& g = in.field.grid();
   for (int a = 0; a < 3; ++a)
   {
-    out.FieldDims[a] = usesField ? g.dims[a] : 1;
+    out.FieldDims[a] = out.UsesField ? g.dims[a] : 1;
     out.FieldOrigin[a] = g.origin[a];
     out.FieldSpacing[a] = g.spacing[a];
   }
@@ -645,6 +687,7 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   }
   if (!this->FieldNeedsUpdate(vol))
   {
+    this->CancelPrecompute(); // a pending field for a state that is no longer wanted
     return true;
   }
   const FieldKey key =
@@ -652,6 +695,46 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   shadowless::AmbientFieldParams p = fieldParams(this, this->NumberOfLights, this->LightSet, this->DiscRadiusScale,
     this->F0, this->Epsilon, this->SpawnEpsilon, this->ReflectionGenerations, this->FieldResolutionScale,
     this->FieldPrecision, this->NumberOfThreads);
+
+  if (this->AsynchronousPrecompute && in.interactor)
+  {
+    if (in.job && in.job->key == key)
+    {
+      return true; // already computing this field; render with what there is
+    }
+    if (in.hasFailedKey && in.failedKey == key)
+    {
+      return false; // it failed for this very state (error kept): no retry loop
+    }
+    this->CancelPrecompute(); // an older change's field: the latest wins
+    auto job = std::make_unique<Internals::Job>();
+    job->key = key;
+    job->scalars = in.scalars;
+    job->view = in.view;
+    job->view.data = job->scalars.data();
+    job->table = in.table;
+    Internals::Job* j = job.get();
+    p.progress = [j](double f)
+    {
+      j->progress = f;
+      return !j->cancel.load();
+    };
+    job->result = std::async(std::launch::async,
+      [j, p]() { return shadowless::computeAmbientField(j->view, j->table, p); });
+    in.job = std::move(job);
+    this->InvokeEvent(vtkCommand::StartEvent, nullptr);
+    if (!in.timerInteractor)
+    {
+      // The event loop's thread polls the worker (every 100 ms) and re-renders.
+      vtkRenderWindowInteractor* iren = in.interactor;
+      in.timerObserver =
+        iren->AddObserver(vtkCommand::TimerEvent, this, &vtkAmbientFieldVolumeMapper::OnPrecomputeTimer);
+      in.timerId = iren->CreateRepeatingTimer(100);
+      in.timerInteractor = iren;
+    }
+    return true;
+  }
+
   this->AbortExecute = 0;
   p.progress = [this](double f)
   {
@@ -677,6 +760,15 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
     return false;
   }
+  in.storeKey = key;
+  this->StoreComputedField();
+  return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::StoreComputedField()
+{
+  Internals& in = *this->Internal;
   in.fieldValues = in.field.toFloat32();
   for (int a = 0; a < 3; ++a)
   {
@@ -684,12 +776,139 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     this->FieldSpacing[a] = in.field.grid().spacing[a];
   }
   in.hasField = true;
-  in.key = key;
+  in.key = in.storeKey;
   ++in.fieldVersion;
   ++this->PrecomputeCount;
   this->LastPrecomputeSeconds = in.field.seconds;
   this->FieldMemoryBytes = static_cast<vtkIdType>(in.field.bytes());
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::SetPrecomputeInteractor(vtkRenderWindowInteractor* interactor)
+{
+  this->Internal->interactor = interactor;
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::IsPrecomputePending()
+{
+  return this->Internal->job != nullptr;
+}
+
+//------------------------------------------------------------------------------
+double vtkAmbientFieldVolumeMapper::GetPrecomputeProgress()
+{
+  return this->Internal->job ? this->Internal->job->progress.load() : 1.0;
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::PollPrecompute()
+{
+  Internals& in = *this->Internal;
+  if (!in.job ||
+    in.job->result.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+  {
+    return false;
+  }
+  return this->WaitForPrecompute();
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::WaitForPrecompute()
+{
+  Internals& in = *this->Internal;
+  if (!in.job)
+  {
+    return true;
+  }
+  std::unique_ptr<Internals::Job> job = std::move(in.job);
+  try
+  {
+    in.field = job->result.get();
+  }
+  catch (const shadowless::Cancelled&)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper: the field precompute was cancelled");
+    return false;
+  }
+  catch (const std::exception& e)
+  {
+    in.failedKey = job->key;
+    in.hasFailedKey = true;
+    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+    return false;
+  }
+  in.hasFailedKey = false;
+  in.storeKey = job->key;
+  this->StoreComputedField();
+  this->InvokeEvent(vtkCommand::EndEvent, nullptr);
   return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::CancelPrecompute()
+{
+  Internals& in = *this->Internal;
+  if (!in.job)
+  {
+    return;
+  }
+  in.job->cancel = true;
+  in.job->result.wait(); // one slice of the sweep at most
+  in.job.reset();
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::WatchPrecompute(vtkRenderer* ren)
+{
+  Internals& in = *this->Internal;
+  vtkRenderWindow* window = ren ? ren->GetRenderWindow() : nullptr;
+  if (window && window->GetInteractor())
+  {
+    in.interactor = window->GetInteractor();
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::OnPrecomputeTimer(vtkObject*, unsigned long, void* data)
+{
+  Internals& in = *this->Internal;
+  if (!data || *static_cast<int*>(data) != in.timerId)
+  {
+    return; // another timer of this interactor
+  }
+  if (!in.job)
+  {
+    this->StopPrecomputeTimer();
+    return;
+  }
+  this->UpdateProgress(in.job->progress.load()); // on the event loop's thread
+  if (this->PollPrecompute() || !in.job)
+  {
+    vtkRenderWindowInteractor* iren = in.timerInteractor;
+    this->StopPrecomputeTimer();
+    if (iren)
+    {
+      iren->Render(); // RenderEvent too: ParaView renders its view through it
+    }
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::StopPrecomputeTimer()
+{
+  Internals& in = *this->Internal;
+  if (in.timerInteractor)
+  {
+    if (in.timerId >= 0)
+    {
+      in.timerInteractor->DestroyTimer(in.timerId);
+    }
+    in.timerInteractor->RemoveObserver(in.timerObserver);
+  }
+  in.timerInteractor = nullptr;
+  in.timerId = -1;
+  in.timerObserver = 0;
 }
 
 namespace
@@ -779,6 +998,8 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "SampleDistance: " << this->SampleDistance << "\n";
   os << indent << "EarlyTerminationThreshold: " << this->EarlyTerminationThreshold << "\n";
   os << indent << "ShadingMode: " << this->ShadingMode << "\n";
+  os << indent << "AsynchronousPrecompute: " << this->AsynchronousPrecompute
+     << (this->Internal->job ? " (a precompute is pending)" : "") << "\n";
   os << indent << "RenderBackend: " << (this->RenderBackend == GPU ? "GPU" : "CPU") << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";

@@ -19,6 +19,13 @@
  * function edits, Dim1/Dim2, the sample distance, the shading mode and the window size
  * never recompute it (see FieldNeedsUpdate()).
  *
+ * With AsynchronousPrecompute on and an interactor attached to the render window, the
+ * precompute runs on a worker thread instead, so an interactive application stays
+ * usable: renders meanwhile use the previous field of the same data (stale ambient light)
+ * or, before the first one, no ambient term; a repeating interactor timer polls the
+ * worker, reports its progress and calls the interactor's Render() when the field is
+ * ready. A newer change cancels a running precompute (the latest wins).
+ *
  * New() returns the OpenGL implementation (vtkOpenGLAmbientFieldVolumeMapper) once the
  * Shadowless::RenderingVolumeOpenGL2 module is loaded (C++: link it and call
  * vtk_module_autoinit; Python: `import shadowless`).
@@ -39,6 +46,8 @@
 
 #include <memory> // for std::unique_ptr
 #include <string> // for std::string
+
+class vtkRenderWindowInteractor;
 
 class vtkImageData;
 class vtkRenderer;
@@ -250,6 +259,55 @@ public:
 
   ///@{
   /**
+   * Run the precompute on a worker thread (default off). It is asynchronous only when an
+   * interactor is known (the render window's, noted by Render(), or one given with
+   * SetPrecomputeInteractor()): its event loop's timers poll the worker and re-render.
+   * Without one (scripts, batch jobs, tests) the precompute stays synchronous, so the
+   * first image after a change is always the finished one.
+   */
+  vtkSetMacro(AsynchronousPrecompute, vtkTypeBool);
+  vtkGetMacro(AsynchronousPrecompute, vtkTypeBool);
+  vtkBooleanMacro(AsynchronousPrecompute, vtkTypeBool);
+  ///@}
+
+  /**
+   * The interactor whose timers poll an asynchronous precompute and whose Render() is
+   * called when it finishes. Render() sets it from the renderer's window; a host that
+   * prepares the field before the first Render() (ParaView's representation) sets it
+   * itself. Held weakly.
+   */
+  void SetPrecomputeInteractor(vtkRenderWindowInteractor* interactor);
+
+  /**
+   * Whether an asynchronous precompute is running (or has finished and not yet been
+   * taken by PollPrecompute() or a render).
+   */
+  bool IsPrecomputePending();
+
+  /**
+   * Fraction done of the pending precompute, 1 when none is pending.
+   */
+  double GetPrecomputeProgress();
+
+  /**
+   * If the pending precompute has finished, take its field (the next render uses it)
+   * and return true. Call from the thread that renders. The interactor timer calls it.
+   */
+  bool PollPrecompute();
+
+  /**
+   * Block until the pending precompute (if any) has finished and take its field.
+   * Returns false when it failed or was cancelled (see GetLastErrorText()).
+   */
+  bool WaitForPrecompute();
+
+  /**
+   * Cancel the pending precompute (if any) and wait for its worker to stop.
+   */
+  void CancelPrecompute();
+
+  ///@{
+  /**
    * Read-only: wall time of the last precompute, bytes of the stored field, how many
    * precomputes this mapper has run (tests use it to prove what does not recompute).
    */
@@ -339,6 +397,9 @@ protected:
   /// shading needs it, the field. Returns false (error reported) when nothing can render.
   bool PrepareInput(vtkVolume* vol, PreparedView& view);
   void SetLastError(const std::string& text);
+  /// Render() calls it first: notes the window's interactor and, when a precompute is
+  /// pending, makes sure a timer polls it.
+  void WatchPrecompute(vtkRenderer* ren);
 
   int NumberOfLights;
   int LightSet;
@@ -357,6 +418,7 @@ protected:
   int ShadingMode;
   int RenderBackend;
   int NumberOfThreads;
+  vtkTypeBool AsynchronousPrecompute;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
   int PrecomputeCount;
@@ -369,6 +431,10 @@ private:
 
   struct Internals;
   std::unique_ptr<Internals> Internal;
+  void OnPrecomputeTimer(vtkObject* caller, unsigned long event, void* data);
+  void StopPrecomputeTimer();
+  /// Takes the field now in the internals' `field` as the current one (both paths).
+  void StoreComputedField();
 };
 
 #endif

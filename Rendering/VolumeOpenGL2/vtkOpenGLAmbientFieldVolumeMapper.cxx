@@ -132,6 +132,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     gl.release(gl.window);
   }
   gl.window = renWin;
+  this->WatchPrecompute(ren); // the interactor an asynchronous precompute polls with
 
   PreparedView v;
   if (!this->PrepareInput(vol, v))
