@@ -10,7 +10,9 @@
 #include "vtkOpenGLAmbientFieldVolumeMapper.h"
 #include "vtkPVLODVolume.h"
 #include "vtkPVLogger.h"
+#include "vtkPVRenderView.h"
 #include "vtkPVView.h"
+#include "vtkRenderWindowInteractor.h"
 #include "vtkPointData.h"
 
 #include <algorithm> // for std::equal
@@ -62,6 +64,8 @@ vtkAmbientFieldVolumeRepresentation::vtkAmbientFieldVolumeRepresentation()
   // The superclass drives VolumeMapper (input, scalar array, blend mode, actor); it only
   // downcasts it to its own mapper types, with SafeDownCast, so ours is left alone there.
   this->VolumeMapper = this->Mapper;
+  // In the GUI the precompute runs on a worker thread (see SetAsynchronousPrecompute).
+  this->Mapper->SetAsynchronousPrecompute(1);
   for (unsigned long event : { vtkCommand::StartEvent, vtkCommand::ProgressEvent, vtkCommand::EndEvent })
   {
     this->ObserverTags.push_back(
@@ -95,7 +99,7 @@ int vtkAmbientFieldVolumeRepresentation::ProcessViewRequest(
   if (request_type == vtkPVView::REQUEST_RENDER())
   {
     // The superclass has connected the delivered piece and passed the parameters on.
-    this->PrepareField();
+    this->PrepareField(vtkPVView::SafeDownCast(inInfo->Get(vtkPVView::VIEW())));
   }
   return 1;
 }
@@ -112,7 +116,7 @@ void vtkAmbientFieldVolumeRepresentation::UpdateMapperParameters()
 }
 
 //----------------------------------------------------------------------------
-void vtkAmbientFieldVolumeRepresentation::PrepareField()
+void vtkAmbientFieldVolumeRepresentation::PrepareField(vtkPVView* view)
 {
   if (!this->GetVisibility() || !this->Actor->GetVisibility())
   {
@@ -139,33 +143,25 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField()
     this->StableInput = image;
   }
   this->Mapper->SetInputData(this->StableInput);
-  const int before = this->Mapper->GetPrecomputeCount();
+  // The GUI's render view has the interactor whose timers poll an asynchronous
+  // precompute; views of pvpython, pvbatch and servers have none (synchronous).
+  // Only the GUI's interactor (QVTKInteractor, driven by Qt's event loop) runs timers
+  // all the time; pvpython's X interactor and pvbatch's generic one run none.
+  vtkPVRenderView* renderView = vtkPVRenderView::SafeDownCast(view);
+  vtkRenderWindowInteractor* iren = renderView ? renderView->GetInteractor() : nullptr;
+  this->Mapper->SetPrecomputeInteractor(iren && iren->IsA("QVTKInteractor") ? iren : nullptr);
   this->InPrepare = true;
   this->Mapper->PrepareForRender(this->Actor); // errors: the mapper's error event and text
   this->InPrepare = false;
-  if (this->Mapper->GetPrecomputeCount() != before)
-  {
-    // ParaView's rendering log category: PARAVIEW_LOG_RENDERING_VERBOSITY=INFO shows it
-    // (the client-server test reads the server's count from it).
-    const int* d = this->Mapper->GetFieldDimensions();
-    vtkVLogF(PARAVIEW_LOG_RENDERING_VERBOSITY(),
-      "Shadowless: ambient field precompute %d: %dx%dx%d cells, %lld bytes, %.3f s",
-      this->Mapper->GetPrecomputeCount(), d[0], d[1], d[2],
-      static_cast<long long>(this->Mapper->GetFieldMemoryBytes()),
-      this->Mapper->GetLastPrecomputeSeconds());
-  }
 }
 
 //----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned long event, void*)
 {
-  // Progress of a precompute run from PrepareField() becomes this algorithm's progress,
-  // which vtkPVProgressHandler (registered for every proxy's VTK object) sends to the
-  // client's progress bar.
-  if (!this->InPrepare)
-  {
-    return;
-  }
+  // Progress of a precompute becomes this algorithm's progress, which vtkPVProgressHandler
+  // (registered for every proxy's VTK object) sends to the client's progress bar: from
+  // PrepareField() when synchronous, from the interactor's timer (the GUI thread) when
+  // asynchronous.
   switch (event)
   {
     case vtkCommand::StartEvent:
@@ -177,14 +173,25 @@ void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned lon
       // ParaView's abort request reaches this algorithm; pass it to the precompute.
       if (this->GetAbortExecute())
       {
-        this->Mapper->SetAbortExecute(1);
+        this->Mapper->SetAbortExecute(1); // synchronous
+        this->Mapper->CancelPrecompute(); // asynchronous
         this->SetAbortExecute(0);
       }
       break;
     case vtkCommand::EndEvent:
+    {
       this->UpdateProgress(1.0);
       this->SetProgressText(nullptr);
+      // ParaView's rendering log category: PARAVIEW_LOG_RENDERING_VERBOSITY=INFO shows it
+      // (the client-server test reads the server's count from it).
+      const int* d = this->Mapper->GetFieldDimensions();
+      vtkVLogF(PARAVIEW_LOG_RENDERING_VERBOSITY(),
+        "Shadowless: ambient field precompute %d: %dx%dx%d cells, %lld bytes, %.3f s%s",
+        this->Mapper->GetPrecomputeCount(), d[0], d[1], d[2],
+        static_cast<long long>(this->Mapper->GetFieldMemoryBytes()),
+        this->Mapper->GetLastPrecomputeSeconds(), this->InPrepare ? "" : " (asynchronous)");
       break;
+    }
     default:
       break;
   }
@@ -385,6 +392,16 @@ int vtkAmbientFieldVolumeRepresentation::GetRenderBackend()
 }
 
 //----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetAsynchronousPrecompute(int value)
+{
+  this->Mapper->SetAsynchronousPrecompute(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetAsynchronousPrecompute()
+{
+  return this->Mapper->GetAsynchronousPrecompute();
+}
+
 void vtkAmbientFieldVolumeRepresentation::SetNumberOfThreads(int value)
 {
   this->Mapper->SetNumberOfThreads(value);

@@ -39,6 +39,7 @@
 class vtkAmbientFieldVolumeMapper;
 class vtkImageData;
 class vtkOpenGLAmbientFieldVolumeMapper;
+class vtkPVView;
 
 class SHADOWLESSPARAVIEWREPRESENTATION_EXPORT vtkAmbientFieldVolumeRepresentation
   : public vtkImageVolumeRepresentation
@@ -103,6 +104,18 @@ public:
 
   ///@{
   /**
+   * Compute the field on a worker thread in views with an interactor (the GUI's), so the
+   * GUI stays usable during a precompute: the view redraws with the previous field until
+   * the new one arrives, then once more. On by default here (off by default on the
+   * mapper); views without an interactor (pvpython, pvbatch, servers) always compute
+   * synchronously, so scripts never capture an unfinished image.
+   */
+  void SetAsynchronousPrecompute(int value);
+  int GetAsynchronousPrecompute();
+  ///@}
+
+  ///@{
+  /**
    * Read-only, from the mapper: how many precomputes it has run, the wall time of the
    * last one in seconds, and the bytes of the stored field.
    */
@@ -121,7 +134,7 @@ protected:
    * Brings the mapper's field up to date on a process that holds a non-empty image
    * (ranks without data render only the outline); errors are reported by the mapper.
    */
-  void PrepareField();
+  void PrepareField(vtkPVView* view);
 
   vtkSmartPointer<vtkOpenGLAmbientFieldVolumeMapper> Mapper;
   /// The image the mapper renders: kept while re-delivered pieces hold the same data.

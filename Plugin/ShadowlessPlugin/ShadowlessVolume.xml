@@ -153,6 +153,13 @@
         <IntRangeDomain name="range" min="0" max="256" />
         <Documentation>Threads for the precompute and the CPU backend; 0 uses every core.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="AsynchronousPrecompute"
+                            command="SetAsynchronousPrecompute"
+                            number_of_elements="1"
+                            default_values="1" panel_visibility="advanced">
+        <BooleanDomain name="bool" />
+        <Documentation>Compute the ambient field on a worker thread in the GUI, so it stays usable during a precompute: the view redraws with the previous field until the new one arrives. pvpython, pvbatch and servers always compute before drawing. On by default here; off by default on vtkAmbientFieldVolumeMapper.</Documentation>
+      </IntVectorProperty>
 
       <IntVectorProperty name="PrecomputeCount"
                          command="GetPrecomputeCount"
@@ -210,6 +217,7 @@
           <Property name="ShadingMode" />
           <Property name="RenderBackend" />
           <Property name="NumberOfThreads" />
+          <Property name="AsynchronousPrecompute" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
                                        mode="visibility"

@@ -88,11 +88,11 @@ shadowless_paraview_test(client_server
 
 # The GUI: paraview runs the startup script and exits (--exit).
 if (SHADOWLESS_PARAVIEW)
-  shadowless_paraview_test(gui.smoke
-    COMMAND "${_display}" "${SHADOWLESS_PARAVIEW}" "--script=${_dir}/TestShadowlessGUI.py" --exit
+  shadowless_paraview_test(gui.async_precompute
+    COMMAND "${_display}" "${SHADOWLESS_PARAVIEW}" "--script=${_dir}/TestShadowlessGUI.py"
     PASS "TestShadowlessGUI: ok")
 else ()
-  message(WARNING "paraview (the GUI) not found: the test paraview.gui.smoke is not registered")
+  message(WARNING "paraview (the GUI) not found: the test paraview.gui.async_precompute is not registered")
 endif ()
 
 # mpiexec -n 2 pvbatch: must not crash; prints its difference from the single-process

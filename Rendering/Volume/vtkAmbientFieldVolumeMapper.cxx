@@ -200,6 +200,7 @@ struct vtkAmbientFieldVolumeMapper::Internals
   FieldKey failedKey; // an asynchronous precompute that failed: not restarted for it
   bool hasFailedKey = false;
   vtkWeakPointer<vtkRenderWindowInteractor> interactor;
+  bool interactorGiven = false; // SetPrecomputeInteractor() was called: Render() keeps out
   vtkWeakPointer<vtkRenderWindowInteractor> timerInteractor;
   int timerId = -1;
   unsigned long timerObserver = 0;
@@ -745,7 +746,6 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   {
     this->InvokeEvent(vtkCommand::StartEvent, nullptr);
     in.field = shadowless::computeAmbientField(in.view, in.table, p);
-    this->InvokeEvent(vtkCommand::EndEvent, nullptr);
   }
   catch (const shadowless::Cancelled&)
   {
@@ -762,6 +762,7 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   }
   in.storeKey = key;
   this->StoreComputedField();
+  this->InvokeEvent(vtkCommand::EndEvent, nullptr); // after the count and times are updated
   return true;
 }
 
@@ -787,6 +788,7 @@ void vtkAmbientFieldVolumeMapper::StoreComputedField()
 void vtkAmbientFieldVolumeMapper::SetPrecomputeInteractor(vtkRenderWindowInteractor* interactor)
 {
   this->Internal->interactor = interactor;
+  this->Internal->interactorGiven = true;
 }
 
 //------------------------------------------------------------------------------
@@ -863,7 +865,7 @@ void vtkAmbientFieldVolumeMapper::WatchPrecompute(vtkRenderer* ren)
 {
   Internals& in = *this->Internal;
   vtkRenderWindow* window = ren ? ren->GetRenderWindow() : nullptr;
-  if (window && window->GetInteractor())
+  if (!in.interactorGiven && window && window->GetInteractor())
   {
     in.interactor = window->GetInteractor();
   }

@@ -262,8 +262,8 @@ public:
    * Run the precompute on a worker thread (default off). It is asynchronous only when an
    * interactor is known (the render window's, noted by Render(), or one given with
    * SetPrecomputeInteractor()): its event loop's timers poll the worker and re-render.
-   * Without one (scripts, batch jobs, tests) the precompute stays synchronous, so the
-   * first image after a change is always the finished one.
+   * Without one the precompute stays synchronous, so the first image after a change is
+   * the finished one. Turn it on only where that interactor's event loop runs.
    */
   vtkSetMacro(AsynchronousPrecompute, vtkTypeBool);
   vtkGetMacro(AsynchronousPrecompute, vtkTypeBool);
@@ -272,9 +272,11 @@ public:
 
   /**
    * The interactor whose timers poll an asynchronous precompute and whose Render() is
-   * called when it finishes. Render() sets it from the renderer's window; a host that
-   * prepares the field before the first Render() (ParaView's representation) sets it
-   * itself. Held weakly.
+   * called when it finishes; its event loop must be running (Start(), or a GUI toolkit's
+   * loop). By default Render() takes the render window's interactor; once this is called
+   * (nullptr included: always synchronous) the given one is used instead. ParaView's
+   * representation passes the GUI's Qt interactor and nullptr in pvpython and pvbatch,
+   * whose interactors run no loop. Held weakly.
    */
   void SetPrecomputeInteractor(vtkRenderWindowInteractor* interactor);
 

@@ -49,6 +49,13 @@ check(sorted(group) == sorted(settable), f"panel group {group} != properties {so
 
 mapper = shadowless.vtkAmbientFieldVolumeMapper()  # fresh: its defaults
 header = open(rep_header).read()
+source = open(rep_header[: -len(".h")] + ".cxx").read()
+# Defaults the representation sets differently from the mapper's, on purpose: each must be
+# what its constructor sets (this->Mapper->SetX(value);) and what the XML says.
+REPRESENTATION_DEFAULTS = {"AsynchronousPrecompute": 1}
+for name, value in REPRESENTATION_DEFAULTS.items():
+    check(re.search(rf"this->Mapper->Set{name}\({value}\);", source),
+          f"{name}: the representation's constructor does not set {value}")
 
 for name, p in props.items():
     doc = p.find("Documentation")
@@ -64,8 +71,8 @@ for name, p in props.items():
           f"{name}: the representation does not forward {command}")
     check(p.get("number_of_elements") == "1", f"{name}: number_of_elements")
     default = float(p.get("default_values"))
-    check(same(default, getattr(mapper, "Get" + name)()),
-          f"{name}: XML default {default} != mapper default {getattr(mapper, 'Get' + name)()}")
+    expected = REPRESENTATION_DEFAULTS.get(name, getattr(mapper, "Get" + name)())
+    check(same(default, expected), f"{name}: XML default {default} != expected default {expected}")
 
 # Ranges: the XML, the core's table and the mapper's clamps.
 specs = {s["name"]: s for s in shadowless.core.parameter_specs()}
@@ -101,8 +108,10 @@ for name, p in settable.items():
         setter(int(big) if p.tag == "IntVectorProperty" else big)
         check(same(getattr(mapper, "Get" + name)(), dom.get("max")), f"{name}: not clamped to {dom.get('max')}")
         setter(int(float(p.get("default_values"))) if p.tag == "IntVectorProperty" else float(p.get("default_values")))
+    elif p.find("BooleanDomain") is not None:
+        check(p.get("default_values") in ("0", "1"), f"{name}: boolean default {p.get('default_values')}")
     else:
-        check(p.find("EnumerationDomain") is not None, f"{name}: neither a range nor an enumeration")
+        check(p.find("EnumerationDomain") is not None, f"{name}: neither a range, a boolean nor an enumeration")
 
 # Enumerations: the mapper's enum constants, in its order.
 enums = {
