@@ -36,6 +36,7 @@
 #include <cmath>
 #include <future>
 #include <limits>
+#include <thread>
 #include <sstream>
 #include <tuple>
 
@@ -715,6 +716,12 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     job->view.data = job->scalars.data();
     job->table = in.table;
     Internals::Job* j = job.get();
+    if (this->NumberOfThreads == 0)
+    {
+      // Leave one core to the thread that keeps drawing (and to a software rasteriser).
+      const unsigned hw = std::thread::hardware_concurrency();
+      p.threads = hw > 1 ? static_cast<int>(hw) - 1 : 1;
+    }
     p.progress = [j](double f)
     {
       j->progress = f;

@@ -263,7 +263,8 @@ public:
    * interactor is known (the render window's, noted by Render(), or one given with
    * SetPrecomputeInteractor()): its event loop's timers poll the worker and re-render.
    * Without one the precompute stays synchronous, so the first image after a change is
-   * the finished one. Turn it on only where that interactor's event loop runs.
+   * the finished one. Turn it on only where that interactor's event loop runs. With
+   * NumberOfThreads 0 an asynchronous precompute uses all cores but one.
    */
   vtkSetMacro(AsynchronousPrecompute, vtkTypeBool);
   vtkGetMacro(AsynchronousPrecompute, vtkTypeBool);

@@ -14,6 +14,8 @@ So the script only sets things up and ends; a timer of its own on the view's int
 It prints "TestShadowlessGUI: ok" and exits with os._exit (the client cannot be quit from
 Python); ctest requires that line, and its TIMEOUT ends a hung GUI. The view size depends
 on the window layout, so this test checks content, not a baseline.
+SHADOWLESS_GUI_FULL_CT=1 shows the full-resolution CT instead of the test's subsampled one
+(to measure how long the GUI is held: the printed Render() and precompute times).
 """
 import os
 import sys
@@ -48,7 +50,7 @@ def screenshot(view, name):
 
 pc.load_plugin()
 view = simple.GetActiveViewOrCreate("RenderView")
-source = pc.open_ct()
+source = pc.open_ct([1, 1, 1] if os.environ.get("SHADOWLESS_GUI_FULL_CT") == "1" else pc.SAMPLE_RATE)
 display = simple.Show(source, view)
 if pc.REPRESENTATION not in display.GetProperty("Representation").Available:
     pc.fail("'Shadowless Volume' is not in the GUI's Representation menu")
@@ -84,7 +86,8 @@ def step(obj):
         shot, rgb = screenshot(view, "ShadowlessGUI.png")
         lit = (rgb.max(axis=1) > 60).mean()
         warm = ((rgb[:, 0] > rgb[:, 2] + 20) & (rgb[:, 0] > 80)).mean()  # ct-bone: ochre/ivory
-        print(f"first field after {time.perf_counter() - state['t0']:.2f} s of the GUI's own loop; "
+        print(f"first field after {time.perf_counter() - state['t0']:.2f} s of the GUI's own loop "
+              f"(its precompute {display.GetPropertyValue('LastPrecomputeSeconds'):.2f} s); "
               f"{shot}: {100 * lit:.1f}% lit pixels, {100 * warm:.1f}% bone-coloured", flush=True)
         if not (0.05 < lit < 0.8 and warm > 0.02):
             finish(False, "FAILED: the GUI screenshot does not show the CT volume")
@@ -103,10 +106,19 @@ def step(obj):
     elif state["step"] == 2 and count == 2:
         shot, rgb = screenshot(view, "ShadowlessGUIEdited.png")
         diff = abs(rgb - state["first"]).mean()
-        print(f"edited field after {time.perf_counter() - state['t0']:.2f} s; {shot}: mean "
+        print(f"edited field after {time.perf_counter() - state['t0']:.2f} s (its precompute "
+              f"{display.GetPropertyValue('LastPrecomputeSeconds'):.2f} s); {shot}: mean "
               f"difference from the first {diff:.2f}/255", flush=True)
         if diff < 1.0:
             finish(False, "FAILED: the opacity edit did not change the GUI's image")
+        view.CameraPosition = view.CameraPosition  # a camera-only render, for comparison
+        simple.GetActiveCamera().Azimuth(5.0)
+        t = time.perf_counter()
+        simple.Render(view)
+        print(f"a camera move's Render() (no precompute) took {time.perf_counter() - t:.3f} s "
+              "(printed, not asserted)", flush=True)
+        if pc.precompute_count(display) != 2:
+            finish(False, "FAILED: a camera move started a precompute")
         finish(True, "TestShadowlessGUI: ok")
     elif count > state["step"]:
         finish(False, f"FAILED: {count} precomputes at step {state['step']}")
