@@ -82,15 +82,20 @@ class Scene:
 
     def render(self):
         self.win.Render()
-        w2i = vtkWindowToImageFilter()
-        w2i.SetInput(self.win)
-        w2i.SetInputBufferTypeToRGBA()
-        w2i.ReadFrontBufferOff()
-        w2i.ShouldRerenderOff()
-        w2i.Update()
-        out = w2i.GetOutput()
-        nx, ny, _ = out.GetDimensions()
-        return vtk_to_numpy(out.GetPointData().GetScalars()).reshape(ny, nx, -1).astype(np.float64)
+        return grab(self.win)
+
+
+def grab(win):
+    """The window's RGBA back buffer as it is (no re-render), rows bottom to top, float64."""
+    w2i = vtkWindowToImageFilter()
+    w2i.SetInput(win)
+    w2i.SetInputBufferTypeToRGBA()
+    w2i.ReadFrontBufferOff()
+    w2i.ShouldRerenderOff()
+    w2i.Update()
+    out = w2i.GetOutput()
+    nx, ny, _ = out.GetDimensions()
+    return vtk_to_numpy(out.GetPointData().GetScalars()).reshape(ny, nx, -1).astype(np.float64)
 
 
 def new_mapper(**settings):

@@ -14,9 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
 from vtkmodules.vtkRenderingUI import vtkGenericRenderWindowInteractor
-from vtkmodules.util.numpy_support import vtk_to_numpy
 
 from shadowless import scene as _scene  # noqa: E402
 
@@ -25,24 +23,11 @@ try:  # EGL without DISPLAY, else the X display (scripts/test.sh falls back to X
 except _scene.NoDisplayError as _e:
     pytest.fail(f"these tests render through VTK/OpenGL: {_e}", pytrace=False)
 
-from mapper_scenes import Mapper, Scene, image_data, new_mapper, shell_phantom, volume_property
+from mapper_scenes import Mapper, Scene, grab, image_data, new_mapper, shell_phantom, volume_property
 
 PLATFORM_TIMER = 42
 OPACITY_B = ((0, 0.0), (250, 0.0), (500, 0.6), (1000, 1.0))
 OPACITY_C = ((0, 0.0), (300, 0.0), (600, 0.2), (1000, 0.5))
-
-
-def grab(win):
-    """The window's pixels as they are (no re-render)."""
-    w2i = vtkWindowToImageFilter()
-    w2i.SetInput(win)
-    w2i.SetInputBufferTypeToRGBA()
-    w2i.ReadFrontBufferOff()
-    w2i.ShouldRerenderOff()
-    w2i.Update()
-    out = w2i.GetOutput()
-    nx, ny, _ = out.GetDimensions()
-    return vtk_to_numpy(out.GetPointData().GetScalars()).reshape(ny, nx, -1).astype(np.int32)
 
 
 class Loop:
