@@ -86,7 +86,8 @@ shadowless_paraview_test(client_server
 # After the test passes, pvpython's teardown reports the closed socket of the exited
 # server ("Broken pipe"); that is not a failure.
 
-# The GUI: paraview runs the startup script and exits (--exit).
+# The GUI: paraview runs the startup script, then its own event loop brings the
+# asynchronous fields; the script ends the process itself (os._exit) once it has checked.
 if (SHADOWLESS_PARAVIEW)
   shadowless_paraview_test(gui.async_precompute
     COMMAND "${_display}" "${SHADOWLESS_PARAVIEW}" "--script=${_dir}/TestShadowlessGUI.py"
