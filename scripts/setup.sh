@@ -28,7 +28,7 @@ APT_PACKAGES=(
   libopenexr-dev pybind11-dev libglm-dev
   libdouble-conversion-dev  # find_package(ParaView) for the plugin: VTK::doubleconversion
   xvfb xauth libgl1-mesa-dri mesa-utils
-  libegl1 libegl-dev libegl-mesa0 libosmesa6 libosmesa6-dev
+  libegl1 libegl-dev libegl-mesa0 libosmesa6  # headless: EGL (headers + runtime), OSMesa runtime
 )
 FORBIDDEN_PACKAGES=(libvtk9-dev python3-vtk9)
 
