@@ -86,6 +86,13 @@ shadowless_paraview_test(client_server
 # After the test passes, pvpython's teardown reports the closed socket of the exited
 # server ("Broken pipe"); that is not a failure.
 
+# pvpython without any X server: the render test, unchanged, through the headless EGL
+# window (run_headless.py), against the same baselines as under Xvfb.
+shadowless_paraview_test(pvpython.render_egl
+  COMMAND "${CMAKE_COMMAND}" -E env --unset=DISPLAY
+    "${SHADOWLESS_PVPYTHON}" "${_dir}/run_headless.py" "${_dir}/TestShadowlessVolume.py"
+  PASS "run_headless: vtkRenderWindow.. is vtkHeadlessEGLRenderWindow.*TestShadowlessVolume: ok")
+
 # The GUI: paraview runs the startup script, then its own event loop brings the
 # asynchronous fields; the script ends the process itself (os._exit) once it has checked.
 if (SHADOWLESS_PARAVIEW)

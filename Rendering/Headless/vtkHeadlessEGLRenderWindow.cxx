@@ -35,7 +35,10 @@ vtkHeadlessEGLRenderWindow::vtkHeadlessEGLRenderWindow()
 {
   this->ShowWindow = false;
   this->UseOffScreenBuffers = true;
-  this->ReadyForRendering = false;
+  // Ready to be asked: the context is made on the first Render() (or ReadPixels()). Hosts
+  // that check it before rendering (ParaView's vtkSMViewProxy::IsContextReadyForRendering)
+  // would otherwise never render. It turns false if the context cannot be made.
+  this->ReadyForRendering = true;
   this->OwnContext = 1;
   this->SetWindowName("Shadowless headless EGL");
 }
@@ -206,22 +209,33 @@ void vtkHeadlessEGLRenderWindow::Finalize()
     }
   }
   this->DestroyContext();
-  this->ReadyForRendering = false;
+  this->ReadyForRendering = !this->EGL->Failed; // a new context on the next Render()
   this->Initialized = false;
 }
 
 //------------------------------------------------------------------------------
 void vtkHeadlessEGLRenderWindow::Render()
 {
-  if (!this->ReadyForRendering)
+  if (!this->EGL->Context || !this->Initialized)
   {
     this->Initialize();
-    if (!this->ReadyForRendering)
-    {
-      return; // the error was reported once, when creation failed
-    }
+  }
+  if (!this->ReadyForRendering)
+  {
+    return; // the error was reported once, when creation failed
   }
   this->Superclass::Render();
+}
+
+//------------------------------------------------------------------------------
+int vtkHeadlessEGLRenderWindow::ReadPixels(
+  const vtkRecti& rect, int front, int glFormat, int glType, void* data, int right)
+{
+  if (!this->EGL->Context)
+  {
+    this->Initialize();
+  }
+  return this->Superclass::ReadPixels(rect, front, glFormat, glType, data, right);
 }
 
 //------------------------------------------------------------------------------

@@ -29,7 +29,8 @@
  *
  * Errors (no libEGL, no display, no config, no context) are reported once through
  * vtkErrorMacro and GetLastErrorText(); the window then renders nothing and reads back
- * nothing (ReadyForRendering stays false), and InitializeContext() returns false.
+ * nothing (ReadyForRendering turns false), and InitializeContext() returns false.
+ * ReadyForRendering is true until then: the context is made on the first Render().
  */
 #ifndef vtkHeadlessEGLRenderWindow_h
 #define vtkHeadlessEGLRenderWindow_h
@@ -118,6 +119,8 @@ public:
 protected:
   vtkHeadlessEGLRenderWindow();
   void OpenGLInitContext() override;
+  int ReadPixels(
+    const vtkRecti& rect, int front, int glFormat, int glType, void* data, int right) override;
   ~vtkHeadlessEGLRenderWindow() override;
 
   int DeviceIndex;
