@@ -177,6 +177,10 @@ class Viewer:
                 style.OnChar()
 
         style.AddObserver("CharEvent", on_char)
+        # Interactive: preset changes recompute the field on a worker thread; the view
+        # keeps turning (with the previous field) and updates itself when it is ready.
+        # The off-screen test has no running event loop, so it stays synchronous.
+        self.mapper.AsynchronousPrecomputeOn()
         interactor.Initialize()
         self.render()
         print(self.status, flush=True)
