@@ -153,6 +153,7 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField(vtkPVView* view)
   this->InPrepare = true;
   this->Mapper->PrepareForRender(this->Actor); // errors: the mapper's error event and text
   this->InPrepare = false;
+  this->AsyncPrecomputeRunning = this->Mapper->IsPrecomputePending();
 }
 
 //----------------------------------------------------------------------------
@@ -161,7 +162,12 @@ void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned lon
   // Progress of a precompute becomes this algorithm's progress, which vtkPVProgressHandler
   // (registered for every proxy's VTK object) sends to the client's progress bar: from
   // PrepareField() when synchronous, from the interactor's timer (the GUI thread) when
-  // asynchronous.
+  // asynchronous. Other Start/Progress/End events of the mapper (its own pipeline
+  // updates, 0 then 1) are not a precompute's and are ignored.
+  if (!this->InPrepare && !this->AsyncPrecomputeRunning)
+  {
+    return;
+  }
   switch (event)
   {
     case vtkCommand::StartEvent:
@@ -180,6 +186,12 @@ void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned lon
       break;
     case vtkCommand::EndEvent:
     {
+      if (this->Mapper->GetPrecomputeCount() == this->LoggedPrecomputeCount)
+      {
+        break; // the end of the mapper's own pipeline update, not of a precompute
+      }
+      this->LoggedPrecomputeCount = this->Mapper->GetPrecomputeCount();
+      this->AsyncPrecomputeRunning = false;
       this->UpdateProgress(1.0);
       this->SetProgressText(nullptr);
       // ParaView's rendering log category: PARAVIEW_LOG_RENDERING_VERBOSITY=INFO shows it

@@ -145,7 +145,9 @@ private:
   void operator=(const vtkAmbientFieldVolumeRepresentation&) = delete;
 
   void OnMapperEvent(vtkObject* caller, unsigned long event, void* data);
-  bool InPrepare = false;
+  bool InPrepare = false;              // in PrepareForRender(): a synchronous precompute
+  bool AsyncPrecomputeRunning = false; // an asynchronous one was started and has not ended
+  int LoggedPrecomputeCount = 0;       // the mapper's count at the last precompute's end
   std::vector<unsigned long> ObserverTags;
 };
 

@@ -198,8 +198,11 @@ struct vtkAmbientFieldVolumeMapper::Internals
   };
   std::unique_ptr<Job> job;
   FieldKey storeKey; // the key of the field StoreComputedField() takes
-  FieldKey failedKey; // an asynchronous precompute that failed: not restarted for it
+  // A precompute that was aborted or failed is not restarted for the same state (no
+  // retry loop, and an abort stays an abort): the next change of its inputs retries.
+  FieldKey failedKey;
   bool hasFailedKey = false;
+  std::string failedError;
   vtkWeakPointer<vtkRenderWindowInteractor> interactor;
   bool interactorGiven = false; // SetPrecomputeInteractor() was called: Render() keeps out
   vtkWeakPointer<vtkRenderWindowInteractor> timerInteractor;
@@ -694,6 +697,11 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   }
   const FieldKey key =
     currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
+  if (in.hasFailedKey && in.failedKey == key)
+  {
+    this->SetLastError(in.failedError); // aborted or failed for this very state
+    return false;
+  }
   shadowless::AmbientFieldParams p = fieldParams(this, this->NumberOfLights, this->LightSet, this->DiscRadiusScale,
     this->F0, this->Epsilon, this->SpawnEpsilon, this->ReflectionGenerations, this->FieldResolutionScale,
     this->FieldPrecision, this->NumberOfThreads);
@@ -703,10 +711,6 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     if (in.job && in.job->key == key)
     {
       return true; // already computing this field; render with what there is
-    }
-    if (in.hasFailedKey && in.failedKey == key)
-    {
-      return false; // it failed for this very state (error kept): no retry loop
     }
     this->CancelPrecompute(); // an older change's field: the latest wins
     auto job = std::make_unique<Internals::Job>();
@@ -758,15 +762,23 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   {
     in.hasField = false;
     this->AbortExecute = 0;
-    this->SetLastError("vtkAmbientFieldVolumeMapper: the field precompute was cancelled");
+    in.failedKey = key;
+    in.hasFailedKey = true;
+    in.failedError = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
+                     "(it is not restarted until something the field depends on changes)";
+    this->SetLastError(in.failedError);
     return false;
   }
   catch (const std::exception& e)
   {
     in.hasField = false;
-    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+    in.failedKey = key;
+    in.hasFailedKey = true;
+    in.failedError = std::string("vtkAmbientFieldVolumeMapper: ") + e.what();
+    this->SetLastError(in.failedError);
     return false;
   }
+  in.hasFailedKey = false;
   in.storeKey = key;
   this->StoreComputedField();
   this->InvokeEvent(vtkCommand::EndEvent, nullptr); // after the count and times are updated
@@ -844,7 +856,8 @@ bool vtkAmbientFieldVolumeMapper::WaitForPrecompute()
   {
     in.failedKey = job->key;
     in.hasFailedKey = true;
-    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
+    in.failedError = std::string("vtkAmbientFieldVolumeMapper: ") + e.what();
+    this->SetLastError(in.failedError);
     return false;
   }
   in.hasFailedKey = false;

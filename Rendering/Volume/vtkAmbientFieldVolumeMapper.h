@@ -12,7 +12,8 @@
  *
  * The field is computed on the CPU (all cores) whenever something it depends on changes
  * (progress through vtkCommand::ProgressEvent; SetAbortExecute(1) from an observer
- * cancels it, and the render then draws nothing):
+ * cancels it, and the render then draws nothing; an aborted or failed precompute is not
+ * restarted for the same state, only once something it depends on changes):
  * the input data or scalar array, the scalar opacity transfer function, its unit
  * distance, the light count, light set, disc radius, F0, epsilons, reflection
  * generations, field resolution scale or precision. Camera moves, colour-only transfer

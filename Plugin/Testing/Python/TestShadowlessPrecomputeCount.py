@@ -1,7 +1,8 @@
 """What recomputes the ambient field in ParaView: camera moves, colour-map edits, the
 fusion weights, hiding and showing, switching to Volume and back never do; opacity-map
 edits, field parameters and new data do, once each. The
-precompute's progress reaches ParaView's progress handler (the GUI's progress bar).
+precompute's progress reaches ParaView's progress handler (the GUI's progress bar), and
+ParaView's abort request cancels it for good (the next change of its inputs recomputes).
 """
 import os
 import sys
@@ -79,6 +80,41 @@ ours = [p for text, p in seen if text and "Shadowless" in text]
 print(f"progress events: {len(seen)}, from the precompute: {ours}", flush=True)
 if not any(0 < p < 100 for p in ours):
     pc.fail(f"no intermediate precompute progress reached the progress handler: {seen}")
+
+# Abort: ParaView's abort request (the representation's AbortExecute, which the progress
+# bar's abort button sets) cancels the running precompute. The volume then draws nothing,
+# and renders do not restart that precompute (an abort stays an abort) until something the
+# field depends on changes.
+aborted = []
+
+
+def abort(r, e):
+    # The representation's own progress while it reports a precompute (its progress text
+    # says so); not that of its other pipeline work.
+    text = r.GetProgressText() or ""
+    if not aborted and "Shadowless" in text and 0.0 < r.GetProgress() < 1.0:
+        aborted.append(r.GetProgress())
+        r.SetAbortExecute(1)
+
+
+tag = rep.AddObserver("ProgressEvent", abort)
+display.NumberOfLights = 512
+simple.Render(view)
+rep.RemoveObserver(tag)
+if not aborted:
+    pc.fail("no progress event of the representation to abort from")
+if "cancelled" not in mapper.GetLastErrorText():
+    pc.fail(f"the abort did not cancel the precompute: error {mapper.GetLastErrorText()!r}")
+if pc.precompute_count(display) != count:
+    pc.fail(f"the aborted precompute was counted or redone: {pc.precompute_count(display)}")
+print(f"abort at progress {aborted[0]:.3f}: cancelled, {count} precomputes", flush=True)
+cam.Azimuth(10)
+simple.Render(view)
+if pc.precompute_count(display) != count or "cancelled" not in mapper.GetLastErrorText():
+    pc.fail("a camera move after the abort restarted the aborted precompute")
+display.NumberOfLights = 256
+count += 1
+expect(count, "a light-count change after the abort")
 source.SampleRateI = 8  # new data on a coarser grid: recomputes (the piece is not reused)
 source.SampleRateJ = 8
 expect(count + 1, "new data (every 8th pixel)")
