@@ -699,7 +699,7 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
   if (in.hasFailedKey && in.failedKey == key)
   {
-    this->SetLastError(in.failedError); // aborted or failed for this very state
+    in.lastError = in.failedError; // aborted or failed for this very state (logged then)
     return false;
   }
   shadowless::AmbientFieldParams p = fieldParams(this, this->NumberOfLights, this->LightSet, this->DiscRadiusScale,

@@ -456,3 +456,12 @@ def test_field_grid_is_reported_and_the_precompute_can_be_cancelled():
     out = s.render()
     assert "cancelled" in m.GetLastErrorText() and errors.messages
     assert out[..., 3].max() == 0 and m.GetPrecomputeCount() == 1
+    # An abort stays an abort: renders of the same state do not restart it...
+    m.RemoveAllObservers()
+    out = s.render()
+    assert "cancelled" in m.GetLastErrorText() and out[..., 3].max() == 0
+    assert m.GetPrecomputeCount() == 1
+    # ...a change of what the field depends on does.
+    m.SetNumberOfLights(40)
+    out = s.render()
+    assert m.GetLastErrorText() == "" and out[..., 3].max() > 0 and m.GetPrecomputeCount() == 2
