@@ -47,8 +47,7 @@ def main(argv=None):
 
     import numpy as np
     import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the OpenGL render window)
-    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-    from vtkmodules.vtkCommonDataModel import vtkImageData
+    from vtkmodules.util.numpy_support import vtk_to_numpy
     from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkVolume, vtkWindowToImageFilter
 
     import shadowless
@@ -57,11 +56,7 @@ def main(argv=None):
     t = time.perf_counter()
     volume, spacing, origin = io.read_volume(args.input)  # numpy [z, y, x]
     nz, ny, nx = volume.shape
-    image = vtkImageData()
-    image.SetDimensions(nx, ny, nz)
-    image.SetSpacing(spacing)
-    image.SetOrigin(origin)
-    image.GetPointData().SetScalars(numpy_to_vtk(volume.reshape(-1), deep=True))
+    image = scene.image_data(volume, spacing, origin)
     print(f"load        {time.perf_counter() - t:8.3f} s   {nx}x{ny}x{nz} {volume.dtype}, "
           f"spacing {', '.join(f'{s:g}' for s in spacing)}")
 

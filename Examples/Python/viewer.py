@@ -35,21 +35,14 @@ class Viewer:
         import vtkmodules.vtkInteractionStyle  # noqa: F401  (the interactor styles)
         import vtkmodules.vtkRenderingFreeType  # noqa: F401  (text for the overlay)
         import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the OpenGL render window)
-        from vtkmodules.util.numpy_support import numpy_to_vtk
-        from vtkmodules.vtkCommonDataModel import vtkImageData
         from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkTextActor, vtkVolume
 
         import shadowless
-        from shadowless import core, io
+        from shadowless import core, io, scene
 
         self.core = core
         volume, spacing, origin = io.read_volume(path)
-        nz, ny, nx = volume.shape
-        image = vtkImageData()
-        image.SetDimensions(nx, ny, nz)
-        image.SetSpacing(spacing)
-        image.SetOrigin(origin)
-        image.GetPointData().SetScalars(numpy_to_vtk(volume.reshape(-1), deep=True))
+        image = scene.image_data(volume, spacing, origin)
         self.range = core.finite_range(volume)
         self.presets = list(core.presets())[:5]
         self.preset = None
@@ -189,19 +182,9 @@ class Viewer:
         return interactor
 
     def snapshot(self):
-        import numpy as np
-        from vtkmodules.util.numpy_support import vtk_to_numpy
-        from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+        from shadowless import scene
 
-        w2i = vtkWindowToImageFilter()
-        w2i.SetInput(self.window)
-        w2i.ReadFrontBufferOff()
-        w2i.SetInputBufferTypeToRGBA()
-        w2i.ShouldRerenderOff()
-        w2i.Update()
-        out = w2i.GetOutput()
-        w, h, _ = out.GetDimensions()
-        return vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 4)[::-1].astype(np.float32) / 255
+        return scene.read_rgba(self.window)
 
 
 def offscreen_test(viewer, save):
