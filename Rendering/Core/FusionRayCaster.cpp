@@ -225,6 +225,19 @@ bool intersectBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double
 }
 } // namespace
 
+glm::dmat4 matrixFromRowMajor(const double* rowMajor)
+{
+  glm::dmat4 m;
+  for (int r = 0; r < 4; ++r)
+  {
+    for (int c = 0; c < 4; ++c)
+    {
+      m[c][r] = rowMajor[4 * r + c];
+    }
+  }
+  return m;
+}
+
 glm::dmat4 ndcToDataMatrix(const Box& box, const Camera& camera, const RenderParams& params)
 {
   const double aspect = static_cast<double>(params.width) / params.height;

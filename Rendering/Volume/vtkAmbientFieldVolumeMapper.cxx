@@ -933,22 +933,6 @@ void vtkAmbientFieldVolumeMapper::StopPrecomputeTimer()
   in.timerObserver = 0;
 }
 
-namespace
-{
-glm::dmat4 fromVTK(const double* rowMajor)
-{
-  glm::dmat4 m;
-  for (int r = 0; r < 4; ++r)
-  {
-    for (int c = 0; c < 4; ++c)
-    {
-      m[c][r] = rowMajor[4 * r + c];
-    }
-  }
-  return m;
-}
-} // namespace
-
 bool vtkAmbientFieldVolumeMapper::RenderCPU(
   vtkRenderer* ren, vtkVolume* vol, float* rgba, int width, int height, const float* depth)
 {
@@ -967,7 +951,7 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   vtkMatrix4x4* w2n =
     ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(static_cast<double>(width) / height, -1, 1);
   cam.useWorldToNdc = true;
-  cam.worldToNdc = fromVTK(w2n->GetData());
+  cam.worldToNdc = shadowless::matrixFromRowMajor(w2n->GetData());
   shadowless::RenderParams rp;
   rp.width = width;
   rp.height = height;
@@ -979,7 +963,7 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   rp.interpolation = static_cast<shadowless::AmbientInterpolation>(this->AmbientInterpolation);
   rp.linearScalars = v.LinearInterpolation;
   rp.threads = this->NumberOfThreads;
-  rp.worldToData = glm::inverse(fromVTK(v.DataToWorld));
+  rp.worldToData = glm::inverse(shadowless::matrixFromRowMajor(v.DataToWorld));
   if (depth)
   {
     rp.depth.assign(depth, depth + static_cast<std::size_t>(width) * height);

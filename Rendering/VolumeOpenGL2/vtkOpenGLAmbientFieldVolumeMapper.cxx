@@ -18,6 +18,7 @@
 #include "shadowlessFusionFS.h"
 #include "shadowlessImageFS.h"
 
+#include "shadowless/FusionRayCaster.h"
 #include "shadowless/Interpolation.h"
 #include "shadowless/Limits.h"
 
@@ -102,19 +103,6 @@ void clampToEdge(vtkTextureObject* t)
   t->SetWrapS(vtkTextureObject::ClampToEdge);
   t->SetWrapT(vtkTextureObject::ClampToEdge);
   t->SetWrapR(vtkTextureObject::ClampToEdge);
-}
-
-glm::dmat4 fromRowMajor(const double* m)
-{
-  glm::dmat4 g;
-  for (int r = 0; r < 4; ++r)
-  {
-    for (int c = 0; c < 4; ++c)
-    {
-      g[c][r] = m[4 * r + c];
-    }
-  }
-  return g;
 }
 } // namespace
 
@@ -320,7 +308,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // NDC -> unrotated dataset coordinates.
   const double aspect = static_cast<double>(width) / height;
   vtkMatrix4x4* w2n = ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(aspect, -1, 1);
-  const glm::dmat4 ndcToData = glm::inverse(fromRowMajor(w2n->GetData()) * fromRowMajor(v.DataToWorld));
+  const glm::dmat4 ndcToData = glm::inverse(shadowless::matrixFromRowMajor(w2n->GetData()) * shadowless::matrixFromRowMajor(v.DataToWorld));
   glm::mat4 m(ndcToData);
   prog->SetUniformMatrix4x4("in_ndcToData", glm::value_ptr(m));
   const float vpo[2] = { static_cast<float>(x0), static_cast<float>(y0) };

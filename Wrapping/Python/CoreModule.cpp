@@ -660,9 +660,7 @@ Camera cameraArg(const std::string& fn, py::handle obj, Camera cam)
       // A 4x4 world -> NDC matrix, row-major (vtkCamera's composite projection transform).
       const auto m = numbers(v, 16, fn + ": camera['world_to_ndc'] must be 16 numbers (4x4, row-major)");
       cam.useWorldToNdc = true;
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c)
-          cam.worldToNdc[c][r] = m[4 * r + c];
+      cam.worldToNdc = matrixFromRowMajor(m.data());
     }
     else if (key == "clipping_range")
     {

@@ -21,6 +21,10 @@
 
 namespace shadowless
 {
+/// A 4x4 matrix given row-major (vtkMatrix4x4::GetData(), a Python list) as GLM's
+/// column-major one. The one conversion for the mappers and the Python module.
+glm::dmat4 matrixFromRowMajor(const double* rowMajor);
+
 /// A VTK-style camera, in dataset coordinates.
 struct Camera
 {
