@@ -690,13 +690,13 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
       return false;
     }
   }
-  if (!this->FieldNeedsUpdate(vol))
+  const FieldKey key =
+    currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
+  if (in.hasField && key == in.key) // what FieldNeedsUpdate() says, without a second key
   {
     this->CancelPrecompute(); // a pending field for a state that is no longer wanted
     return true;
   }
-  const FieldKey key =
-    currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
   if (in.hasFailedKey && in.failedKey == key)
   {
     in.lastError = in.failedError; // aborted or failed for this very state (logged then)
