@@ -1,4 +1,5 @@
 #include "shadowless/AmbientField.h"
+#include "shadowless/Enums.h"
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -17,20 +18,12 @@ namespace shadowless
 {
 const char* precisionName(FieldPrecision p)
 {
-  return p == FieldPrecision::Float32 ? "float32" : "float16";
+  return fieldPrecisionSpec().nameOf(static_cast<int>(p));
 }
 
 FieldPrecision precisionFromName(const std::string& name)
 {
-  if (name == "float32")
-  {
-    return FieldPrecision::Float32;
-  }
-  if (name == "float16")
-  {
-    return FieldPrecision::Float16;
-  }
-  throw std::invalid_argument("unknown field precision '" + name + "'; known: float32, float16");
+  return static_cast<FieldPrecision>(fieldPrecisionSpec().valueOf(name));
 }
 
 double EnergyAudit::relativeClosureError() const
@@ -68,30 +61,14 @@ FieldGrid FieldGrid::forVolume(const VolumeView& volume, int divisor)
   return g;
 }
 
-namespace
-{
-template <typename T>
-void checkRange(const char* name, T value, T lo, T hi)
-{
-  if (!(value >= lo && value <= hi))
-  {
-    std::ostringstream msg;
-    msg << name << " is " << value << "; it must be in [" << lo << ", " << hi << "]";
-    throw std::invalid_argument(msg.str());
-  }
-}
-} // namespace
-
 void AmbientFieldParams::validate() const
 {
-  using namespace limits;
-  checkRange("NumberOfLights", this->numberOfLights, NumberOfLightsMin, NumberOfLightsMax);
-  checkRange("DiscRadiusScale", this->discRadiusScale, DiscRadiusScaleMin, DiscRadiusScaleMax);
-  checkRange("F0", this->f0, F0Min, F0Max);
-  checkRange("Epsilon", this->epsilon, EpsilonMin, EpsilonMax);
-  checkRange("SpawnEpsilon", this->spawnEpsilon, SpawnEpsilonMin, SpawnEpsilonMax);
-  checkRange("ReflectionGenerations", this->reflectionGenerations, ReflectionGenerationsMin,
-    ReflectionGenerationsMax);
+  checkParameter("NumberOfLights", this->numberOfLights);
+  checkParameter("DiscRadiusScale", this->discRadiusScale);
+  checkParameter("F0", this->f0);
+  checkParameter("Epsilon", this->epsilon);
+  checkParameter("SpawnEpsilon", this->spawnEpsilon);
+  checkParameter("ReflectionGenerations", this->reflectionGenerations);
   if (this->resolutionDivisor != 1 && this->resolutionDivisor != 2 && this->resolutionDivisor != 4)
   {
     std::ostringstream msg;
@@ -161,16 +138,22 @@ double sampleScalar(const VolumeView& volume, const glm::dvec3& p)
   return dispatchScalars(volume, [&](const auto* d) { return detail::makeSampler(volume, d)(p); });
 }
 
-double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
+int dominantAxis(const glm::dvec3& direction)
 {
   int a = 0;
   for (int k = 1; k < 3; ++k)
   {
-    if (std::abs(omega[k]) > std::abs(omega[a]))
+    if (std::abs(direction[k]) > std::abs(direction[a]))
     {
       a = k;
     }
   }
+  return a;
+}
+
+double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
+{
+  const int a = dominantAxis(omega);
   return grid.spacing[a] / std::abs(omega[a]);
 }
 

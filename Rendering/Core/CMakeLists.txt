@@ -1,6 +1,7 @@
 # Shadowless::Core: the VTK-free algorithm library (C++17 + GLM, no VTK include).
 add_library(shadowless_core SHARED
   Limits.cpp
+  Enums.cpp
   Volume.cpp
   TransferFunction.cpp
   LightRig.cpp

@@ -1,4 +1,5 @@
 #include "shadowless/FusionRayCaster.h"
+#include "shadowless/Enums.h"
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -7,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/mat4x4.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -30,39 +32,12 @@ glm::dvec3 rotate(const glm::dvec3& v, const glm::dvec3& axis, double degrees)
 
 const char* shadingModeName(ShadingMode m)
 {
-  switch (m)
-  {
-    case ShadingMode::Fusion:
-      return "fusion";
-    case ShadingMode::AmbientOnly:
-      return "ambient";
-    case ShadingMode::TransmittedOnly:
-      return "transmitted";
-    case ShadingMode::PlainDVR:
-      return "dvr";
-  }
-  return "unknown";
+  return shadingModeSpec().nameOf(static_cast<int>(m));
 }
 
 ShadingMode shadingModeFromName(const std::string& name)
 {
-  if (name == "fusion")
-  {
-    return ShadingMode::Fusion;
-  }
-  if (name == "ambient")
-  {
-    return ShadingMode::AmbientOnly;
-  }
-  if (name == "transmitted")
-  {
-    return ShadingMode::TransmittedOnly;
-  }
-  if (name == "dvr")
-  {
-    return ShadingMode::PlainDVR;
-  }
-  throw std::invalid_argument("unknown shading mode '" + name + "'; known: fusion, ambient, transmitted, dvr");
+  return static_cast<ShadingMode>(shadingModeSpec().valueOf(name));
 }
 
 Camera Camera::framing(const Box& box, double azimuth, double elevation, double viewAngle)
@@ -115,23 +90,13 @@ void RenderParams::validate() const
     msg << "image size " << this->width << "x" << this->height << " is outside 1x1 to 16384x16384";
     throw std::invalid_argument(msg.str());
   }
-  auto check = [&](const char* name, double v, double lo, double hi)
-  {
-    if (!(v >= lo && v <= hi))
-    {
-      std::ostringstream m;
-      m << name << " is " << v << "; it must be in [" << lo << ", " << hi << "]";
-      throw std::invalid_argument(m.str());
-    }
-  };
-  check("Dim1", this->dim1, limits::DimMin, limits::DimMax);
-  check("Dim2", this->dim2, limits::DimMin, limits::DimMax);
-  check("SampleDistance", this->sampleDistance, limits::SampleDistanceMin, limits::SampleDistanceMax);
-  check("EarlyTerminationThreshold", this->earlyTermination, limits::EarlyTerminationThresholdMin,
-    limits::EarlyTerminationThresholdMax);
+  checkParameter("Dim1", this->dim1);
+  checkParameter("Dim2", this->dim2);
+  checkParameter("SampleDistance", this->sampleDistance);
+  checkParameter("EarlyTerminationThreshold", this->earlyTermination);
   for (int a = 0; a < 3; ++a)
   {
-    check("background", this->background[a], 0.0, 1.0);
+    checkRange("background", this->background[a], 0.0, 1.0);
   }
 }
 
@@ -141,7 +106,17 @@ double resolveSampleDistance(const VolumeView& volume, double requested)
   {
     return requested;
   }
-  return 0.5 * std::min(volume.spacing.x, volume.spacing.y);
+  // Dr = h/2 (algorithm.md 2.0), but a few samples across the thinnest extent of the
+  // ray caster's domain: a slab thinner than h/2 would otherwise get none and be blank.
+  const glm::dvec3 extent = volume.pointBox().size();
+  const double thinnest = std::min({ extent.x, extent.y, extent.z });
+  return std::min(0.5 * std::min(volume.spacing.x, volume.spacing.y),
+    thinnest / limits::SamplesAcrossThinnestExtent);
+}
+
+bool shadingReadsField(ShadingMode mode, double dim1)
+{
+  return (mode == ShadingMode::Fusion || mode == ShadingMode::AmbientOnly) && dim1 > 0.0;
 }
 
 namespace
@@ -161,8 +136,7 @@ struct Tables
     const double s = (v - r0) * invRange;
     if (linear)
     {
-      double x = s * w - 0.5;
-      x = x < 0.0 ? 0.0 : (x > w - 1 ? w - 1 : x);
+      const double x = texelCoordinate(s, w);
       const int i = static_cast<int>(x);
       const int j = i + 1 < w ? i + 1 : w - 1;
       const float f = static_cast<float>(x - i);
@@ -277,11 +251,11 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   const auto start = std::chrono::steady_clock::now();
   volume.validate();
   params.validate();
-  const bool needsField = params.mode == ShadingMode::Fusion || params.mode == ShadingMode::AmbientOnly;
-  if (needsField && field == nullptr)
+  const bool useAmbient = shadingReadsField(params.mode, params.dim1);
+  if (useAmbient && field == nullptr)
   {
     throw std::invalid_argument(
-      std::string("shading mode '") + shadingModeName(params.mode) + "' needs an ambient field");
+      std::string("shading mode '") + shadingModeName(params.mode) + "' with dim1 > 0 needs an ambient field");
   }
   if (table.width() < 2)
   {
@@ -303,7 +277,6 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
     dim1 = 0.0;
   }
   const bool plain = params.mode == ShadingMode::PlainDVR;
-  const bool useAmbient = !plain && dim1 > 0.0;
   const double invNorm = 1.0 / limits::AmbientNormalisation;
 
   // Rays: unproject pixel centres at NDC z = -1 and 1, world -> dataset.

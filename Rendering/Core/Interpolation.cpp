@@ -1,42 +1,20 @@
 #include "shadowless/Interpolation.h"
+#include "shadowless/Enums.h"
 
 #include <glm/geometric.hpp>
 
 #include <cmath>
-#include <stdexcept>
 
 namespace shadowless
 {
 const char* interpolationName(AmbientInterpolation m)
 {
-  switch (m)
-  {
-    case AmbientInterpolation::InverseDistance:
-      return "idw";
-    case AmbientInterpolation::MaskedTrilinear:
-      return "masked-trilinear";
-    case AmbientInterpolation::Trilinear:
-      return "trilinear";
-  }
-  return "unknown";
+  return ambientInterpolationSpec().nameOf(static_cast<int>(m));
 }
 
 AmbientInterpolation interpolationFromName(const std::string& name)
 {
-  if (name == "idw" || name == "inverse-distance")
-  {
-    return AmbientInterpolation::InverseDistance;
-  }
-  if (name == "masked-trilinear")
-  {
-    return AmbientInterpolation::MaskedTrilinear;
-  }
-  if (name == "trilinear")
-  {
-    return AmbientInterpolation::Trilinear;
-  }
-  throw std::invalid_argument(
-    "unknown ambient interpolation '" + name + "'; known: idw, masked-trilinear, trilinear");
+  return static_cast<AmbientInterpolation>(ambientInterpolationSpec().valueOf(name));
 }
 
 namespace

@@ -1,4 +1,5 @@
 #include "shadowless/LightRig.h"
+#include "shadowless/Enums.h"
 
 #include "shadowless/Limits.h"
 
@@ -6,8 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
-#include <stdexcept>
 
 namespace shadowless
 {
@@ -114,44 +113,24 @@ std::vector<glm::dvec3> antipodal(int n)
 
 const char* lightSetName(LightSet set)
 {
-  return set == LightSet::Antipodal ? "antipodal" : "fibonacci";
+  return lightSetSpec().nameOf(static_cast<int>(set));
 }
 
 LightSet lightSetFromName(const std::string& name)
 {
-  if (name == "antipodal")
-  {
-    return LightSet::Antipodal;
-  }
-  if (name == "fibonacci")
-  {
-    return LightSet::Fibonacci;
-  }
-  throw std::invalid_argument("unknown light set '" + name + "'; known: antipodal, fibonacci");
+  return static_cast<LightSet>(lightSetSpec().valueOf(name));
 }
 
 std::vector<glm::dvec3> sphereDirections(int n, LightSet set)
 {
-  if (n < limits::NumberOfLightsMin || n > limits::NumberOfLightsMax)
-  {
-    std::ostringstream msg;
-    msg << "number of lights is " << n << "; it must be in [" << limits::NumberOfLightsMin << ", "
-        << limits::NumberOfLightsMax << "]";
-    throw std::invalid_argument(msg.str());
-  }
+  checkParameter("NumberOfLights", n, "number of lights");
   return set == LightSet::Antipodal ? antipodal(n) : fibonacci(n);
 }
 
 LightRig::LightRig(int count, LightSet set, double discRadiusScale, const Box& box)
   : Set(set)
 {
-  if (!(discRadiusScale >= limits::DiscRadiusScaleMin && discRadiusScale <= limits::DiscRadiusScaleMax))
-  {
-    std::ostringstream msg;
-    msg << "disc radius scale is " << discRadiusScale << "; it must be in ["
-        << limits::DiscRadiusScaleMin << ", " << limits::DiscRadiusScaleMax << "]";
-    throw std::invalid_argument(msg.str());
-  }
+  checkParameter("DiscRadiusScale", discRadiusScale, "disc radius scale");
   this->Center = box.center();
   this->BoundingRadius = box.radius();
   this->DiscRadius = discRadiusScale * this->BoundingRadius;

@@ -1,5 +1,6 @@
 #include "shadowless/Limits.h"
 
+#include <sstream>
 #include <stdexcept>
 
 namespace shadowless
@@ -28,7 +29,8 @@ const std::vector<ParameterSpec>& parameterSpecs()
     { "Dim2", DimMin, DimMax, Dim2Default, false, false,
       "Weight of the light transmitted from the camera (Eq 15)." },
     { "SampleDistance", SampleDistanceMin, SampleDistanceMax, SampleDistanceDefault, false, false,
-      "Ray-casting step in dataset units; 0 chooses half the in-plane pixel spacing." },
+      "Ray-casting step in dataset units; 0 chooses half the in-plane pixel spacing, at most "
+      "the volume's thinnest extent / " + std::to_string(SamplesAcrossThinnestExtent) + "." },
     { "EarlyTerminationThreshold", EarlyTerminationThresholdMin, EarlyTerminationThresholdMax,
       EarlyTerminationThresholdDefault, false, false,
       "Accumulated opacity at which a ray stops." },
@@ -46,5 +48,32 @@ const ParameterSpec& parameterSpec(const std::string& name)
     }
   }
   throw std::out_of_range("unknown Shadowless parameter '" + name + "'");
+}
+
+std::string rangeMessage(const std::string& label, double value, double lo, double hi)
+{
+  std::ostringstream msg;
+  msg.precision(10);
+  msg << label << " is " << value << "; it must be in [" << lo << ", " << hi << "]";
+  return msg.str();
+}
+
+void checkRange(const std::string& label, double value, double lo, double hi)
+{
+  if (!(value >= lo && value <= hi))
+  {
+    throw std::invalid_argument(rangeMessage(label, value, lo, hi));
+  }
+}
+
+void checkParameter(const std::string& name, double value, const std::string& label)
+{
+  const ParameterSpec& s = parameterSpec(name);
+  if (!s.contains(value))
+  {
+    const std::string who = label.empty() ? s.name : label;
+    throw std::invalid_argument(
+      rangeMessage(who, value, s.min, s.max) + (label.empty() ? "" : " (" + s.name + ")"));
+  }
 }
 } // namespace shadowless

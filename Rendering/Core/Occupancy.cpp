@@ -38,14 +38,9 @@ OccupancyGrid computeOccupancy(const VolumeView& volume, const TransferTable& ta
   {
     prefix[i + 1] = prefix[i] + (alpha[i] > 0.0f ? 1 : 0);
   }
-  const double r0 = table.rangeMin(), scale = w / (table.rangeMax() - table.rangeMin());
-  // Texel-centre lookup reads entries floor(c) and floor(c) + 1, c = s W - 0.5.
-  auto entry = [&](double v)
-  {
-    double c = (v - r0) * scale - 0.5;
-    c = c < 0.0 ? 0.0 : (c > w - 1 ? w - 1 : c);
-    return static_cast<int>(c);
-  };
+  const double r0 = table.rangeMin(), invRange = 1.0 / (table.rangeMax() - table.rangeMin());
+  // The linear lookup of a value reads entries floor(c) and floor(c) + 1.
+  auto entry = [&](double v) { return static_cast<int>(texelCoordinate((v - r0) * invRange, w)); };
   dispatchScalars(volume,
     [&](const auto* data)
     {

@@ -331,9 +331,7 @@ TransferTable TransferTable::fromTables(std::vector<float> opacity, std::vector<
 
 int TransferTable::lookupIndex(double v, float& frac) const
 {
-  const int w = this->width();
-  double c = (v - this->R0) * this->InvRange * w - 0.5;
-  c = c < 0.0 ? 0.0 : (c > w - 1 ? w - 1 : c);
+  const double c = texelCoordinate((v - this->R0) * this->InvRange, this->width());
   const int i = static_cast<int>(c);
   frac = static_cast<float>(c - i);
   return i;

@@ -89,6 +89,61 @@ void closedForms()
   check(std::abs(p[2] - (dvr + (1 - dvr) * 0.4)) < 1e-5, "the background is composited under: C + (1 - A) bg");
 }
 
+// shadingReadsField: a field is read iff the mode uses the ambient term with dim1 > 0.
+// Fusion with dim1 = 0 needs none and gives the transmitted-only image.
+void fieldRule()
+{
+  check(shadingReadsField(ShadingMode::Fusion, 0.6) && shadingReadsField(ShadingMode::AmbientOnly, 1.0) &&
+      !shadingReadsField(ShadingMode::Fusion, 0.0) && !shadingReadsField(ShadingMode::AmbientOnly, 0.0) &&
+      !shadingReadsField(ShadingMode::TransmittedOnly, 1.0) && !shadingReadsField(ShadingMode::PlainDVR, 1.0),
+    "the field is read by fusion and ambient-only with dim1 > 0, by nothing else");
+  Phantom slab(8, 8, 11);
+  const TransferTable t = constantTable(0.08);
+  RenderParams rp;
+  rp.width = rp.height = 17;
+  rp.dim1 = 0.0;
+  rp.dim2 = 0.7;
+  rp.mode = ShadingMode::Fusion;
+  const Camera cam = topDown(slab.view.pointBox());
+  const Image fusion = renderFusion(slab.view, t, nullptr, cam, rp);
+  rp.mode = ShadingMode::TransmittedOnly;
+  const Image transmitted = renderFusion(slab.view, t, nullptr, cam, rp);
+  check(fusion.rgba == transmitted.rgba && centrePixel(fusion)[3] > 0.0f,
+    "fusion with dim1 = 0 renders without a field, as transmitted only");
+  rp.mode = ShadingMode::AmbientOnly;
+  rp.dim1 = 0.5;
+  expectInvalid([&] { renderFusion(slab.view, t, nullptr, cam, rp); }, "'ambient' with dim1 > 0 needs an ambient field",
+    "ambient only with dim1 > 0 and no field is refused");
+}
+
+// The automatic sample distance takes a few samples across a slab thinner than h/2
+// (one slice; closely spaced slices), which used to render blank.
+void thinSlabs()
+{
+  struct Case
+  {
+    int nz;
+    glm::dvec3 spacing;
+  };
+  for (const Case& c : { Case{ 1, glm::dvec3(1.0, 1.0, 0.2) }, Case{ 16, glm::dvec3(1.0, 1.0, 1e-3) } })
+  {
+    Phantom slab(16, 12, c.nz, c.spacing);
+    slab.fill([](const glm::dvec3&) { return 0.5; });
+    const double thickness = slab.view.pointBox().size().z;
+    const double sd = resolveSampleDistance(slab.view, 0.0);
+    RenderParams rp;
+    rp.width = rp.height = 16;
+    rp.mode = ShadingMode::PlainDVR;
+    const Image img = renderFusion(slab.view, constantTable(0.9), nullptr, Camera::framing(slab.view.pointBox(), 0, 0), rp);
+    check(sd <= thickness / limits::SamplesAcrossThinnestExtent && centrePixel(img)[3] > 0.01f,
+      fmt("16x12x%d at z spacing %g (%g thick): step %g, centre alpha %.4f (not blank)", c.nz, c.spacing.z, thickness,
+        sd, centrePixel(img)[3]));
+  }
+  const Phantom cube(8, 8, 8, glm::dvec3(1.0, 2.0, 3.0));
+  check(resolveSampleDistance(cube.view, 0.0) == 0.5 && resolveSampleDistance(cube.view, 0.3) == 0.3,
+    "a volume thicker than 2 h keeps Dr = h/2; a requested step is used as is");
+}
+
 void accumulatedOpacity()
 {
   Phantom ball = ballPhantom(24, 8.0);
@@ -279,5 +334,5 @@ int main()
   return runTests("TestFusionRayCaster",
     { { "closed forms of Eqs 14-16", closedForms }, { "accumulated opacity", accumulatedOpacity },
       { "early termination", earlyTermination }, { "Fig 11 ablation", ablation }, { "view consistency", viewConsistency },
-      { "camera cases and bad input", cameraCases } });
+      { "camera cases and bad input", cameraCases }, { "field rule", fieldRule }, { "thin slabs", thinSlabs } });
 }

@@ -3,6 +3,7 @@
 
 #include "TestHarness.h"
 
+#include "shadowless/AmbientField.h"
 #include "shadowless/LightRig.h"
 
 #include <glm/geometric.hpp>
@@ -169,6 +170,24 @@ void badInput()
   const Box box{ glm::dvec3(0.0), glm::dvec3(1.0) };
   expectInvalid([&] { LightRig(6, LightSet::Antipodal, 0.0, box); }, "disc radius scale", "radius scale 0 is refused");
 }
+
+// The sweep orders its slices along a light's dominant axis.
+void dominantAxes()
+{
+  check(dominantAxis(glm::dvec3(0.1, -0.9, 0.3)) == 1 && dominantAxis(glm::dvec3(0.0, 0.0, -1.0)) == 2 &&
+      dominantAxis(glm::dvec3(-0.8, 0.6, 0.0)) == 0 && dominantAxis(glm::dvec3(0.6, -0.6, 0.5)) == 0,
+    "dominantAxis: the axis of the largest |component|, the first of equal ones");
+  const FieldGrid g = FieldGrid::forVolume([] {
+    static const float v = 0.0f;
+    VolumeView view;
+    view.data = &v;
+    view.dims = { 1, 1, 1 };
+    view.spacing = glm::dvec3(2.0);
+    return view;
+  }(), 1);
+  check(std::abs(slabStep(g, glm::normalize(glm::dvec3(0.2, 0.3, -0.9))) - 2.0 / (0.9 / std::sqrt(0.94))) < 1e-12,
+    "slabStep: h_a / |omega_a| along the dominant axis");
+}
 } // namespace
 
 int main()
@@ -176,5 +195,6 @@ int main()
   return runTests("TestLightRig",
     { { "sizes and unit vectors", sizesAndUnitVectors }, { "determinism", deterministic },
       { "antipodal symmetry and the shadowless hemisphere property", antipodalSymmetry },
-      { "uniformity", uniformity }, { "disc geometry (Eq 6)", discGeometry }, { "bad input", badInput } });
+      { "uniformity", uniformity }, { "disc geometry (Eq 6)", discGeometry }, { "bad input", badInput },
+      { "dominant axis", dominantAxes } });
 }

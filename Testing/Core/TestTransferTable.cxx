@@ -5,6 +5,8 @@
 #include "TestHarness.h"
 
 #include "shadowless/AmbientField.h"
+#include "shadowless/Enums.h"
+#include "shadowless/FusionRayCaster.h"
 #include "shadowless/Limits.h"
 #include "shadowless/TransferFunction.h"
 
@@ -54,6 +56,9 @@ void vtkTableRule()
   check(t.opacity(-100) == t.opacityTable()[0] && t.opacity(1e9) == t.opacityTable().back(), "lookup clamps to edge");
   check(t.opacity(std::numeric_limits<double>::infinity()) == 0.0f && t.opacity(std::nan("")) == 0.0f,
     "Inf and NaN scalars are transparent");
+  check(texelCoordinate((i + 0.5) / t.width(), t.width()) == i && texelCoordinate(-1.0, 8) == 0.0 &&
+      texelCoordinate(2.0, 8) == 7.0 && texelCoordinate(0.5, 8) == 3.5,
+    "texelCoordinate: s W - 0.5, clamped to [0, W - 1]");
 }
 
 void stepCorrection()
@@ -172,6 +177,37 @@ void parameterTable()
     threw = true;
   }
   check(threw, "unknown parameter names throw");
+  expectInvalid([] { checkParameter("Dim1", -1.0); }, "Dim1 is -1; it must be in [0, 8]",
+    "checkParameter names the parameter, the value and the range");
+  expectInvalid([] { checkParameter("Dim1", 8.0000001, "--dim1"); },
+    "--dim1 is 8.0000001; it must be in [0, 8] (Dim1)", "a label comes first, the parameter after it");
+  expectInvalid([] { checkParameter("F0", std::nan("")); }, "F0 is nan", "NaN is out of every range");
+  checkParameter("NumberOfLights", 4096);
+  check(parameterSpec("Dim2").clamp(9.0) == 8.0 && parameterSpec("Dim2").clamp(-1.0) == 0.0 &&
+      parameterSpec("Dim2").clamp(0.3) == 0.3,
+    "ParameterSpec::clamp clamps to the range (the mapper's setters)");
+}
+
+void enumTables()
+{
+  bool ordered = true;
+  for (const EnumSpec* spec : enumSpecs())
+  {
+    for (std::size_t i = 0; i < spec->entries.size(); ++i)
+    {
+      const EnumEntry& e = spec->entries[i];
+      ordered = ordered && e.value == static_cast<int>(i) && spec->valueOf(e.name) == e.value &&
+        std::string(spec->nameOf(e.value)) == e.name;
+    }
+  }
+  check(enumSpecs().size() == 5 && ordered, "every enum table lists the values 0, 1, ... and round-trips its names");
+  check(std::string(shadingModeName(ShadingMode::PlainDVR)) == "dvr" &&
+      shadingModeFromName("transmitted") == ShadingMode::TransmittedOnly &&
+      interpolationFromName("masked-trilinear") == AmbientInterpolation::MaskedTrilinear &&
+      precisionFromName("float16") == FieldPrecision::Float16 && std::string(lightSetName(LightSet::Fibonacci)) == "fibonacci",
+    "the core's name functions read the tables");
+  expectInvalid([] { shadingModeFromName("mip"); }, "unknown shading mode 'mip'; known: fusion, ambient, transmitted, dvr",
+    "an unknown name lists the known ones");
 }
 } // namespace
 
@@ -181,5 +217,6 @@ int main()
     { { "piecewise-linear semantics", piecewiseSemantics }, { "VTK table rule and lookup", vtkTableRule },
       { "step correction (A9)", stepCorrection }, { "cache hashes", hashes },
       { "parsing and presets", parsingAndPresets }, { "constant and extreme ranges", constantAndDegenerateRanges },
-      { "Eq 7 field grid", eq7Grid }, { "parameter table", parameterTable } });
+      { "Eq 7 field grid", eq7Grid }, { "parameter table", parameterTable },
+      { "enum tables", enumTables } });
 }

@@ -172,6 +172,10 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
 /// clamp-to-edge); NaN propagates.
 double sampleScalar(const VolumeView& volume, const glm::dvec3& p);
 
+/// The dominant axis of a direction: the axis (0, 1, 2) of its largest |component|, the
+/// first of equal ones. The sweep orders its slices along it (algorithm.md 2.2).
+int dominantAxis(const glm::dvec3& direction);
+
 /// The sweep's slab thickness along light j: t = h_a / |omega_a| for the dominant axis a.
 double slabStep(const FieldGrid& grid, const glm::dvec3& omega);
 

@@ -55,8 +55,18 @@ enum class ShadingMode
   TransmittedOnly, ///< dim1 treated as 0 (Fig 11 ablation)
   PlainDVR         ///< emission-absorption: c alone (L_I held at 1, no ambient)
 };
+/// The mode's name in Enums.h's table ("fusion", "ambient", "transmitted", "dvr").
 const char* shadingModeName(ShadingMode m);
+/// Throws std::invalid_argument naming the value and the known names.
 ShadingMode shadingModeFromName(const std::string& name);
+
+/**
+ * Whether a render reads the ambient field: exactly when the mode uses the ambient term
+ * (Fusion, AmbientOnly) and its weight dim1 (Eq 15) is above 0. The one rule for the CPU
+ * ray caster, the mapper, the GL host and the Python module; TransmittedOnly, PlainDVR
+ * and dim1 = 0 render without a field.
+ */
+bool shadingReadsField(ShadingMode mode, double dim1);
 
 struct RenderParams
 {
@@ -64,7 +74,7 @@ struct RenderParams
   int height = 256;
   double dim1 = limits::Dim1Default;
   double dim2 = limits::Dim2Default;
-  double sampleDistance = limits::SampleDistanceDefault; ///< 0: half the in-plane spacing
+  double sampleDistance = limits::SampleDistanceDefault; ///< 0: automatic (resolveSampleDistance)
   double earlyTermination = limits::EarlyTerminationThresholdDefault;
   ShadingMode mode = ShadingMode::Fusion;
   /// Masked trilinear by default: continuous, where Eq 13 (InverseDistance) shows ring
@@ -103,7 +113,13 @@ struct RenderStats
   double sampleDistance = 0.0;
 };
 
-/// Resolve the automatic sample distance: half the smallest in-plane spacing (Dr = h/2).
+/**
+ * The ray-casting step: `requested` when above 0, else automatic: half the smallest
+ * in-plane spacing (Dr = h/2, algorithm.md 2.0), but at most the thinnest extent of the
+ * volume's point box over limits::SamplesAcrossThinnestExtent, so that a slab thinner
+ * than h/2 still gets samples. The one rule for the CPU ray caster, the mapper, the GL
+ * host and the command line's statistics.
+ */
 double resolveSampleDistance(const VolumeView& volume, double requested);
 
 /**
@@ -117,7 +133,7 @@ double resolveSampleDistance(const VolumeView& volume, double requested);
 glm::dmat4 ndcToDataMatrix(const Box& box, const Camera& camera, const RenderParams& params);
 
 /**
- * Render. field may be null only for ShadingMode::PlainDVR and TransmittedOnly.
+ * Render. field may be null where shadingReadsField(params.mode, params.dim1) is false.
  * Throws std::invalid_argument on bad inputs.
  */
 Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,

@@ -1,8 +1,9 @@
 // Shadowless: the one set of ranges and defaults for every user-facing parameter.
 //
 // The VTK mapper's clamp macros, the ParaView XML, the Python documentation and the
-// command line all take their limits from here; tests check that each copy agrees
-// (algorithm.md section 2.0 gives the defaults and why).
+// command line all take their limits from here, and every range check (the core's
+// validate(), the Python module, the command line) goes through checkParameter; tests
+// check that each copy agrees (algorithm.md section 2.0 gives the defaults and why).
 #pragma once
 
 #include <string>
@@ -55,10 +56,14 @@ constexpr double Dim1Default = 0.6;
 constexpr double Dim2Default = 0.4;
 
 // Ray-casting step in dataset units; 0 means automatic: half the Eq 7 voxel, i.e. half
-// the smallest in-plane pixel spacing (Dr = h/2, algorithm.md 2.0).
+// the smallest in-plane pixel spacing (Dr = h/2, algorithm.md 2.0), but no more than the
+// thinnest extent of the volume's point box over SamplesAcrossThinnestExtent, so that a
+// slab thinner than h/2 (a single slice, a stack of closely spaced slices) still gets
+// samples instead of rendering blank (resolveSampleDistance in FusionRayCaster.h).
 constexpr double SampleDistanceMin = 0.0;
 constexpr double SampleDistanceMax = 1000.0;
 constexpr double SampleDistanceDefault = 0.0;
+constexpr int SamplesAcrossThinnestExtent = 4;
 
 // Early ray termination: stop when accumulated opacity exceeds this (VTK uses 1 - 1/255).
 constexpr double EarlyTerminationThresholdMin = 0.5;
@@ -83,6 +88,14 @@ struct ParameterSpec
   bool integer;
   bool invalidatesField; ///< whether changing it requires a new precompute
   std::string doc;
+
+  /// Whether value lies in [min, max] (false for NaN and infinities outside it).
+  bool contains(double value) const { return value >= this->min && value <= this->max; }
+  /// The value clamped to [min, max], as the VTK mapper's setters do (NaN passes through).
+  double clamp(double value) const
+  {
+    return value < this->min ? this->min : (value > this->max ? this->max : value);
+  }
 };
 
 /// The table of all parameters, built from the constants above (one source of truth).
@@ -90,4 +103,22 @@ const std::vector<ParameterSpec>& parameterSpecs();
 
 /// Look up a parameter by name; throws std::out_of_range naming it when unknown.
 const ParameterSpec& parameterSpec(const std::string& name);
+
+/**
+ * The one message for a value outside a range: "<label> is <value>; it must be in
+ * [<lo>, <hi>]" (values with 10 significant digits, so that a value just outside a
+ * limit does not print as the limit).
+ */
+std::string rangeMessage(const std::string& label, double value, double lo, double hi);
+
+/// Throws std::invalid_argument(rangeMessage(...)) unless lo <= value <= hi (NaN fails).
+void checkRange(const std::string& label, double value, double lo, double hi);
+
+/**
+ * Check a value against the named parameter's range (its ParameterSpec); throws
+ * std::invalid_argument with the standard message. label names the input the way its
+ * user typed it (a Python keyword, a command-line option); when given, the parameter's
+ * own name follows in parentheses: "dim1 is -1; it must be in [0, 8] (Dim1)".
+ */
+void checkParameter(const std::string& name, double value, const std::string& label = {});
 } // namespace shadowless

@@ -48,11 +48,24 @@ struct TransferFunction
 };
 
 /**
+ * The continuous table coordinate of a normalised scalar s under GL texel-centre
+ * addressing (GL_LINEAR, GL_CLAMP_TO_EDGE) in a table of `width` entries: s W - 0.5,
+ * clamped to [0, W - 1]; a linear lookup blends entries floor(c) and floor(c) + 1.
+ * The one rule for TransferTable's lookups, the CPU ray caster and the occupancy grid
+ * (the GPU shader gets it from the texture unit).
+ */
+inline double texelCoordinate(double s, int width)
+{
+  const double c = s * width - 0.5;
+  return c < 0.0 ? 0.0 : (c > width - 1 ? width - 1 : c);
+}
+
+/**
  * The transfer function sampled into tables over a scalar range [r0, r1] (by default
  * the volume's finite data range), exactly as VTK's GPU ray caster builds them
  * (vtk-volume-conventions.md section 2): W entries at r0 + i (r1 - r0) / (W - 1),
  * W = max(1024, next power of two of the TF's own resolution), looked up with GL
- * texel-centre addressing at s W - 0.5 for normalised s = (v - r0) / (r1 - r0).
+ * texel-centre addressing (texelCoordinate) for normalised s = (v - r0) / (r1 - r0).
  *
  * Non-finite scalars classify as transparent.
  */
