@@ -374,8 +374,9 @@ int main(int argc, char** argv)
     fp.numberOfLights = std::stoi(opt["--lights"]);
     fp.resolutionDivisor = static_cast<int>(std::lround(1.0 / std::stod(opt["--field-scale"])));
     fp.validate();
-    const bool needField = std::any_of(modes.begin(), modes.end(), [](shadowless::ShadingMode m)
-      { return m == shadowless::ShadingMode::Fusion || m == shadowless::ShadingMode::AmbientOnly; });
+    const double dim1 = shadowless::RenderParams{}.dim1; // the bench renders with the defaults
+    const bool needField = std::any_of(modes.begin(), modes.end(),
+      [dim1](shadowless::ShadingMode m) { return shadowless::shadingReadsField(m, dim1); });
     shadowless::AmbientField field;
     if (needField)
     {

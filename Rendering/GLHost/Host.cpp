@@ -396,8 +396,7 @@ FrameResult Host::renderFusion(const VolumeView& volume, const AmbientField* fie
       "there are " + std::to_string(params.clipPlanes.size()) + " clipping planes; the shader takes at most 6");
   }
   // The shading reads the field exactly when the mapper's PrepareInput says so.
-  const bool usesField =
-    (params.mode == ShadingMode::Fusion || params.mode == ShadingMode::AmbientOnly) && params.dim1 > 0.0;
+  const bool usesField = shadingReadsField(params.mode, params.dim1);
   if (usesField && !field)
   {
     throw std::invalid_argument(std::string("shading mode '") + shadingModeName(params.mode) +

@@ -44,32 +44,37 @@ vtkAbstractObjectFactoryNewMacro(vtkAmbientFieldVolumeMapper);
 
 namespace lim = shadowless::limits;
 
-// Setters clamp to the core's limits (shadowless/Limits.h), the one source of truth.
-#define SHADOWLESS_CLAMPED_SETTER(Name, Type, Lo, Hi)                                              \
+// Setters clamp to the parameter's range in the core's table (shadowless/Limits.h), the
+// one source of truth.
+#define SHADOWLESS_CLAMPED_SETTER(Name, Type)                                                      \
   void vtkAmbientFieldVolumeMapper::Set##Name(Type value)                                          \
   {                                                                                                \
-    const Type v = value < (Lo) ? (Lo) : (value > (Hi) ? (Hi) : value);                            \
+    const Type v = static_cast<Type>(shadowless::parameterSpec(#Name).clamp(value));               \
     if (this->Name != v)                                                                           \
     {                                                                                              \
       this->Name = v;                                                                              \
       this->Modified();                                                                            \
     }                                                                                              \
   }                                                                                                \
-  Type vtkAmbientFieldVolumeMapper::Get##Name##MinValue() { return (Lo); }                         \
-  Type vtkAmbientFieldVolumeMapper::Get##Name##MaxValue() { return (Hi); }
+  Type vtkAmbientFieldVolumeMapper::Get##Name##MinValue()                                          \
+  {                                                                                                \
+    return static_cast<Type>(shadowless::parameterSpec(#Name).min);                                \
+  }                                                                                                \
+  Type vtkAmbientFieldVolumeMapper::Get##Name##MaxValue()                                          \
+  {                                                                                                \
+    return static_cast<Type>(shadowless::parameterSpec(#Name).max);                                \
+  }
 
-SHADOWLESS_CLAMPED_SETTER(NumberOfLights, int, lim::NumberOfLightsMin, lim::NumberOfLightsMax)
-SHADOWLESS_CLAMPED_SETTER(DiscRadiusScale, double, lim::DiscRadiusScaleMin, lim::DiscRadiusScaleMax)
-SHADOWLESS_CLAMPED_SETTER(F0, double, lim::F0Min, lim::F0Max)
-SHADOWLESS_CLAMPED_SETTER(Epsilon, double, lim::EpsilonMin, lim::EpsilonMax)
-SHADOWLESS_CLAMPED_SETTER(SpawnEpsilon, double, lim::SpawnEpsilonMin, lim::SpawnEpsilonMax)
-SHADOWLESS_CLAMPED_SETTER(
-  ReflectionGenerations, int, lim::ReflectionGenerationsMin, lim::ReflectionGenerationsMax)
-SHADOWLESS_CLAMPED_SETTER(Dim1, double, lim::DimMin, lim::DimMax)
-SHADOWLESS_CLAMPED_SETTER(Dim2, double, lim::DimMin, lim::DimMax)
-SHADOWLESS_CLAMPED_SETTER(SampleDistance, double, lim::SampleDistanceMin, lim::SampleDistanceMax)
-SHADOWLESS_CLAMPED_SETTER(EarlyTerminationThreshold, double, lim::EarlyTerminationThresholdMin,
-  lim::EarlyTerminationThresholdMax)
+SHADOWLESS_CLAMPED_SETTER(NumberOfLights, int)
+SHADOWLESS_CLAMPED_SETTER(DiscRadiusScale, double)
+SHADOWLESS_CLAMPED_SETTER(F0, double)
+SHADOWLESS_CLAMPED_SETTER(Epsilon, double)
+SHADOWLESS_CLAMPED_SETTER(SpawnEpsilon, double)
+SHADOWLESS_CLAMPED_SETTER(ReflectionGenerations, int)
+SHADOWLESS_CLAMPED_SETTER(Dim1, double)
+SHADOWLESS_CLAMPED_SETTER(Dim2, double)
+SHADOWLESS_CLAMPED_SETTER(SampleDistance, double)
+SHADOWLESS_CLAMPED_SETTER(EarlyTerminationThreshold, double)
 
 #undef SHADOWLESS_CLAMPED_SETTER
 
@@ -536,7 +541,8 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
   }
 
   // The field, only when the shading reads it (no work a scene does not need).
-  const bool usesField = (this->ShadingMode == FUSION || this->ShadingMode == AMBIENT_ONLY) && this->Dim1 > 0.0;
+  const bool usesField =
+    shadowless::shadingReadsField(static_cast<shadowless::ShadingMode>(this->ShadingMode), this->Dim1);
   if (usesField && !this->UpdateField(vol))
   {
     return false;

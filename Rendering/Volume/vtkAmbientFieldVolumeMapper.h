@@ -214,7 +214,8 @@ public:
   ///@{
   /**
    * Distance between samples along a ray in dataset units, 0 to 1000; 0 (default)
-   * chooses half the smallest in-plane spacing. Does not invalidate the field.
+   * chooses half the smallest in-plane spacing, at most a quarter of the volume's
+   * thinnest extent (shadowless::resolveSampleDistance). Does not invalidate the field.
    */
   virtual void SetSampleDistance(double);
   vtkGetMacro(SampleDistance, double);

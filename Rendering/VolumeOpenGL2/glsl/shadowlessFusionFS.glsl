@@ -36,7 +36,7 @@ uniform float in_zeroThreshold;  // eps_z of Eq 13
 uniform float in_invNorm;        // 1 / V_norm
 uniform int in_mode;             // 0 fusion, 1 ambient only, 2 transmitted only, 3 plain DVR
 uniform int in_interpolation;    // 0 Eq 13 (inverse distance), 1 masked trilinear, 2 trilinear
-uniform int in_useField;
+uniform int in_useField;         // 1: the ambient term reads in_field (the host's shadingReadsField, field bound)
 uniform int in_useDepth;
 uniform int in_numClipPlanes;
 uniform vec4 in_clipPlanes[6];   // dataset coordinates: keep a x + b y + c z + d >= 0
@@ -184,7 +184,7 @@ void main()
   float dim1 = in_mode == 2 ? 0.0 : in_dim1;
   float dim2 = in_mode == 1 ? 0.0 : in_dim2;
   bool plain = in_mode == 3;
-  bool useAmbient = !plain && dim1 > 0.0 && in_useField == 1;
+  bool useAmbient = in_useField == 1;
 
   vec3 C = vec3(0.0);
   float A = 0.0;
