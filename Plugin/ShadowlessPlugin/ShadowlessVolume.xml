@@ -115,7 +115,7 @@
                             number_of_elements="1"
                             default_values="0" panel_visibility="advanced">
         <DoubleRangeDomain name="range" min="0" max="1000" />
-        <Documentation>Distance between samples along a ray, in dataset units; 0 chooses half the smallest in-plane spacing. Does not recompute the field.</Documentation>
+        <Documentation>Distance between samples along a ray, in dataset units; 0 chooses half the smallest in-plane spacing, at most a quarter of the volume's thinnest extent (so that a thin slab still gets samples). Does not recompute the field.</Documentation>
       </DoubleVectorProperty>
       <DoubleVectorProperty name="EarlyTerminationThreshold"
                             command="SetEarlyTerminationThreshold"

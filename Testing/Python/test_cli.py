@@ -331,6 +331,15 @@ def test_render_mha_dvr_default_size(inputs, tmp_path):
     assert "field" not in r.stdout.split("|")[1]  # no precompute for dvr
 
 
+def test_fusion_with_dim1_zero_computes_no_field(inputs, tmp_path):
+    # shadowless.core.shading_reads_field: dim1 = 0 reads no field, so none is computed
+    # (the command line used to precompute one for every fusion render).
+    stats = tmp_path / "s.json"
+    _ok(run_cli("render", inputs["vti"], "-o", tmp_path / "a.png", "--size", "24x24", "--no-progress",
+                "--backend", "cpu", "--mode", "fusion", "--dim1", "0", "--stats", stats))
+    assert json.loads(stats.read_text())["precompute_seconds"] is None
+
+
 def test_render_with_precomputed_field(inputs, tmp_path):
     field = tmp_path / "f.vti"
     _ok(run_cli("field", inputs["vti"], "-o", field, "--no-progress", *FAST))

@@ -224,6 +224,21 @@ def test_plain_dvr_matches_vtk_gpu_ray_cast_mapper(dtype):
     assert d[..., 3].mean() <= 3.0
 
 
+@pytest.mark.parametrize("backend", ["GPU", "CPU"])
+@pytest.mark.parametrize("nz, dz", [(1, 0.2), (16, 1e-3)])
+def test_slab_thinner_than_half_the_pixel_spacing_is_not_blank(backend, nz, dz):
+    # The automatic sample distance takes a few samples across the thinnest extent
+    # (shadowless::resolveSampleDistance); with Dr = h/2 alone these slabs got none.
+    m = new_mapper(ShadingMode=Mapper.PLAIN_DVR)
+    getattr(m, "SetRenderBackendTo" + backend)()
+    img = image_data(np.full((nz, 12, 16), 800, np.float32), spacing=(1.0, 1.0, dz))
+    opaque = volume_property(opacity=((0, 0.0), (500, 1.0), (1000, 1.0)))
+    s = Scene(m, img, opaque, azimuth=0, elevation=0)
+    a = s.render()[..., 3]
+    print(f"{backend} 16x12x{nz} at z spacing {dz:g}: centre alpha {a[SIZE // 2, SIZE // 2]:.0f}/255")
+    assert a[SIZE // 2, SIZE // 2] > 200
+
+
 # ---- opaque geometry in the same renderer ----------------------------------------------------
 
 

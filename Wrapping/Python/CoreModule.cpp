@@ -5,7 +5,8 @@
 //                                            fusion shader through the headless GL host
 //                                            (backend='egl' | 'osmesa' | 'auto')
 //   gl_backends()                            which GL host backends work here
-//   presets(), preset(), parameter_specs(), parse_opacity(), parse_color(),
+//   presets(), preset(), parameter_specs(), check_parameter(), enum_specs(),
+//   shading_reads_field(), resolve_sample_distance(), parse_opacity(), parse_color(),
 //   finite_range(), write_exr()
 //
 // Volumes are 3-D numpy arrays indexed [z, y, x] (C order, i.e. VTK's x-fastest point
@@ -13,6 +14,7 @@
 // shadowless::limits (Limits.h), never re-typed. std::invalid_argument from the core
 // becomes ValueError (pybind11's default translation).
 #include "shadowless/AmbientField.h"
+#include "shadowless/Enums.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Interpolation.h"
 #include "shadowless/LightRig.h"
@@ -138,13 +140,15 @@ py::tuple tuple3(const glm::dvec3& v)
 }
 
 /// Range check against the one table of limits (Limits.h), naming the Python argument.
-void checkRange(const std::string& fn, const char* arg, const char* specName, double value)
+void checkParameterArg(const std::string& fn, const char* arg, const char* specName, double value)
 {
-  const ParameterSpec& s = parameterSpec(specName);
-  if (!(std::isfinite(value) && value >= s.min && value <= s.max))
+  try
   {
-    valueError(fn + ": " + arg + "=" + num(value) + " is out of range [" + num(s.min) + ", " +
-      num(s.max) + "] (" + s.name + ")");
+    checkParameter(specName, value, arg);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    valueError(fn + ": " + e.what());
   }
 }
 
@@ -332,40 +336,30 @@ std::array<double, 2> rangeArg(const std::string& fn, py::handle scalarRange, co
 
 // ---- enumerations, with the Python spellings ------------------------------------------
 
+/// A core enumeration's table (Enums.h), typed by its enum.
 template <typename E>
-E choiceArg(const std::string& fn, const char* arg, const std::string& value,
-  const std::vector<std::pair<const char*, E>>& choices)
+struct Choices
 {
-  std::string allowed;
-  for (const auto& c : choices)
+  const EnumSpec& spec;
+};
+
+template <typename E>
+E choiceArg(const std::string& fn, const char* arg, const std::string& value, const Choices<E>& choices)
+{
+  for (const EnumEntry& e : choices.spec.entries)
   {
-    if (value == c.first)
+    if (value == e.name)
     {
-      return c.second;
+      return static_cast<E>(e.value);
     }
-    allowed += (allowed.empty() ? "" : ", ") + std::string(c.first);
   }
-  valueError(fn + ": " + arg + "='" + value + "' is not allowed; allowed: " + allowed);
+  valueError(fn + ": " + arg + "='" + value + "' is not allowed; allowed: " + choices.spec.names());
 }
 
-const std::vector<std::pair<const char*, LightSet>> LightSets = { { "antipodal", LightSet::Antipodal },
-  { "fibonacci", LightSet::Fibonacci } };
-const std::vector<std::pair<const char*, FieldPrecision>> Precisions = {
-  { "float32", FieldPrecision::Float32 }, { "float16", FieldPrecision::Float16 }
-};
-const std::vector<std::pair<const char*, ShadingMode>> Modes = { { "fusion", ShadingMode::Fusion },
-  { "ambient", ShadingMode::AmbientOnly }, { "transmitted", ShadingMode::TransmittedOnly },
-  { "dvr", ShadingMode::PlainDVR } };
-const std::vector<std::pair<const char*, AmbientInterpolation>> Interpolations = {
-  { "idw", AmbientInterpolation::InverseDistance },
-  { "masked-trilinear", AmbientInterpolation::MaskedTrilinear },
-  { "trilinear", AmbientInterpolation::Trilinear }
-};
-
-std::string precisionPyName(FieldPrecision p)
-{
-  return p == FieldPrecision::Float16 ? "float16" : "float32";
-}
+const Choices<LightSet> LightSets{ lightSetSpec() };
+const Choices<FieldPrecision> Precisions{ fieldPrecisionSpec() };
+const Choices<ShadingMode> Modes{ shadingModeSpec() };
+const Choices<AmbientInterpolation> Interpolations{ ambientInterpolationSpec() };
 
 /// The field scales allowed: 1/d for the powers of two d in the divisor's range.
 std::vector<int> allowedDivisors()
@@ -515,12 +509,12 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
-  checkRange(fn, "lights", "NumberOfLights", lights);
-  checkRange(fn, "radius_scale", "DiscRadiusScale", radiusScale);
-  checkRange(fn, "f0", "F0", f0);
-  checkRange(fn, "epsilon", "Epsilon", epsilon);
-  checkRange(fn, "spawn_epsilon", "SpawnEpsilon", spawnEpsilon);
-  checkRange(fn, "generations", "ReflectionGenerations", generations);
+  checkParameterArg(fn, "lights", "NumberOfLights", lights);
+  checkParameterArg(fn, "radius_scale", "DiscRadiusScale", radiusScale);
+  checkParameterArg(fn, "f0", "F0", f0);
+  checkParameterArg(fn, "epsilon", "Epsilon", epsilon);
+  checkParameterArg(fn, "spawn_epsilon", "SpawnEpsilon", spawnEpsilon);
+  checkParameterArg(fn, "generations", "ReflectionGenerations", generations);
   if (threads < 0)
   {
     valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
@@ -768,10 +762,10 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   }
   rp.width = width;
   rp.height = height;
-  checkRange(fn, "dim1", "Dim1", dim1);
-  checkRange(fn, "dim2", "Dim2", dim2);
-  checkRange(fn, "sample_distance", "SampleDistance", sampleDistance);
-  checkRange(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
+  checkParameterArg(fn, "dim1", "Dim1", dim1);
+  checkParameterArg(fn, "dim2", "Dim2", dim2);
+  checkParameterArg(fn, "sample_distance", "SampleDistance", sampleDistance);
+  checkParameterArg(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
   if (!(std::isfinite(viewAngle) && viewAngle > 0.0 && viewAngle < 180.0))
   {
     valueError(fn + ": view_angle=" + num(viewAngle) + " must be in (0, 180) degrees");
@@ -826,11 +820,11 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
       valueError(s.str());
     }
   }
-  else if (rp.mode == ShadingMode::Fusion || rp.mode == ShadingMode::AmbientOnly)
+  else if (shadingReadsField(rp.mode, rp.dim1))
   {
     valueError(fn + ": mode='" + mode +
-      "' needs the ambient field: pass field=compute_field(...) (modes 'transmitted' and 'dvr' "
-      "need none)");
+      "' with dim1 > 0 needs the ambient field: pass field=compute_field(...) (modes "
+      "'transmitted' and 'dvr', and dim1=0, need none)");
   }
 
   const Camera cam = cameraArg(fn, camera,
@@ -855,8 +849,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
     }
 #endif
   }
-  if (fieldOpacityHash != 0 && opacityHash != fieldOpacityHash &&
-    (rp.mode == ShadingMode::Fusion || rp.mode == ShadingMode::AmbientOnly))
+  if (fieldOpacityHash != 0 && opacityHash != fieldOpacityHash && shadingReadsField(rp.mode, rp.dim1))
   {
     // What the field depends on (opacity, unit distance, range) differs: a stale field.
     if (PyErr_WarnEx(PyExc_RuntimeWarning,
@@ -973,6 +966,51 @@ py::list opacityList(const std::vector<OpacityPoint>& pts)
   return l;
 }
 
+py::list enumSpecsList()
+{
+  py::list out;
+  for (const EnumSpec* spec : enumSpecs())
+  {
+    py::list entries;
+    for (const EnumEntry& e : spec->entries)
+    {
+      py::dict d;
+      d["value"] = e.value;
+      d["vtk_name"] = e.vtkName;
+      d["name"] = e.name;
+      entries.append(d);
+    }
+    py::dict d;
+    d["name"] = spec->property;
+    d["what"] = spec->what;
+    d["entries"] = entries;
+    out.append(d);
+  }
+  return out;
+}
+
+double resolveSampleDistanceArg(py::handle dims, py::handle spacing, double sampleDistance)
+{
+  const std::string fn = "resolve_sample_distance";
+  checkParameterArg(fn, "sample_distance", "SampleDistance", sampleDistance);
+  const auto d = numbers(dims, 3, fn + ": dims must be 3 point counts (x, y, z)");
+  VolumeView v;
+  v.spacing = vec3Arg(fn, "spacing", spacing);
+  for (int a = 0; a < 3; ++a)
+  {
+    if (!(d[a] >= 1 && d[a] <= INT_MAX && d[a] == std::floor(d[a])))
+    {
+      valueError(fn + ": dims must be 3 integers >= 1, got " + reprOf(dims));
+    }
+    if (!(std::isfinite(v.spacing[a]) && v.spacing[a] > 0.0))
+    {
+      valueError(fn + ": spacing must be 3 finite numbers > 0, got " + reprOf(spacing));
+    }
+    v.dims[a] = static_cast<int>(d[a]);
+  }
+  return resolveSampleDistance(v, sampleDistance);
+}
+
 py::list colorList(const std::vector<ColorPoint>& pts)
 {
   py::list l;
@@ -1011,7 +1049,7 @@ PYBIND11_MODULE(core, m)
       [](const FieldHandle& h) { return tuple3(h.field.grid().cellCenter(0, 0, 0)); },
       "Centre of cell (0, 0, 0): the origin of the field as point data (e.g. in a .vti).")
     .def_property_readonly("precision",
-      [](const FieldHandle& h) { return precisionPyName(h.field.precision()); },
+      [](const FieldHandle& h) { return precisionName(h.field.precision()); },
       "'float32' or 'float16' (storage).")
     .def_property_readonly("seconds", [](const FieldHandle& h) { return h.field.seconds; },
       "Precompute wall time in seconds.")
@@ -1064,7 +1102,7 @@ PYBIND11_MODULE(core, m)
       const auto& d = h.field.grid().dims;
       std::ostringstream s;
       s << "<shadowless.core.Field " << d[0] << "x" << d[1] << "x" << d[2] << " "
-        << precisionPyName(h.field.precision()) << ", " << h.field.lights << " lights, "
+        << precisionName(h.field.precision()) << ", " << h.field.lights << " lights, "
         << h.field.seconds << " s>";
       return s.str();
     });
@@ -1221,6 +1259,27 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     },
     "Every user-facing parameter: dicts of name, min, max, default, integer, "
     "invalidates_field, doc (the one table in Limits.h).");
+  m.def("check_parameter",
+    [](const std::string& name, double value, const std::string& label)
+    { checkParameter(name, value, label); },
+    py::arg("name"), py::arg("value"), py::arg("label") = std::string(),
+    "Raise ValueError with the standard message (\"LABEL is VALUE; it must be in [MIN, MAX] "
+    "(NAME)\") when value is outside the range of parameter_specs()'s entry `name`.");
+  m.def("enum_specs", &enumSpecsList,
+    "Every enumeration a user picks from (the one table per enum in Enums.h): dicts of name "
+    "(the mapper's property, e.g. ShadingMode), what, and entries: dicts of value, vtk_name "
+    "(the mapper's constant) and name (the command line's and this module's spelling).");
+  m.def("shading_reads_field",
+    [](const std::string& mode, double dim1)
+    { return shadingReadsField(choiceArg("shading_reads_field", "mode", mode, Modes), dim1); },
+    py::arg("mode"), py::arg("dim1"),
+    "Whether render() with this mode and dim1 reads the ambient field: the mode uses the "
+    "ambient term (fusion, ambient) and dim1 > 0 (shadowless::shadingReadsField).");
+  m.def("resolve_sample_distance", &resolveSampleDistanceArg, py::arg("dims"), py::arg("spacing"),
+    py::arg("sample_distance") = limits::SampleDistanceDefault,
+    "The ray-casting step render() and the mapper use for a volume of dims (x, y, z) points "
+    "and spacing: sample_distance when > 0, else automatic (half the smallest in-plane "
+    "spacing, at most the thinnest extent / limits' SamplesAcrossThinnestExtent).");
   m.def("parse_opacity",
     [](const std::string& text) { return opacityList(TransferFunction::parseOpacity(text)); },
     py::arg("text"), "Parse \"x:a,x:a,...\" into [(x, a), ...].");

@@ -1,8 +1,9 @@
 """The plugin's server-manager XML agrees with the mapper: every property maps onto the
 setter of the same name on the mapper and on the representation, its range and default
 equal shadowless.core.parameter_specs() (the table of Rendering/Core/shadowless/Limits.h)
-and the mapper's own clamps and defaults, enumerations use the mapper's enum values, and
-each property has its documentation. A drift in any copy fails here.
+and the mapper's own clamps and defaults, enumerations are shadowless.core.enum_specs()
+(the tables of Rendering/Core/shadowless/Enums.h) and the mapper's constants, and each
+property has its documentation. A drift in any copy fails here.
 
 Usage: python3 test_plugin_xml.py <ShadowlessVolume.xml> <vtkAmbientFieldVolumeRepresentation.h>
 (PYTHONPATH must reach the built shadowless package; no display needed.)
@@ -113,19 +114,21 @@ for name, p in settable.items():
     else:
         check(p.find("EnumerationDomain") is not None, f"{name}: neither a range, a boolean nor an enumeration")
 
-# Enumerations: the mapper's enum constants, in its order.
-enums = {
-    "LightSet": ["ANTIPODAL", "FIBONACCI"],
-    "FieldPrecision": ["FLOAT32", "FLOAT16"],
-    "AmbientInterpolation": ["INVERSE_DISTANCE", "MASKED_TRILINEAR", "TRILINEAR"],
-    "ShadingMode": ["FUSION", "AMBIENT_ONLY", "TRANSMITTED_ONLY", "PLAIN_DVR"],
-    "RenderBackend": ["GPU", "CPU"],
-}
-for name, constants in enums.items():
-    p = settable[name]
-    entries = [int(e.get("value")) for e in p.findall("EnumerationDomain/Entry")]
-    check(entries == [getattr(mapper, c) for c in constants],
-          f"{name}: XML values {entries} != mapper {[getattr(mapper, c) for c in constants]}")
+# Enumerations: the core's tables (shadowless.core.enum_specs(), Enums.h): the XML's
+# entries are the table's values in its order, and each is the mapper's constant.
+enums = {s["name"]: s["entries"] for s in shadowless.core.enum_specs()}
+for name, entries in enums.items():
+    p = settable.get(name)
+    check(p is not None, f"{name} (enum_specs) has no XML property")
+    if p is None:
+        continue
+    xml_values = [int(e.get("value")) for e in p.findall("EnumerationDomain/Entry")]
+    check(xml_values == [e["value"] for e in entries],
+          f"{name}: XML values {xml_values} != core table {[e['value'] for e in entries]}")
+    check(all(getattr(mapper, e["vtk_name"], None) == e["value"] for e in entries),
+          f"{name}: the mapper's constants differ from the core table {entries}")
+    check(all((x.get("text") or "").strip() for x in p.findall("EnumerationDomain/Entry")),
+          f"{name}: an entry without text")
 enum_props = {n for n, p in settable.items() if p.find("EnumerationDomain") is not None}
 check(enum_props == set(enums), f"enumerated properties {sorted(enum_props)} != {sorted(enums)}")
 
@@ -139,4 +142,4 @@ if errors:
     print("FAILED:\n  " + "\n  ".join(e for e in errors if e))
     sys.exit(1)
 print(f"test_plugin_xml: {len(settable)} properties and {len(props) - len(settable)} read-only ones "
-      f"agree with the mapper and {len(specs)} core parameter specs")
+      f"agree with the mapper, {len(specs)} core parameter specs and {len(enums)} enum tables")

@@ -12,7 +12,8 @@ All write the same PNG, EXR and --stats JSON.
 
 Run as ``python -m shadowless.cli`` (``.venv/bin/shadowless`` after scripts/setup.sh).
 The ranges and defaults of the numeric options come from shadowless.core's
-parameter_specs() (Rendering/Core/shadowless/Limits.h), never from this file.
+parameter_specs() (Rendering/Core/shadowless/Limits.h), the choices of the enumerated
+ones from its enum_specs() (Rendering/Core/shadowless/Enums.h), never from this file.
 
 Bad input gives one line on stderr, ``shadowless: error: ...``, and exit status 2;
 Ctrl-C cancels the precompute cleanly (status 130).
@@ -54,17 +55,17 @@ SPEC_OPTIONS = {
 }
 FIELD_SCALE_SPEC = "FieldResolutionScale"
 
-MODES = ("fusion", "ambient", "transmitted", "dvr")
-MODES_NEEDING_FIELD = ("fusion", "ambient")
-INTERPOLATIONS = ("idw", "masked-trilinear", "trilinear")
-LIGHT_SETS = ("antipodal", "fibonacci")
-PRECISIONS = ("float32", "float16")
-BACKENDS = ("gpu", "cpu", "egl", "osmesa")
-GL_HOST_BACKENDS = ("egl", "osmesa")  # the headless GL host (shadowless.core.render(backend=...))
-# --mode / --interpolation -> the mapper's enum names.
-MAPPER_MODES = dict(fusion="FUSION", ambient="AMBIENT_ONLY", transmitted="TRANSMITTED_ONLY", dvr="PLAIN_DVR")
-MAPPER_INTERPOLATIONS = {"idw": "INVERSE_DISTANCE", "masked-trilinear": "MASKED_TRILINEAR",
-                         "trilinear": "TRILINEAR"}
+# CLI option -> enumeration in core.enum_specs() (its first entry is the default).
+ENUM_OPTIONS = {
+    "--light-set": "LightSet",
+    "--precision": "FieldPrecision",
+    "--interpolation": "AmbientInterpolation",
+    "--mode": "ShadingMode",
+    "--backend": "RenderBackend",
+}
+# --backend beyond the mapper's RenderBackend: the headless GL host
+# (shadowless.core.render(backend=...)), whose names are gl::backendName's.
+GL_HOST_BACKENDS = ("egl", "osmesa")
 GPU_TIMED_RENDERS = 3  # render_ms: the median of these, after a first (upload, compile) render
 
 
@@ -89,9 +90,8 @@ def _fmt(v):
 # ---- argument types ---------------------------------------------------------------------
 
 
-def _ranged(spec):
+def _ranged(core, spec):
     kind = int if spec["integer"] else float
-    lo, hi = spec["min"], spec["max"]
 
     def parse(text):
         try:
@@ -100,10 +100,10 @@ def _ranged(spec):
             raise argparse.ArgumentTypeError(
                 f"'{text}' is not {'an integer' if kind is int else 'a number'}"
             ) from None
-        if not (math.isfinite(value) and lo <= value <= hi):
-            raise argparse.ArgumentTypeError(
-                f"{text} is out of range [{_fmt(lo)}, {_fmt(hi)}] ({spec['name']})"
-            )
+        try:
+            core.check_parameter(spec["name"], value)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
         return value
 
     parse.__name__ = spec["name"]
@@ -190,6 +190,28 @@ def _tf_text(parse_fn):
     return parse
 
 
+# ---- enumerations ------------------------------------------------------------------------
+
+
+def _enum_entries(core, flag):
+    """The entries (value, vtk_name, name) of the core's table for an enumerated option."""
+    name = ENUM_OPTIONS[flag]
+    for spec in core.enum_specs():
+        if spec["name"] == name:
+            return spec["entries"]
+    raise RuntimeError(f"shadowless.core.enum_specs() lacks {name}")
+
+
+def _choices(core, flag):
+    return [e["name"] for e in _enum_entries(core, flag)]
+
+
+def _set_enum(mapper, core, flag, name):
+    """mapper.Set<Property>(value) for the option's spelling `name`, by the core's table."""
+    value = next(e["value"] for e in _enum_entries(core, flag) if e["name"] == name)
+    getattr(mapper, "Set" + ENUM_OPTIONS[flag])(value)
+
+
 # ---- the parser ---------------------------------------------------------------------------
 
 
@@ -208,7 +230,7 @@ def build_parser(core):
         doc = kw.pop("help", None) or spec["doc"]
         group.add_argument(
             flag,
-            type=_ranged(spec),
+            type=_ranged(core, spec),
             default=default,
             metavar="N" if spec["integer"] else "X",
             help=f"{doc} [{_fmt(spec['min'])}..{_fmt(spec['max'])}, default {_fmt(default)}]",
@@ -268,8 +290,8 @@ def build_parser(core):
         spec_option(fld, "--lights")
         fld.add_argument(
             "--light-set",
-            choices=LIGHT_SETS,
-            default=LIGHT_SETS[0],
+            choices=_choices(core, "--light-set"),
+            default=_choices(core, "--light-set")[0],
             help="light directions (default %(default)s)",
         )
         spec_option(fld, "--radius-scale")
@@ -282,8 +304,8 @@ def build_parser(core):
         )
         fld.add_argument(
             "--precision",
-            choices=PRECISIONS,
-            default=PRECISIONS[0],
+            choices=_choices(core, "--precision"),
+            default=_choices(core, "--precision")[0],
             help="field storage (default %(default)s)",
         )
         spec_option(fld, "--f0")
@@ -323,8 +345,8 @@ def build_parser(core):
     rnd = pr.add_argument_group("rendering")
     rnd.add_argument(
         "--backend",
-        choices=BACKENDS,
-        default=BACKENDS[0],
+        choices=_choices(core, "--backend") + list(GL_HOST_BACKENDS),
+        default=_choices(core, "--backend")[0],
         help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (needs an X "
         "display); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
         "through the VTK-free headless GL host, on an EGL (NVIDIA or Mesa) or OSMesa context, "
@@ -341,13 +363,13 @@ def build_parser(core):
     spec_option(rnd, "--dim2")
     rnd.add_argument(
         "--mode",
-        choices=MODES,
-        default=MODES[0],
+        choices=_choices(core, "--mode"),
+        default=_choices(core, "--mode")[0],
         help="shading; ambient and transmitted are the Fig 11 ablations (default %(default)s)",
     )
     rnd.add_argument(
         "--interpolation",
-        choices=INTERPOLATIONS,
+        choices=_choices(core, "--interpolation"),
         default=core.render_defaults()["interpolation"],
         help="ambient-field interpolation; idw is Eq 13, masked-trilinear its continuous "
         "variant (default %(default)s)",
@@ -570,7 +592,7 @@ class _Interrupts:
         return False
 
 
-def _render_gpu(args, sio, volume, spacing, origin, tf, size):
+def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     """Render through shadowless.vtkAmbientFieldVolumeMapper in an off-screen window.
     Returns (image (h, w, 4) float32 top row first, stats dict)."""
     import statistics
@@ -589,10 +611,10 @@ def _render_gpu(args, sio, volume, spacing, origin, tf, size):
     m = mapper
     m.SetInputData(scene.image_data(volume, spacing, origin))
     m.SetNumberOfLights(args.lights)
-    m.SetLightSet(m.FIBONACCI if args.light_set == "fibonacci" else m.ANTIPODAL)
+    _set_enum(m, core, "--light-set", args.light_set)
     m.SetDiscRadiusScale(args.radius_scale)
     m.SetFieldResolutionScale(args.field_scale)
-    m.SetFieldPrecision(m.FLOAT16 if args.precision == "float16" else m.FLOAT32)
+    _set_enum(m, core, "--precision", args.precision)
     m.SetF0(args.f0)
     m.SetEpsilon(args.epsilon)
     m.SetSpawnEpsilon(args.spawn_epsilon)
@@ -601,8 +623,8 @@ def _render_gpu(args, sio, volume, spacing, origin, tf, size):
     m.SetDim2(args.dim2)
     m.SetSampleDistance(args.sample_distance)
     m.SetEarlyTerminationThreshold(args.early_termination)
-    m.SetShadingMode(getattr(m, MAPPER_MODES[args.mode]))
-    m.SetAmbientInterpolation(getattr(m, MAPPER_INTERPOLATIONS[args.interpolation]))
+    _set_enum(m, core, "--mode", args.mode)
+    _set_enum(m, core, "--interpolation", args.interpolation)
     m.SetNumberOfThreads(args.threads)
     m.SetRenderBackendToGPU()
     prop = scene.volume_property(opacity, color, unit_distance=args.unit_distance,
@@ -620,7 +642,7 @@ def _render_gpu(args, sio, volume, spacing, origin, tf, size):
 
     stats = dict(precompute_seconds=None)
     with _Interrupts() as interrupts, sio._VTKMessages(m, window, renderer) as messages:
-        uses_field = args.mode in MODES_NEEDING_FIELD and args.dim1 > 0
+        uses_field = core.shading_reads_field(args.mode, args.dim1)
         if uses_field:
             bar = ProgressBar("precompute", enabled=not args.no_progress)
             observer = m.AddObserver("ProgressEvent", lambda obj, _e: bar(obj.GetProgress()))
@@ -668,7 +690,7 @@ def _render_gpu(args, sio, volume, spacing, origin, tf, size):
         window.Finalize()
 
     dims = [int(d) for d in volume.shape[::-1]]
-    sd = args.sample_distance if args.sample_distance > 0 else 0.5 * min(spacing[0], spacing[1])
+    sd = core.resolve_sample_distance(dims, spacing, args.sample_distance)
     stats.update(
         render_ms=1000.0 * statistics.median(times),
         first_render_ms=1000.0 * first,
@@ -752,7 +774,7 @@ def run(args, core, sio):
 
     field = None
     field_source = None
-    needs_field = command == "field" or args.mode in MODES_NEEDING_FIELD
+    needs_field = command == "field" or core.shading_reads_field(args.mode, args.dim1)
     if command == "render" and args.field:
         if not os.path.exists(args.field):
             raise CLIError(f"--field '{args.field}' does not exist")
@@ -788,7 +810,7 @@ def run(args, core, sio):
     if command == "render":
         size = args.size or (nx, ny)
         if backend == "gpu":
-            image, gpu_stats = _render_gpu(args, sio, volume, spacing, origin, tf, size)
+            image, gpu_stats = _render_gpu(args, core, sio, volume, spacing, origin, tf, size)
             render_stats = dict(seconds=gpu_stats["render_ms"] / 1000.0, samples=None,
                                 sample_distance=gpu_stats["sample_distance"])
             if gpu_stats["precompute_seconds"] is not None:
