@@ -121,15 +121,43 @@ bool shadingReadsField(ShadingMode mode, double dim1)
 
 namespace
 {
-// TF lookups with GL texel-centre addressing, linear or nearest, on the step-corrected
-// opacity table and the colour table (what the GPU shader samples).
+// Classification: TF lookups with GL texel-centre addressing, linear or nearest, on the
+// step-corrected opacity table and the colour table (what the GPU shader samples).
 struct Tables
 {
-  const std::vector<float>* alpha;
+  std::vector<float> alpha;
   const std::vector<float>* rgb;
   double r0, invRange;
   int w;
   bool linear;
+
+  Tables(const TransferTable& table, double sampleDistance, bool linearScalars)
+    : alpha(table.correctedOpacityTable(sampleDistance))
+    , rgb(&table.colorTable())
+    , r0(table.rangeMin())
+    , invRange(1.0 / (table.rangeMax() - table.rangeMin()))
+    , w(table.width())
+    , linear(linearScalars)
+  {
+  }
+
+  /// The step opacity and the clamped colour of scalar s (the shader's classify); false
+  /// for a transparent sample: a NaN or Inf scalar, or no opacity.
+  bool classify(double s, float& a, glm::dvec3& color) const
+  {
+    if (!std::isfinite(s))
+    {
+      return false;
+    }
+    glm::vec3 c(0.0f);
+    this->lookup(s, a, c);
+    if (!(a > 0.0f))
+    {
+      return false;
+    }
+    color = glm::clamp(glm::dvec3(c), 0.0, 1.0);
+    return true;
+  }
 
   void lookup(double v, float& a, glm::vec3& c) const
   {
@@ -140,7 +168,7 @@ struct Tables
       const int i = static_cast<int>(x);
       const int j = i + 1 < w ? i + 1 : w - 1;
       const float f = static_cast<float>(x - i);
-      a = (*alpha)[i] + f * ((*alpha)[j] - (*alpha)[i]);
+      a = alpha[i] + f * (alpha[j] - alpha[i]);
       if (a > 0.0f)
       {
         const float* ci = &(*rgb)[3 * i];
@@ -152,7 +180,7 @@ struct Tables
     {
       int i = static_cast<int>(std::floor(s * w));
       i = i < 0 ? 0 : (i > w - 1 ? w - 1 : i);
-      a = (*alpha)[i];
+      a = alpha[i];
       c = glm::vec3((*rgb)[3 * i], (*rgb)[3 * i + 1], (*rgb)[3 * i + 2]);
     }
   }
@@ -245,14 +273,242 @@ glm::dmat4 ndcToDataMatrix(const Box& box, const Camera& camera, const RenderPar
   return params.worldToData * glm::inverse(worldToNdc);
 }
 
-Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
-  const Camera& camera, const RenderParams& params, RenderStats* stats)
+namespace
 {
-  const auto start = std::chrono::steady_clock::now();
+// ---- The steps of one ray, named after the hooks of shadowlessFusionFS.glsl --------
+
+/// A ray through a pixel centre in dataset coordinates and the segment of it to sample.
+struct Ray
+{
+  glm::dvec3 origin; ///< on the near plane
+  glm::dvec3 dir;    ///< unit length
+  double t0 = 0.0;   ///< the segment, as distances from origin
+  double t1 = 0.0;
+};
+
+/// Entry and exit: the rays through the pixel centres, cut to the box, the clipping
+/// planes and the depth of the opaque geometry.
+class PixelRays
+{
+public:
+  PixelRays(const Box& box, const Camera& camera, const RenderParams& params)
+    : Params(params)
+    , Bounds(box)
+    , NdcToData(ndcToDataMatrix(box, camera, params))
+  {
+  }
+
+  /// The ray through pixel (x, y), from the near to the far plane, cut to the volume;
+  /// false when it misses the box or a clipping plane cuts all of it away.
+  bool entryExit(int x, std::size_t y, Ray& ray) const
+  {
+    const double nx = (x + 0.5) * 2.0 / this->Params.width - 1.0;
+    const double ny = (y + 0.5) * 2.0 / this->Params.height - 1.0;
+    const glm::dvec3 a = this->unproject(nx, ny, -1.0);
+    const glm::dvec3 b = this->unproject(nx, ny, 1.0);
+    ray.origin = a;
+    ray.dir = glm::normalize(b - a);
+    const double tmax = glm::length(b - a);
+    if (!intersectBox(this->Bounds, a, ray.dir, ray.t0, ray.t1) || ray.t1 <= 0.0)
+    {
+      return false;
+    }
+    if (ray.t0 < 0.0)
+    {
+      // Camera near plane inside the box: start on the near plane, pushed in by 0.1% of
+      // the clipping range as VTK does (the ray is (far - near) / cos long between the planes).
+      ray.t0 = 1e-3 * tmax;
+    }
+    ray.t1 = std::min(ray.t1, tmax);
+    if (!this->clipRay(ray))
+    {
+      return false;
+    }
+    if (!this->Params.depth.empty())
+    {
+      this->stopAtDepth(nx, ny, this->Params.depth[y * this->Params.width + x], ray);
+    }
+    return true;
+  }
+
+private:
+  glm::dvec3 unproject(double nx, double ny, double nz) const
+  {
+    const glm::dvec4 p = this->NdcToData * glm::dvec4(nx, ny, nz, 1.0);
+    return glm::dvec3(p) / p.w;
+  }
+
+  /// Clipping planes shorten the segment (sampling restarts at the cut), keeping the side
+  /// each normal points to; false when the ray runs parallel to a plane on its cut side.
+  bool clipRay(Ray& ray) const
+  {
+    for (const glm::dvec4& pl : this->Params.clipPlanes)
+    {
+      const double f0 = pl.x * ray.origin.x + pl.y * ray.origin.y + pl.z * ray.origin.z + pl.w;
+      const double fd = pl.x * ray.dir.x + pl.y * ray.dir.y + pl.z * ray.dir.z;
+      if (fd > 0.0)
+      {
+        ray.t0 = std::max(ray.t0, -f0 / fd);
+      }
+      else if (fd < 0.0)
+      {
+        ray.t1 = std::min(ray.t1, -f0 / fd);
+      }
+      else if (f0 < 0.0)
+      {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  /// Opaque geometry: the ray stops where the pixel's window depth dz unprojects to.
+  void stopAtDepth(double nx, double ny, float dz, Ray& ray) const
+  {
+    if (dz < 1.0f)
+    {
+      const glm::dvec3 g = this->unproject(nx, ny, 2.0 * dz - 1.0);
+      ray.t1 = std::min(ray.t1, glm::dot(g - ray.origin, ray.dir));
+    }
+  }
+
+  const RenderParams& Params;
+  Box Bounds;
+  glm::dmat4 NdcToData;
+};
+
+/// Shading: the fusion of the ambient and the transmitted light (Eqs 13 to 15), with the
+/// weights the shading mode leaves.
+struct Shading
+{
+  double dim1; ///< weight of the ambient light
+  double dim2; ///< weight of the transmitted light
+  bool plain;  ///< emission-absorption only
+  const AmbientField* field; ///< null: no ambient term (shadingReadsField is false)
+  AmbientInterpolation interpolation;
+
+  static Shading forParams(const RenderParams& params, const AmbientField* field)
+  {
+    Shading s;
+    s.dim1 = params.mode == ShadingMode::TransmittedOnly ? 0.0 : params.dim1;
+    s.dim2 = params.mode == ShadingMode::AmbientOnly ? 0.0 : params.dim2;
+    s.plain = params.mode == ShadingMode::PlainDVR;
+    s.field = shadingReadsField(params.mode, params.dim1) ? field : nullptr;
+    s.interpolation = params.interpolation;
+    return s;
+  }
+
+  /// The ambient lookup: V at p over its normalisation (Eq 13, or the interpolation asked for).
+  double ambient(const glm::dvec3& p) const
+  {
+    constexpr double invNorm = 1.0 / limits::AmbientNormalisation;
+    return this->field ? interpolateField(*this->field, p, this->interpolation) * invNorm : 0.0;
+  }
+
+  /// The colour of the sample at p lit by the fusion (Eq 15), A being the opacity in
+  /// front of it, so that 1 - A is the transmitted headlight (Eq 14).
+  glm::dvec3 shade(glm::dvec3 rgb, const glm::dvec3& p, double A) const
+  {
+    if (this->plain)
+    {
+      return rgb;
+    }
+    const double transmitted = 1.0 - A;
+    rgb *= this->dim1 * this->ambient(p) + this->dim2 * transmitted;
+    return rgb;
+  }
+};
+
+/// Compositing: premultiplied front to back (Eq 16).
+void composite(const glm::dvec3& rgb, float alpha, glm::dvec3& C, double& A)
+{
+  C += (1.0 - A) * alpha * rgb;
+  A += (1.0 - A) * alpha;
+}
+
+/// The pixel: C composited over the background, clamped to [0, 1], and A.
+void writePixel(const glm::dvec3& C, double A, const glm::dvec3& background, float* px)
+{
+  for (int ch = 0; ch < 3; ++ch)
+  {
+    const double v = C[ch] + (1.0 - A) * background[ch];
+    px[ch] = static_cast<float>(v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v));
+  }
+  px[3] = static_cast<float>(A);
+}
+
+/// One render's fixed inputs and the ray loop over them.
+struct FusionCaster
+{
+  PixelRays rays;
+  Tables tables;
+  Shading shading;
+  double sampleDistance;
+  double earlyTermination;
+  glm::dvec3 background;
+
+  /// Samples one ray into C and A; returns the number of samples taken. The first sample
+  /// is one full step inside (VTK), then every step, t from the step count as the shader
+  /// computes it, so that both take the same samples; the ray terminates early once A
+  /// exceeds the threshold.
+  template <typename SampleScalar>
+  std::uint64_t castRay(const Ray& ray, const SampleScalar& sampleScalar, glm::dvec3& C, double& A) const
+  {
+    std::uint64_t samples = 0;
+    for (long k = 1;; ++k)
+    {
+      const double t = ray.t0 + static_cast<double>(k) * this->sampleDistance;
+      if (t > ray.t1)
+      {
+        break;
+      }
+      const glm::dvec3 p = ray.origin + t * ray.dir;
+      ++samples;
+      float alpha = 0.0f;
+      glm::dvec3 rgb;
+      if (!this->tables.classify(sampleScalar(p), alpha, rgb))
+      {
+        continue;
+      }
+      composite(this->shading.shade(rgb, p, A), alpha, C, A);
+      if (A > this->earlyTermination)
+      {
+        break;
+      }
+    }
+    return samples;
+  }
+
+  /// Renders image rows [yb, ye); returns the number of samples taken.
+  template <typename SampleScalar>
+  std::uint64_t renderRows(std::size_t yb, std::size_t ye, const SampleScalar& sampleScalar, Image& img) const
+  {
+    std::uint64_t samples = 0;
+    for (std::size_t y = yb; y < ye; ++y)
+    {
+      for (int x = 0; x < img.width; ++x)
+      {
+        glm::dvec3 C(0.0);
+        double A = 0.0;
+        Ray ray;
+        if (this->rays.entryExit(x, y, ray))
+        {
+          samples += this->castRay(ray, sampleScalar, C, A);
+        }
+        writePixel(C, A, this->background, img.pixel(x, static_cast<int>(y)));
+      }
+    }
+    return samples;
+  }
+};
+
+/// Throws std::invalid_argument naming the first input renderFusion cannot render.
+void checkRenderInputs(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
+  const RenderParams& params)
+{
   volume.validate();
   params.validate();
-  const bool useAmbient = shadingReadsField(params.mode, params.dim1);
-  if (useAmbient && field == nullptr)
+  if (shadingReadsField(params.mode, params.dim1) && field == nullptr)
   {
     throw std::invalid_argument(
       std::string("shading mode '") + shadingModeName(params.mode) + "' with dim1 > 0 needs an ambient field");
@@ -261,162 +517,38 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   {
     throw std::invalid_argument("transfer table is empty");
   }
-  const double sd = resolveSampleDistance(volume, params.sampleDistance);
-  const Box box = volume.pointBox();
-  const std::vector<float> alpha = table.correctedOpacityTable(sd);
-  const Tables tables{ &alpha, &table.colorTable(), table.rangeMin(), 1.0 / (table.rangeMax() - table.rangeMin()),
-    table.width(), params.linearScalars };
-
-  double dim1 = params.dim1, dim2 = params.dim2;
-  if (params.mode == ShadingMode::AmbientOnly)
-  {
-    dim2 = 0.0;
-  }
-  else if (params.mode == ShadingMode::TransmittedOnly)
-  {
-    dim1 = 0.0;
-  }
-  const bool plain = params.mode == ShadingMode::PlainDVR;
-  const double invNorm = 1.0 / limits::AmbientNormalisation;
-
-  // Rays: unproject pixel centres at NDC z = -1 and 1, world -> dataset.
-  const glm::dmat4 ndcToData = ndcToDataMatrix(box, camera, params);
-  const bool withDepth = !params.depth.empty();
-  if (withDepth && params.depth.size() != static_cast<std::size_t>(params.width) * params.height)
+  const std::size_t pixels = static_cast<std::size_t>(params.width) * params.height;
+  if (!params.depth.empty() && params.depth.size() != pixels)
   {
     std::ostringstream msg;
-    msg << "depth image has " << params.depth.size() << " values; the image has "
-        << static_cast<std::size_t>(params.width) * params.height << " pixels";
+    msg << "depth image has " << params.depth.size() << " values; the image has " << pixels << " pixels";
     throw std::invalid_argument(msg.str());
   }
+}
+} // namespace
+
+Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
+  const Camera& camera, const RenderParams& params, RenderStats* stats)
+{
+  const auto start = std::chrono::steady_clock::now();
+  checkRenderInputs(volume, table, field, params);
+  const double sd = resolveSampleDistance(volume, params.sampleDistance);
+  const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
+    Shading::forParams(params, field), sd, params.earlyTermination, params.background };
 
   Image img;
   img.width = params.width;
   img.height = params.height;
   img.rgba.assign(4 * static_cast<std::size_t>(params.width) * params.height, 0.0f);
   std::atomic<std::uint64_t> totalSamples{ 0 };
-  const double threshold = params.earlyTermination;
-
   dispatchScalars(volume,
     [&](const auto* data)
     {
       const auto trilinear = detail::makeSampler(volume, data);
+      const auto sampleScalar = [&](const glm::dvec3& p)
+      { return params.linearScalars ? trilinear(p) : sampleNearest(volume, data, p); };
       detail::parallelFor(detail::resolveThreads(params.threads), static_cast<std::size_t>(params.height), 4,
-        [&](std::size_t yb, std::size_t ye)
-        {
-          std::uint64_t samples = 0;
-          for (std::size_t y = yb; y < ye; ++y)
-          {
-            for (int x = 0; x < params.width; ++x)
-            {
-              const double nx = (x + 0.5) * 2.0 / params.width - 1.0;
-              const double ny = (y + 0.5) * 2.0 / params.height - 1.0;
-              glm::dvec4 a4 = ndcToData * glm::dvec4(nx, ny, -1.0, 1.0);
-              glm::dvec4 b4 = ndcToData * glm::dvec4(nx, ny, 1.0, 1.0);
-              const glm::dvec3 a = glm::dvec3(a4) / a4.w;
-              const glm::dvec3 b = glm::dvec3(b4) / b4.w;
-              const glm::dvec3 dir = glm::normalize(b - a);
-              double t0, t1;
-              glm::dvec3 C(0.0);
-              double A = 0.0;
-              const double tmax = glm::length(b - a);
-              if (intersectBox(box, a, dir, t0, t1) && t1 > 0.0)
-              {
-                if (t0 < 0.0)
-                {
-                  // Camera near plane inside the box: start on the near plane, pushed in
-                  // by 0.1% of the clipping range as VTK does.
-                  // (the ray is (far - near) / cos long between the planes).
-                  t0 = 1e-3 * tmax;
-                }
-                t1 = std::min(t1, tmax);
-                // Clipping planes shorten the segment; sampling restarts at the cut.
-                bool clippedAway = false;
-                for (const glm::dvec4& pl : params.clipPlanes)
-                {
-                  const double f0 = pl.x * a.x + pl.y * a.y + pl.z * a.z + pl.w;
-                  const double fd = pl.x * dir.x + pl.y * dir.y + pl.z * dir.z;
-                  if (fd > 0.0)
-                  {
-                    t0 = std::max(t0, -f0 / fd);
-                  }
-                  else if (fd < 0.0)
-                  {
-                    t1 = std::min(t1, -f0 / fd);
-                  }
-                  else if (f0 < 0.0)
-                  {
-                    clippedAway = true;
-                  }
-                }
-                if (clippedAway)
-                {
-                  t1 = t0 - 1.0;
-                }
-                if (withDepth)
-                {
-                  // Opaque geometry: stop where the pixel's depth unprojects to.
-                  const float dz = params.depth[y * params.width + x];
-                  if (dz < 1.0f)
-                  {
-                    glm::dvec4 g4 = ndcToData * glm::dvec4(nx, ny, 2.0 * dz - 1.0, 1.0);
-                    const glm::dvec3 g = glm::dvec3(g4) / g4.w;
-                    t1 = std::min(t1, glm::dot(g - a, dir));
-                  }
-                }
-                // First sample one full step inside (VTK), then every sd; t from the
-                // step count, as the shader computes it, so both take the same samples.
-                for (long k = 1;; ++k)
-                {
-                  const double t = t0 + static_cast<double>(k) * sd;
-                  if (t > t1)
-                  {
-                    break;
-                  }
-                  const glm::dvec3 p = a + t * dir;
-                  const double s = params.linearScalars ? trilinear(p) : sampleNearest(volume, data, p);
-                  ++samples;
-                  if (!std::isfinite(s))
-                  {
-                    continue; // NaN/Inf scalars are transparent
-                  }
-                  float alpha = 0.0f;
-                  glm::vec3 c(0.0f);
-                  tables.lookup(s, alpha, c);
-                  if (!(alpha > 0.0f))
-                  {
-                    continue;
-                  }
-                  glm::dvec3 rgb = glm::clamp(glm::dvec3(c), 0.0, 1.0);
-                  if (!plain)
-                  {
-                    // Eq 13 (ambient) and Eq 14 (headlight transmittance), fused by Eq 15.
-                    const double ambient = useAmbient
-                      ? interpolateField(*field, p, params.interpolation) * invNorm
-                      : 0.0;
-                    const double transmitted = 1.0 - A;
-                    rgb *= dim1 * ambient + dim2 * transmitted;
-                  }
-                  // Eq 16, premultiplied front to back.
-                  C += (1.0 - A) * alpha * rgb;
-                  A += (1.0 - A) * alpha;
-                  if (A > threshold)
-                  {
-                    break;
-                  }
-                }
-              }
-              float* px = img.pixel(x, static_cast<int>(y));
-              for (int ch = 0; ch < 3; ++ch)
-              {
-                const double v = C[ch] + (1.0 - A) * params.background[ch];
-                px[ch] = static_cast<float>(v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v));
-              }
-              px[3] = static_cast<float>(A);
-            }
-          }
-          totalSamples += samples;
-        });
+        [&](std::size_t yb, std::size_t ye) { totalSamples += caster.renderRows(yb, ye, sampleScalar, img); });
     });
   if (stats)
   {
