@@ -152,6 +152,99 @@ private:
       this->GetProcAddress("eglQueryDeviceStringEXT"));
   }
 };
+
+/// The checks of EglContext::create's options, before any EGL call.
+void checkOptions(const EglContextOptions& o)
+{
+  if (o.deviceIndex < -1)
+  {
+    throw std::invalid_argument("EGL deviceIndex " + std::to_string(o.deviceIndex) +
+      " is invalid: use -1 (automatic) or a device index from 0");
+  }
+  if ((o.pbufferWidth > 0) != (o.pbufferHeight > 0) || o.pbufferWidth < 0 || o.pbufferHeight < 0)
+  {
+    throw std::invalid_argument("EGL pbuffer size " + std::to_string(o.pbufferWidth) + "x" +
+      std::to_string(o.pbufferHeight) + " is invalid: both at least 1, or both 0 for no surface");
+  }
+  if (o.depthBits < 0 || o.depthBits > 32)
+  {
+    throw std::invalid_argument(
+      "EGL depthBits " + std::to_string(o.depthBits) + " is outside [0, 32]");
+  }
+}
+
+/// SHADOWLESS_EGL_PLATFORM=device or surfaceless restricts the search (tests, diagnosis);
+/// "" when unset.
+std::string platformRestriction()
+{
+  const char* only = std::getenv("SHADOWLESS_EGL_PLATFORM");
+  const std::string platform = only ? only : "";
+  if (!platform.empty() && platform != "device" && platform != "surfaceless")
+  {
+    throw std::invalid_argument("SHADOWLESS_EGL_PLATFORM='" + platform +
+      "' is not one of device, surfaceless (or unset for both)");
+  }
+  return platform;
+}
+
+/// The devices of eglQueryDevicesEXT with their extension strings.
+struct DeviceList
+{
+  std::vector<EGLDeviceEXT> devices;
+  std::vector<std::string> extensions;
+
+  static DeviceList query(const EglApi& e)
+  {
+    DeviceList list;
+    EGLint n = 0;
+    if (e.QueryDevicesEXT(0, nullptr, &n) && n > 0)
+    {
+      list.devices.resize(static_cast<std::size_t>(n));
+      e.QueryDevicesEXT(n, list.devices.data(), &n);
+      list.devices.resize(static_cast<std::size_t>(n));
+    }
+    for (EGLDeviceEXT d : list.devices)
+    {
+      const char* de = e.QueryDeviceStringEXT ? e.QueryDeviceStringEXT(d, EGL_EXTENSIONS) : nullptr;
+      list.extensions.push_back(de ? de : "");
+    }
+    return list;
+  }
+
+  int count() const { return static_cast<int>(this->devices.size()); }
+  bool software(int i) const
+  {
+    return hasExtension(this->extensions[i].c_str(), "EGL_MESA_device_software");
+  }
+
+  /// The devices to try: hardware ones first, then software ones; only `deviceIndex`
+  /// when it is not -1.
+  std::vector<int> searchOrder(int deviceIndex) const
+  {
+    std::vector<int> order;
+    for (int pass = 0; pass < 2; ++pass)
+    {
+      for (int i = 0; i < this->count(); ++i)
+      {
+        if (this->software(i) == (pass == 1) && (deviceIndex < 0 || deviceIndex == i))
+        {
+          order.push_back(i);
+        }
+      }
+    }
+    return order;
+  }
+};
+
+std::string joinAttempts(const std::vector<std::string>& tried)
+{
+  std::string all;
+  for (const std::string& t : tried)
+  {
+    all += (all.empty() ? "" : "; ") + t;
+  }
+  return all;
+}
 } // namespace
 
 struct EglContext::Impl
@@ -162,8 +255,106 @@ struct EglContext::Impl
   EGLContext Context = EGL_NO_CONTEXT;
   EGLSurface Surface = EGL_NO_SURFACE;
 
+  /// The device platform: the first device of the search order that gives a context
+  /// fills `owner`; false (each failure in `tried`) when none does.
+  bool openDevice(EglContext& owner, const EglContextOptions& o, std::vector<std::string>& tried)
+  {
+    const EglApi& e = *this->Egl;
+    const char* clientExt = e.ClientExtensions.c_str();
+    if (!e.QueryDevicesEXT || !hasExtension(clientExt, "EGL_EXT_platform_device") ||
+      !hasExtension(clientExt, "EGL_EXT_device_enumeration"))
+    {
+      tried.push_back("no EGL_EXT_platform_device / EGL_EXT_device_enumeration");
+      return false;
+    }
+    const DeviceList list = DeviceList::query(e);
+    const int count = list.count();
+    if (o.deviceIndex >= count)
+    {
+      throw std::invalid_argument("EGL deviceIndex " + std::to_string(o.deviceIndex) +
+        " is out of range: this machine has " + std::to_string(count) +
+        " EGL device(s), valid indices 0 to " + std::to_string(count - 1) +
+        " (or -1 for automatic)");
+    }
+    for (int i : list.searchOrder(o.deviceIndex))
+    {
+      const std::string why = this->tryDisplay(
+        e.GetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, list.devices[i], nullptr), o, owner.Major, owner.Minor);
+      if (why.empty())
+      {
+        owner.Platform = "device";
+        owner.DeviceIndex = i;
+        owner.DeviceCount = count;
+        owner.DeviceExtensions = list.extensions[i];
+        owner.Software = list.software(i);
+        return true;
+      }
+      tried.push_back("device " + std::to_string(i) + " [" + list.extensions[i] + "]: " + why);
+    }
+    if (count == 0)
+    {
+      tried.push_back("device platform: no devices enumerated");
+    }
+    return false;
+  }
+
+  /// Mesa's surfaceless platform: fills `owner` when it gives a context; false (the
+  /// failure in `tried`) when not.
+  bool openSurfaceless(EglContext& owner, const EglContextOptions& o, std::vector<std::string>& tried)
+  {
+    const EglApi& e = *this->Egl;
+    if (!hasExtension(e.ClientExtensions.c_str(), "EGL_MESA_platform_surfaceless"))
+    {
+      tried.push_back("no EGL_MESA_platform_surfaceless");
+      return false;
+    }
+    const std::string why = this->tryDisplay(
+      e.GetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr), o,
+      owner.Major, owner.Minor);
+    if (!why.empty())
+    {
+      tried.push_back("surfaceless: " + why);
+      return false;
+    }
+    owner.Platform = "surfaceless";
+    owner.Software = true;
+    return true;
+  }
+
   /// Initialise `dpy` and make a context current on it; "" on success, else why not.
   std::string tryDisplay(EGLDisplay dpy, const EglContextOptions& o, int& major, int& minor)
+  {
+    std::string why = this->initialise(dpy, o.pbufferWidth > 0);
+    if (!why.empty())
+    {
+      return why;
+    }
+    EGLConfig config = nullptr;
+    why = this->chooseConfig(dpy, o.depthBits, config);
+    if (!why.empty())
+    {
+      return why;
+    }
+    EGLContext ctx = EGL_NO_CONTEXT;
+    why = this->createContext(dpy, config, o.allowCore32, ctx, major, minor);
+    if (!why.empty())
+    {
+      return why;
+    }
+    this->Display = dpy;
+    this->Config = config;
+    this->Context = ctx;
+    why = this->attachSurface(o);
+    if (!why.empty())
+    {
+      this->Egl->DestroyContext(dpy, ctx);
+      this->Context = EGL_NO_CONTEXT;
+    }
+    return why;
+  }
+
+  /// eglInitialize, and the display's extensions the context needs; "" or why not.
+  std::string initialise(EGLDisplay dpy, bool wantSurface)
   {
     const EglApi& e = *this->Egl;
     if (dpy == EGL_NO_DISPLAY)
@@ -175,7 +366,6 @@ struct EglContext::Impl
     {
       return "eglInitialize failed: EGL error " + hex(e.GetError());
     }
-    const bool wantSurface = o.pbufferWidth > 0;
     const char* ext = e.QueryString(dpy, EGL_EXTENSIONS);
     if (!hasExtension(ext, "EGL_KHR_create_context"))
     {
@@ -185,28 +375,41 @@ struct EglContext::Impl
     {
       return "the display lacks EGL_KHR_surfaceless_context";
     }
+    return std::string();
+  }
+
+  /// A pbuffer-capable OpenGL RGBA8 config with `depthBits`; "" or why not.
+  std::string chooseConfig(EGLDisplay dpy, int depthBits, EGLConfig& config)
+  {
+    const EglApi& e = *this->Egl;
     // EGL_SURFACE_TYPE defaults to EGL_WINDOW_BIT, which headless displays lack.
     const EGLint configAttribs[] = { EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
       EGL_OPENGL_BIT, EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8,
-      EGL_DEPTH_SIZE, o.depthBits, EGL_NONE };
-    EGLConfig config = nullptr;
+      EGL_DEPTH_SIZE, depthBits, EGL_NONE };
     EGLint count = 0;
     if (!e.ChooseConfig(dpy, configAttribs, &config, 1, &count) || count < 1)
     {
-      return "no pbuffer-capable OpenGL RGBA8 config with " + std::to_string(o.depthBits) +
+      return "no pbuffer-capable OpenGL RGBA8 config with " + std::to_string(depthBits) +
         " depth bits (eglChooseConfig: " + std::to_string(count) + " configs, EGL error " +
         hex(e.GetError()) + ")";
     }
+    return std::string();
+  }
+
+  /// An OpenGL 4.5 core context, else 3.2 core when allowed; "" or why not (each refusal).
+  std::string createContext(EGLDisplay dpy, EGLConfig config, bool allowCore32, EGLContext& ctx,
+    int& major, int& minor)
+  {
+    const EglApi& e = *this->Egl;
     if (!e.BindAPI(EGL_OPENGL_API))
     {
       return "eglBindAPI(EGL_OPENGL_API) failed: EGL error " + hex(e.GetError());
     }
-    EGLContext ctx = EGL_NO_CONTEXT;
     std::string why;
     static const int versions[][2] = { { 4, 5 }, { 3, 2 } };
     for (const auto& v : versions)
     {
-      if (v[0] == 3 && !o.allowCore32)
+      if (v[0] == 3 && !allowCore32)
       {
         break;
       }
@@ -217,35 +420,27 @@ struct EglContext::Impl
       {
         major = v[0];
         minor = v[1];
-        break;
+        return std::string();
       }
       why += (why.empty() ? "" : "; ") + std::string("eglCreateContext (OpenGL ") +
         std::to_string(v[0]) + "." + std::to_string(v[1]) + " core) failed: EGL error " +
         hex(e.GetError());
     }
-    if (ctx == EGL_NO_CONTEXT)
+    return why;
+  }
+
+  /// Makes the new context current, on a pbuffer of the asked size or on no surface;
+  /// "" or why not.
+  std::string attachSurface(const EglContextOptions& o)
+  {
+    if (o.pbufferWidth > 0)
     {
-      return why;
+      return this->newPbuffer(o.pbufferWidth, o.pbufferHeight);
     }
-    this->Display = dpy;
-    this->Config = config;
-    this->Context = ctx;
-    if (wantSurface)
+    const EglApi& e = *this->Egl;
+    if (!e.MakeCurrent(this->Display, EGL_NO_SURFACE, EGL_NO_SURFACE, this->Context))
     {
-      const std::string err = this->newPbuffer(o.pbufferWidth, o.pbufferHeight);
-      if (!err.empty())
-      {
-        e.DestroyContext(dpy, ctx);
-        this->Context = EGL_NO_CONTEXT;
-        return err;
-      }
-    }
-    else if (!e.MakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx))
-    {
-      const std::string err = "eglMakeCurrent without a surface failed: EGL error " + hex(e.GetError());
-      e.DestroyContext(dpy, ctx);
-      this->Context = EGL_NO_CONTEXT;
-      return err;
+      return "eglMakeCurrent without a surface failed: EGL error " + hex(e.GetError());
     }
     return std::string();
   }
@@ -303,36 +498,13 @@ EglContext::~EglContext()
 
 std::unique_ptr<EglContext> EglContext::create(const EglContextOptions& o)
 {
-  if (o.deviceIndex < -1)
-  {
-    throw std::invalid_argument("EGL deviceIndex " + std::to_string(o.deviceIndex) +
-      " is invalid: use -1 (automatic) or a device index from 0");
-  }
-  if ((o.pbufferWidth > 0) != (o.pbufferHeight > 0) || o.pbufferWidth < 0 || o.pbufferHeight < 0)
-  {
-    throw std::invalid_argument("EGL pbuffer size " + std::to_string(o.pbufferWidth) + "x" +
-      std::to_string(o.pbufferHeight) + " is invalid: both at least 1, or both 0 for no surface");
-  }
-  if (o.depthBits < 0 || o.depthBits > 32)
-  {
-    throw std::invalid_argument(
-      "EGL depthBits " + std::to_string(o.depthBits) + " is outside [0, 32]");
-  }
-  // SHADOWLESS_EGL_PLATFORM=device or surfaceless restricts the search (tests, diagnosis).
-  const char* only = std::getenv("SHADOWLESS_EGL_PLATFORM");
-  const std::string platform = only ? only : "";
-  if (!platform.empty() && platform != "device" && platform != "surfaceless")
-  {
-    throw std::invalid_argument("SHADOWLESS_EGL_PLATFORM='" + platform +
-      "' is not one of device, surfaceless (or unset for both)");
-  }
-
+  checkOptions(o);
+  const std::string platform = platformRestriction();
   const std::string library = backendLibrary(Backend::Egl);
   const EglApi& e = EglApi::get(library);
   std::unique_ptr<EglContext> ctx(new EglContext);
   ctx->Library = library;
   ctx->P->Egl = &e;
-  const char* clientExt = e.ClientExtensions.c_str();
   std::vector<std::string> tried;
 
   // 1. The device platform: hardware devices first, then software ones.
@@ -340,67 +512,9 @@ std::unique_ptr<EglContext> EglContext::create(const EglContextOptions& o)
   {
     tried.push_back("device platform skipped (SHADOWLESS_EGL_PLATFORM=surfaceless)");
   }
-  else if (e.QueryDevicesEXT && hasExtension(clientExt, "EGL_EXT_platform_device") &&
-    hasExtension(clientExt, "EGL_EXT_device_enumeration"))
+  else if (ctx->P->openDevice(*ctx, o, tried))
   {
-    EGLint n = 0;
-    std::vector<EGLDeviceEXT> devices;
-    if (e.QueryDevicesEXT(0, nullptr, &n) && n > 0)
-    {
-      devices.resize(static_cast<std::size_t>(n));
-      e.QueryDevicesEXT(n, devices.data(), &n);
-      devices.resize(static_cast<std::size_t>(n));
-    }
-    const int count = static_cast<int>(devices.size());
-    if (o.deviceIndex >= count)
-    {
-      throw std::invalid_argument("EGL deviceIndex " + std::to_string(o.deviceIndex) +
-        " is out of range: this machine has " + std::to_string(count) +
-        " EGL device(s), valid indices 0 to " + std::to_string(count - 1) +
-        " (or -1 for automatic)");
-    }
-    std::vector<std::string> exts(devices.size());
-    std::vector<int> order;
-    for (int pass = 0; pass < 2; ++pass)
-    {
-      for (int i = 0; i < count; ++i)
-      {
-        const char* de =
-          e.QueryDeviceStringEXT ? e.QueryDeviceStringEXT(devices[i], EGL_EXTENSIONS) : nullptr;
-        exts[i] = de ? de : "";
-        const bool software = hasExtension(de, "EGL_MESA_device_software");
-        if (software == (pass == 1) && (o.deviceIndex < 0 || o.deviceIndex == i))
-        {
-          order.push_back(i);
-        }
-      }
-    }
-    for (int i : order)
-    {
-      int major = 0, minor = 0;
-      const std::string why = ctx->P->tryDisplay(
-        e.GetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr), o, major, minor);
-      if (why.empty())
-      {
-        ctx->Platform = "device";
-        ctx->DeviceIndex = i;
-        ctx->DeviceCount = count;
-        ctx->DeviceExtensions = exts[i];
-        ctx->Software = hasExtension(exts[i].c_str(), "EGL_MESA_device_software");
-        ctx->Major = major;
-        ctx->Minor = minor;
-        return ctx;
-      }
-      tried.push_back("device " + std::to_string(i) + " [" + exts[i] + "]: " + why);
-    }
-    if (devices.empty())
-    {
-      tried.push_back("device platform: no devices enumerated");
-    }
-  }
-  else
-  {
-    tried.push_back("no EGL_EXT_platform_device / EGL_EXT_device_enumeration");
+    return ctx;
   }
 
   // 2. Mesa's surfaceless platform (not when one device was asked for).
@@ -412,34 +526,13 @@ std::unique_ptr<EglContext> EglContext::create(const EglContextOptions& o)
   {
     tried.push_back("surfaceless platform skipped (SHADOWLESS_EGL_PLATFORM=device)");
   }
-  else if (hasExtension(clientExt, "EGL_MESA_platform_surfaceless"))
+  else if (ctx->P->openSurfaceless(*ctx, o, tried))
   {
-    int major = 0, minor = 0;
-    const std::string why = ctx->P->tryDisplay(
-      e.GetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr), o,
-      major, minor);
-    if (why.empty())
-    {
-      ctx->Platform = "surfaceless";
-      ctx->Software = true;
-      ctx->Major = major;
-      ctx->Minor = minor;
-      return ctx;
-    }
-    tried.push_back("surfaceless: " + why);
-  }
-  else
-  {
-    tried.push_back("no EGL_MESA_platform_surfaceless");
-  }
-  std::string all;
-  for (const std::string& t : tried)
-  {
-    all += (all.empty() ? "" : "; ") + t;
+    return ctx;
   }
   throwUnavailable(Backend::Egl, library,
     std::string("no headless display gave an OpenGL ") + (o.allowCore32 ? "3.2+" : "4.5") +
-      " core context (" + all + ")");
+      " core context (" + joinAttempts(tried) + ")");
 }
 
 void EglContext::makeCurrent()
