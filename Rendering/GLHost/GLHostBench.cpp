@@ -79,20 +79,25 @@ std::vector<double> numbersIn(const std::string& s)
   return out;
 }
 
-Volume readNrrd(const std::string& path)
+using NrrdHeader = std::map<std::string, std::string>;
+
+/// A header field's value, "" when absent.
+std::string headerValue(const NrrdHeader& h, const std::string& key)
 {
-  std::ifstream f(path, std::ios::binary);
-  if (!f)
-  {
-    throw BadInput("input '" + path + "' cannot be opened");
-  }
+  const auto it = h.find(key);
+  return it == h.end() ? std::string() : it->second;
+}
+
+/// The magic line and the "key: value" lines up to the blank line before the data.
+NrrdHeader readNrrdHeader(std::istream& f, const std::string& path)
+{
   std::string line;
   std::getline(f, line);
   if (line.rfind("NRRD", 0) != 0)
   {
     throw BadInput("input '" + path + "' is not a NRRD file (no NRRD magic)");
   }
-  std::map<std::string, std::string> h;
+  NrrdHeader h;
   while (std::getline(f, line))
   {
     line = trim(line);
@@ -113,100 +118,131 @@ Volume readNrrd(const std::string& path)
   {
     throw BadInput("input '" + path + "': detached NRRD data files are not supported");
   }
-  Volume v;
-  const std::string type = h["type"];
-  std::size_t elem = 0;
+  return h;
+}
+
+/// The scalar type of a NRRD type name; returns its size in bytes.
+std::size_t nrrdScalarType(const std::string& type, const std::string& path, ScalarType& out)
+{
   if (type == "short" || type == "int16" || type == "signed short" || type == "int16_t")
   {
-    v.view.type = ScalarType::Int16;
-    elem = 2;
+    out = ScalarType::Int16;
+    return 2;
   }
-  else if (type == "ushort" || type == "uint16" || type == "unsigned short" || type == "uint16_t")
+  if (type == "ushort" || type == "uint16" || type == "unsigned short" || type == "uint16_t")
   {
-    v.view.type = ScalarType::UInt16;
-    elem = 2;
+    out = ScalarType::UInt16;
+    return 2;
   }
-  else if (type == "uchar" || type == "uint8" || type == "unsigned char" || type == "uint8_t")
+  if (type == "uchar" || type == "uint8" || type == "unsigned char" || type == "uint8_t")
   {
-    v.view.type = ScalarType::UInt8;
-    elem = 1;
+    out = ScalarType::UInt8;
+    return 1;
   }
-  else if (type == "float")
+  if (type == "float")
   {
-    v.view.type = ScalarType::Float32;
-    elem = 4;
+    out = ScalarType::Float32;
+    return 4;
   }
-  else
+  throw BadInput("input '" + path + "': NRRD type '" + type + "' is not supported (short, ushort, uchar, float)");
+}
+
+/// Dims, spacing (the lengths of the space directions, else the spacings) and origin.
+void nrrdGeometry(const NrrdHeader& h, const std::string& path, shadowless::VolumeView& view)
+{
+  const std::vector<double> sizes = numbersIn(headerValue(h, "sizes"));
+  if (headerValue(h, "dimension") != "3" || sizes.size() != 3)
   {
-    throw BadInput("input '" + path + "': NRRD type '" + type + "' is not supported (short, ushort, uchar, float)");
-  }
-  const std::vector<double> sizes = numbersIn(h["sizes"]);
-  if (h["dimension"] != "3" || sizes.size() != 3)
-  {
-    throw BadInput("input '" + path + "': only 3D NRRD volumes are supported (dimension " + h["dimension"] + ")");
+    throw BadInput(
+      "input '" + path + "': only 3D NRRD volumes are supported (dimension " + headerValue(h, "dimension") + ")");
   }
   for (int a = 0; a < 3; ++a)
   {
-    v.view.dims[a] = static_cast<int>(sizes[a]);
+    view.dims[a] = static_cast<int>(sizes[a]);
   }
   if (h.count("space directions"))
   {
-    const std::vector<double> d = numbersIn(h["space directions"]);
+    const std::vector<double> d = numbersIn(headerValue(h, "space directions"));
     if (d.size() == 9)
     {
       for (int a = 0; a < 3; ++a)
       {
-        v.view.spacing[a] = std::sqrt(d[3 * a] * d[3 * a] + d[3 * a + 1] * d[3 * a + 1] + d[3 * a + 2] * d[3 * a + 2]);
+        view.spacing[a] = std::sqrt(d[3 * a] * d[3 * a] + d[3 * a + 1] * d[3 * a + 1] + d[3 * a + 2] * d[3 * a + 2]);
       }
     }
   }
   else if (h.count("spacings"))
   {
-    const std::vector<double> s = numbersIn(h["spacings"]);
+    const std::vector<double> s = numbersIn(headerValue(h, "spacings"));
     for (int a = 0; a < 3 && a < static_cast<int>(s.size()); ++a)
-      v.view.spacing[a] = s[a];
+      view.spacing[a] = s[a];
   }
-  if (h.count("space origin"))
-  {
-    const std::vector<double> o = numbersIn(h["space origin"]);
-    for (int a = 0; a < 3 && a < static_cast<int>(o.size()); ++a)
-      v.view.origin[a] = o[a];
-  }
-  if (elem > 1 && h.count("endian") && h["endian"] != "little")
-  {
-    throw BadInput("input '" + path + "': big-endian NRRD data are not supported");
-  }
-  const std::size_t n = static_cast<std::size_t>(v.view.dims[0]) * v.view.dims[1] * v.view.dims[2] * elem;
+  const std::vector<double> o = numbersIn(headerValue(h, "space origin"));
+  for (int a = 0; a < 3 && a < static_cast<int>(o.size()); ++a)
+    view.origin[a] = o[a];
+}
+
+/// Inflates gzip data into exactly `bytes.size()` bytes.
+void inflateGzip(std::vector<char>& packed, std::vector<char>& bytes, const std::string& path)
+{
+  const std::size_t n = bytes.size();
+  z_stream z{};
+  if (inflateInit2(&z, 16 + MAX_WBITS) != Z_OK)
+    throw std::runtime_error("zlib inflateInit2 failed");
+  z.next_in = reinterpret_cast<Bytef*>(packed.data());
+  z.avail_in = static_cast<uInt>(packed.size());
+  z.next_out = reinterpret_cast<Bytef*>(bytes.data());
+  z.avail_out = static_cast<uInt>(n);
+  const int rc = inflate(&z, Z_FINISH);
+  const std::size_t got = n - z.avail_out;
+  inflateEnd(&z);
+  if (got != n || (rc != Z_STREAM_END && rc != Z_OK && rc != Z_BUF_ERROR))
+    throw BadInput("input '" + path + "': the gzip data gave " + std::to_string(got) + " bytes, the header needs " +
+      std::to_string(n));
+}
+
+/// The n data bytes after the header, raw or gzip encoded.
+std::vector<char> readNrrdData(std::istream& f, const std::string& encoding, std::size_t n, const std::string& path)
+{
   std::vector<char> rest((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  const std::string enc = h["encoding"];
-  if (enc == "raw")
+  std::vector<char> bytes;
+  if (encoding == "raw")
   {
     if (rest.size() < n)
       throw BadInput("input '" + path + "': " + std::to_string(rest.size()) + " data bytes, the header needs " +
         std::to_string(n));
-    v.bytes.assign(rest.begin(), rest.begin() + static_cast<std::ptrdiff_t>(n));
+    bytes.assign(rest.begin(), rest.begin() + static_cast<std::ptrdiff_t>(n));
   }
-  else if (enc == "gzip" || enc == "gz")
+  else if (encoding == "gzip" || encoding == "gz")
   {
-    v.bytes.resize(n);
-    z_stream z{};
-    if (inflateInit2(&z, 16 + MAX_WBITS) != Z_OK)
-      throw std::runtime_error("zlib inflateInit2 failed");
-    z.next_in = reinterpret_cast<Bytef*>(rest.data());
-    z.avail_in = static_cast<uInt>(rest.size());
-    z.next_out = reinterpret_cast<Bytef*>(v.bytes.data());
-    z.avail_out = static_cast<uInt>(n);
-    const int rc = inflate(&z, Z_FINISH);
-    const std::size_t got = n - z.avail_out;
-    inflateEnd(&z);
-    if (got != n || (rc != Z_STREAM_END && rc != Z_OK && rc != Z_BUF_ERROR))
-      throw BadInput("input '" + path + "': the gzip data gave " + std::to_string(got) + " bytes, the header needs " +
-        std::to_string(n));
+    bytes.resize(n);
+    inflateGzip(rest, bytes, path);
   }
   else
   {
-    throw BadInput("input '" + path + "': NRRD encoding '" + enc + "' is not supported (raw, gzip)");
+    throw BadInput("input '" + path + "': NRRD encoding '" + encoding + "' is not supported (raw, gzip)");
   }
+  return bytes;
+}
+
+/// A 3-D NRRD volume with attached data (raw or gzip; short, ushort, uchar, float).
+Volume readNrrd(const std::string& path)
+{
+  std::ifstream f(path, std::ios::binary);
+  if (!f)
+  {
+    throw BadInput("input '" + path + "' cannot be opened");
+  }
+  const NrrdHeader h = readNrrdHeader(f, path);
+  Volume v;
+  const std::size_t elem = nrrdScalarType(headerValue(h, "type"), path, v.view.type);
+  nrrdGeometry(h, path, v.view);
+  if (elem > 1 && h.count("endian") && headerValue(h, "endian") != "little")
+  {
+    throw BadInput("input '" + path + "': big-endian NRRD data are not supported");
+  }
+  const std::size_t n = static_cast<std::size_t>(v.view.dims[0]) * v.view.dims[1] * v.view.dims[2] * elem;
+  v.bytes = readNrrdData(f, headerValue(h, "encoding"), n, path);
   v.view.data = v.bytes.data();
   v.view.validate();
   return v;
@@ -277,22 +313,34 @@ int usage(const std::string& why)
             << "  [--lights 72] [--field-scale 0.5] [--azimuth DEG] [--elevation DEG] [--json FILE] [--png-dir DIR]\n";
   return 2;
 }
-} // namespace
 
-int main(int argc, char** argv)
+// ---- The command line ----------------------------------------------------------------
+
+/// The options as given: each "--name value", --probe, and whether --preset was given.
+struct Arguments
 {
-  namespace gl = shadowless::gl;
-  std::map<std::string, std::string> opt = { { "--backend", "auto" }, { "--sizes", "512,1024" },
+  std::map<std::string, std::string> values = { { "--backend", "auto" }, { "--sizes", "512,1024" },
     { "--frames", "10" }, { "--modes", "fusion,ambient,transmitted" }, { "--preset", "ct-bone" },
     { "--lights", "72" }, { "--field-scale", "0.5" }, { "--azimuth", "0" }, { "--elevation", "0" } };
   bool probe = false;
   bool presetGiven = false;
+
+  bool has(const std::string& name) const { return this->values.count(name) != 0; }
+  const std::string& operator[](const std::string& name) const { return this->values.at(name); }
+};
+
+/// Reads argv into `args`; -1 to go on, else the exit status (help, an unknown option, a
+/// missing value).
+int parseArguments(int argc, char** argv, Arguments& args)
+{
+  static const char* known[] = { "--input", "--phantom", "--backend", "--sizes", "--frames", "--modes", "--preset",
+    "--lights", "--field-scale", "--azimuth", "--elevation", "--json", "--png-dir" };
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
     if (a == "--probe")
     {
-      probe = true;
+      args.probe = true;
       continue;
     }
     if (a == "-h" || a == "--help")
@@ -300,147 +348,249 @@ int main(int argc, char** argv)
       usage("help");
       return 0;
     }
-    static const char* known[] = { "--input", "--phantom", "--backend", "--sizes", "--frames", "--modes", "--preset",
-      "--lights", "--field-scale", "--azimuth", "--elevation", "--json", "--png-dir" };
     if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return a == k; }) == std::end(known))
       return usage("unknown option '" + a + "'");
     if (i + 1 >= argc)
       return usage("option " + a + " needs a value");
-    presetGiven = presetGiven || a == "--preset";
-    opt[a] = argv[++i];
+    args.presetGiven = args.presetGiven || a == "--preset";
+    args.values[a] = argv[++i];
   }
-  try
+  return -1;
+}
+
+/// The option values of a timing run, checked (BadInput or std::invalid_argument).
+struct RunOptions
+{
+  shadowless::gl::Backend backend = shadowless::gl::Backend::Auto;
+  std::vector<int> sizes;
+  int frames = 0;
+  std::vector<shadowless::ShadingMode> modes;
+  shadowless::AmbientFieldParams field;
+  double azimuth = 0.0;
+  double elevation = 0.0;
+
+  explicit RunOptions(const Arguments& args)
+    : backend(shadowless::gl::backendFromName(args["--backend"]))
   {
-    if (probe)
-    {
-      int ok = 0;
-      for (const gl::BackendStatus& s : gl::probeBackends())
-      {
-        std::cout << gl::backendName(s.backend) << ": " << (s.available ? "available: " : "unavailable: ")
-                  << s.description << "\n";
-        ok += s.available;
-      }
-      return ok ? 0 : 1;
-    }
-    const gl::Backend backend = gl::backendFromName(opt["--backend"]);
-    std::vector<int> sizes;
-    for (const std::string& s : split(opt["--sizes"]))
+    for (const std::string& s : split(args["--sizes"]))
     {
       const int v = std::stoi(s);
       if (v < 1 || v > 16384)
         throw BadInput("--sizes: " + s + " is outside 1..16384");
-      sizes.push_back(v);
+      this->sizes.push_back(v);
     }
-    const int frames = std::stoi(opt["--frames"]);
-    if (frames < 1 || frames > 1000)
-      throw BadInput("--frames " + opt["--frames"] + " is outside 1..1000");
-    std::vector<shadowless::ShadingMode> modes;
-    for (const std::string& m : split(opt["--modes"]))
-      modes.push_back(shadowless::shadingModeFromName(m == "transmitted-only" ? "transmitted" : m));
+    this->frames = std::stoi(args["--frames"]);
+    if (this->frames < 1 || this->frames > 1000)
+      throw BadInput("--frames " + args["--frames"] + " is outside 1..1000");
+    for (const std::string& m : split(args["--modes"]))
+      this->modes.push_back(shadowless::shadingModeFromName(m == "transmitted-only" ? "transmitted" : m));
+    this->field.numberOfLights = std::stoi(args["--lights"]);
+    this->field.resolutionDivisor = static_cast<int>(std::lround(1.0 / std::stod(args["--field-scale"])));
+    this->field.validate();
+    this->azimuth = std::stod(args["--azimuth"]);
+    this->elevation = std::stod(args["--elevation"]);
+  }
+};
 
-    Volume vol;
-    std::string source;
-    if (opt.count("--input"))
-    {
-      vol = readNrrd(opt["--input"]);
-      source = opt["--input"];
-    }
-    else if (opt.count("--phantom"))
-    {
-      vol = phantom(std::stoi(opt["--phantom"]));
-      source = "phantom " + opt["--phantom"];
-    }
-    else
-      return usage("give --input, --phantom or --probe");
-    const auto range = vol.view.finiteRange();
-    shadowless::TransferFunction tf = opt.count("--phantom") && !presetGiven
-      ? shadowless::TransferFunction{ { { 0.0, 0.0 }, { 1.0, 0.3 } }, { { 0.0, 1.0, 0.9, 0.8 } }, 1.0 }
-      : shadowless::preset(opt["--preset"], range[0], range[1]);
-    tf.validate();
-    const shadowless::TransferTable table(tf, range[0], range[1]);
+// ---- The data ------------------------------------------------------------------------
 
-    auto host = gl::Host::create(backend);
-    const gl::ContextInfo& info = host->info();
-    std::cout << "GL host    : " << info.describe() << "\n"
-              << "GL_VENDOR  : " << info.vendor << "\nGL_RENDERER: " << info.renderer
-              << "\nGL_VERSION : " << info.version << "\n";
-    if (info.backend == gl::Backend::Egl && info.eglPlatform == "device")
-      std::cout << "EGL device : " << info.eglDeviceIndex << " of " << info.eglDeviceCount << " ["
-                << info.eglDeviceExtensions << "]\n";
-    for (const std::string& a : info.attempts)
-      std::cout << "fell back  : " << a << "\n";
+/// The volume of --input or --phantom, its transfer table and, when a mode reads it, its
+/// ambient field.
+struct BenchData
+{
+  Volume volume;
+  std::string source;
+  shadowless::TransferTable table;
+  bool needField = false;
+  shadowless::AmbientField field;
+};
 
-    shadowless::AmbientFieldParams fp;
-    fp.numberOfLights = std::stoi(opt["--lights"]);
-    fp.resolutionDivisor = static_cast<int>(std::lround(1.0 / std::stod(opt["--field-scale"])));
-    fp.validate();
-    const double dim1 = shadowless::RenderParams{}.dim1; // the bench renders with the defaults
-    const bool needField = std::any_of(modes.begin(), modes.end(),
-      [dim1](shadowless::ShadingMode m) { return shadowless::shadingReadsField(m, dim1); });
-    shadowless::AmbientField field;
-    if (needField)
+Volume loadVolume(const Arguments& args, std::string& source)
+{
+  if (args.has("--input"))
+  {
+    source = args["--input"];
+    return readNrrd(args["--input"]);
+  }
+  if (args.has("--phantom"))
+  {
+    Volume v = phantom(std::stoi(args["--phantom"]));
+    source = "phantom " + args["--phantom"];
+    return v;
+  }
+  throw BadInput("give --input, --phantom or --probe");
+}
+
+/// The phantom's own ramp unless --preset is given, else the preset over the data range.
+shadowless::TransferTable transferTable(const Arguments& args, const Volume& vol)
+{
+  const auto range = vol.view.finiteRange();
+  shadowless::TransferFunction tf = args.has("--phantom") && !args.presetGiven
+    ? shadowless::TransferFunction{ { { 0.0, 0.0 }, { 1.0, 0.3 } }, { { 0.0, 1.0, 0.9, 0.8 } }, 1.0 }
+    : shadowless::preset(args["--preset"], range[0], range[1]);
+  tf.validate();
+  return shadowless::TransferTable(tf, range[0], range[1]);
+}
+
+/// Computes the field when a mode reads it (with the default dim1 the bench renders with).
+void computeFieldIfRead(const RunOptions& o, BenchData& data)
+{
+  const double dim1 = shadowless::RenderParams{}.dim1;
+  data.needField = std::any_of(o.modes.begin(), o.modes.end(),
+    [dim1](shadowless::ShadingMode m) { return shadowless::shadingReadsField(m, dim1); });
+  if (!data.needField)
+  {
+    return;
+  }
+  data.field = shadowless::computeAmbientField(data.volume.view, data.table, o.field);
+  const auto& dims = data.field.grid().dims;
+  std::cout << "field      : " << dims[0] << "x" << dims[1] << "x" << dims[2] << ", " << o.field.numberOfLights
+            << " lights, " << std::fixed << std::setprecision(3) << data.field.seconds << " s\n";
+}
+
+// ---- The output: a table on stdout and a JSON document ---------------------------------
+
+void printContext(const shadowless::gl::ContextInfo& info)
+{
+  std::cout << "GL host    : " << info.describe() << "\n"
+            << "GL_VENDOR  : " << info.vendor << "\nGL_RENDERER: " << info.renderer
+            << "\nGL_VERSION : " << info.version << "\n";
+  if (info.backend == shadowless::gl::Backend::Egl && info.eglPlatform == "device")
+    std::cout << "EGL device : " << info.eglDeviceIndex << " of " << info.eglDeviceCount << " ["
+              << info.eglDeviceExtensions << "]\n";
+  for (const std::string& a : info.attempts)
+    std::cout << "fell back  : " << a << "\n";
+}
+
+void printTableHead(const BenchData& data, int frames)
+{
+  const auto& dims = data.volume.view.dims;
+  std::cout << "volume     : " << data.source << ", " << dims[0] << "x" << dims[1] << "x" << dims[2] << " "
+            << shadowless::scalarTypeName(data.volume.view.type) << "\n"
+            << "frames     : 1 first + " << frames << " timed (draw + glFinish) per mode and size\n\n";
+  std::cout << std::left << std::setw(13) << "mode" << std::setw(11) << "size" << std::right << std::setw(12)
+            << "median ms" << std::setw(10) << "min ms" << std::setw(10) << "max ms" << std::setw(12)
+            << "first ms" << std::setw(12) << "upload ms" << "\n";
+}
+
+/// The JSON document up to the results array.
+void jsonHead(std::ostream& json, const BenchData& data, const shadowless::gl::ContextInfo& info,
+  const RunOptions& o)
+{
+  const auto& dims = data.volume.view.dims;
+  json << "{\n  \"tool\": \"shadowless-glhost-bench\",\n  \"input\": " << jsonString(data.source)
+       << ",\n  \"dims\": [" << dims[0] << ", " << dims[1] << ", " << dims[2] << "]"
+       << ",\n  \"backend\": " << jsonString(shadowless::gl::backendName(info.backend))
+       << ",\n  \"egl_platform\": " << jsonString(info.eglPlatform)
+       << ",\n  \"gl_vendor\": " << jsonString(info.vendor) << ",\n  \"gl_renderer\": " << jsonString(info.renderer)
+       << ",\n  \"gl_version\": " << jsonString(info.version) << ",\n  \"lights\": " << o.field.numberOfLights
+       << ",\n  \"field_seconds\": " << (data.needField ? data.field.seconds : 0.0) << ",\n  \"frames\": " << o.frames
+       << ",\n  \"results\": [";
+}
+
+/// One mode and size: a table row and a JSON result.
+void reportFrame(shadowless::ShadingMode mode, int size, const shadowless::gl::FrameTimings& t, bool firstRow,
+  std::ostream& json)
+{
+  const double med = 1e3 * t.medianDrawSeconds();
+  const double mn = 1e3 * *std::min_element(t.drawSeconds.begin(), t.drawSeconds.end());
+  const double mx = 1e3 * *std::max_element(t.drawSeconds.begin(), t.drawSeconds.end());
+  std::cout << std::left << std::setw(13) << shadowless::shadingModeName(mode) << std::setw(11)
+            << (std::to_string(size) + "x" + std::to_string(size)) << std::right << std::fixed
+            << std::setprecision(2) << std::setw(12) << med << std::setw(10) << mn << std::setw(10) << mx
+            << std::setw(12) << 1e3 * t.firstDrawSeconds << std::setw(12) << 1e3 * t.uploadSeconds << "\n";
+  json << (firstRow ? "" : ",") << "\n    {\"mode\": " << jsonString(shadowless::shadingModeName(mode))
+       << ", \"size\": " << size << ", \"median_ms\": " << med << ", \"min_ms\": " << mn << ", \"max_ms\": " << mx
+       << ", \"first_ms\": " << 1e3 * t.firstDrawSeconds << ", \"upload_ms\": " << 1e3 * t.uploadSeconds
+       << ", \"draw_ms\": [";
+  for (std::size_t i = 0; i < t.drawSeconds.size(); ++i)
+    json << (i ? ", " : "") << 1e3 * t.drawSeconds[i];
+  json << "]}";
+}
+
+// ---- The timing ------------------------------------------------------------------------
+
+/// Every mode at every size: one first frame, then the timed frames; each reported, and
+/// its image written to --png-dir when given.
+void timeModes(shadowless::gl::Host& host, const Arguments& args, const RunOptions& o, const BenchData& data,
+  std::ostream& json)
+{
+  const shadowless::Camera cam = shadowless::Camera::framing(data.volume.view.pointBox(), o.azimuth, o.elevation);
+  bool firstRow = true;
+  for (int size : o.sizes)
+  {
+    for (shadowless::ShadingMode mode : o.modes)
     {
-      field = shadowless::computeAmbientField(vol.view, table, fp);
-      std::cout << "field      : " << field.grid().dims[0] << "x" << field.grid().dims[1] << "x"
-                << field.grid().dims[2] << ", " << fp.numberOfLights << " lights, " << std::fixed
-                << std::setprecision(3) << field.seconds << " s\n";
+      shadowless::RenderParams rp;
+      rp.width = rp.height = size;
+      rp.mode = mode;
+      const shadowless::gl::FrameResult r =
+        host.renderFusion(data.volume.view, data.needField ? &data.field : nullptr, data.table, cam, rp, o.frames);
+      reportFrame(mode, size, r.timings, firstRow, json);
+      firstRow = false;
+      if (args.has("--png-dir"))
+        writePpm(args["--png-dir"] + "/" + shadowless::shadingModeName(mode) + "_" + std::to_string(size) + ".ppm", r);
     }
-    std::cout << "volume     : " << source << ", " << vol.view.dims[0] << "x" << vol.view.dims[1] << "x"
-              << vol.view.dims[2] << " " << shadowless::scalarTypeName(vol.view.type) << "\n"
-              << "frames     : 1 first + " << frames << " timed (draw + glFinish) per mode and size\n\n";
-    std::cout << std::left << std::setw(13) << "mode" << std::setw(11) << "size" << std::right << std::setw(12)
-              << "median ms" << std::setw(10) << "min ms" << std::setw(10) << "max ms" << std::setw(12)
-              << "first ms" << std::setw(12) << "upload ms" << "\n";
-    std::ostringstream json;
-    json << "{\n  \"tool\": \"shadowless-glhost-bench\",\n  \"input\": " << jsonString(source)
-         << ",\n  \"dims\": [" << vol.view.dims[0] << ", " << vol.view.dims[1] << ", " << vol.view.dims[2] << "]"
-         << ",\n  \"backend\": " << jsonString(gl::backendName(info.backend))
-         << ",\n  \"egl_platform\": " << jsonString(info.eglPlatform)
-         << ",\n  \"gl_vendor\": " << jsonString(info.vendor) << ",\n  \"gl_renderer\": " << jsonString(info.renderer)
-         << ",\n  \"gl_version\": " << jsonString(info.version) << ",\n  \"lights\": " << fp.numberOfLights
-         << ",\n  \"field_seconds\": " << (needField ? field.seconds : 0.0) << ",\n  \"frames\": " << frames
-         << ",\n  \"results\": [";
-    bool firstRow = true;
-    for (int size : sizes)
-    {
-      for (shadowless::ShadingMode mode : modes)
-      {
-        shadowless::RenderParams rp;
-        rp.width = rp.height = size;
-        rp.mode = mode;
-        const shadowless::Camera cam = shadowless::Camera::framing(
-          vol.view.pointBox(), std::stod(opt["--azimuth"]), std::stod(opt["--elevation"]));
-        const gl::FrameResult r = host->renderFusion(vol.view, needField ? &field : nullptr, table, cam, rp, frames);
-        const auto& t = r.timings;
-        const double med = 1e3 * t.medianDrawSeconds();
-        const double mn = 1e3 * *std::min_element(t.drawSeconds.begin(), t.drawSeconds.end());
-        const double mx = 1e3 * *std::max_element(t.drawSeconds.begin(), t.drawSeconds.end());
-        std::cout << std::left << std::setw(13) << shadowless::shadingModeName(mode) << std::setw(11)
-                  << (std::to_string(size) + "x" + std::to_string(size)) << std::right << std::fixed
-                  << std::setprecision(2) << std::setw(12) << med << std::setw(10) << mn << std::setw(10) << mx
-                  << std::setw(12) << 1e3 * t.firstDrawSeconds << std::setw(12) << 1e3 * t.uploadSeconds << "\n";
-        json << (firstRow ? "" : ",") << "\n    {\"mode\": " << jsonString(shadowless::shadingModeName(mode))
-             << ", \"size\": " << size << ", \"median_ms\": " << med << ", \"min_ms\": " << mn
-             << ", \"max_ms\": " << mx << ", \"first_ms\": " << 1e3 * t.firstDrawSeconds
-             << ", \"upload_ms\": " << 1e3 * t.uploadSeconds << ", \"draw_ms\": [";
-        for (std::size_t i = 0; i < t.drawSeconds.size(); ++i)
-          json << (i ? ", " : "") << 1e3 * t.drawSeconds[i];
-        json << "]}";
-        firstRow = false;
-        if (opt.count("--png-dir"))
-          writePpm(opt["--png-dir"] + "/" + shadowless::shadingModeName(mode) + "_" + std::to_string(size) + ".ppm", r);
-      }
-    }
-    json << "\n  ]\n}\n";
-    if (opt.count("--json"))
-    {
-      std::ofstream jf(opt["--json"]);
-      if (!jf)
-        throw BadInput("--json '" + opt["--json"] + "' cannot be written");
-      jf << json.str();
-      std::cout << "\nwrote " << opt["--json"] << "\n";
-    }
-    return 0;
+  }
+}
+
+void writeJson(const Arguments& args, const std::string& text)
+{
+  if (!args.has("--json"))
+  {
+    return;
+  }
+  std::ofstream jf(args["--json"]);
+  if (!jf)
+    throw BadInput("--json '" + args["--json"] + "' cannot be written");
+  jf << text;
+  std::cout << "\nwrote " << args["--json"] << "\n";
+}
+
+/// Lists which backends work here; exit status 0 when one does.
+int probe()
+{
+  int ok = 0;
+  for (const shadowless::gl::BackendStatus& s : shadowless::gl::probeBackends())
+  {
+    std::cout << shadowless::gl::backendName(s.backend) << ": " << (s.available ? "available: " : "unavailable: ")
+              << s.description << "\n";
+    ok += s.available;
+  }
+  return ok ? 0 : 1;
+}
+
+/// The timing run: load, classify, open the GL host, precompute, time, report.
+int bench(const Arguments& args)
+{
+  const RunOptions o(args);
+  BenchData data;
+  data.volume = loadVolume(args, data.source);
+  data.table = transferTable(args, data.volume);
+  auto host = shadowless::gl::Host::create(o.backend);
+  printContext(host->info());
+  computeFieldIfRead(o, data);
+  printTableHead(data, o.frames);
+  std::ostringstream json;
+  jsonHead(json, data, host->info(), o);
+  timeModes(*host, args, o, data, json);
+  json << "\n  ]\n}\n";
+  writeJson(args, json.str());
+  return 0;
+}
+} // namespace
+
+int main(int argc, char** argv)
+{
+  Arguments args;
+  const int status = parseArguments(argc, argv, args);
+  if (status >= 0)
+  {
+    return status;
+  }
+  try
+  {
+    return args.probe ? probe() : bench(args);
   }
   catch (const BadInput& e)
   {
