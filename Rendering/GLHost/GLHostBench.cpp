@@ -358,6 +358,33 @@ int parseArguments(int argc, char** argv, Arguments& args)
   return -1;
 }
 
+/// The whole of `text` as a number, or BadInput naming the option and the text (std::stod
+/// alone would say only "stod" and accept "12abc").
+double parseNumber(const std::string& option, const std::string& text)
+{
+  std::size_t used = 0;
+  double v = 0.0;
+  try
+  {
+    v = std::stod(text, &used);
+  }
+  catch (const std::exception&)
+  {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(v))
+    throw BadInput(option + ": '" + text + "' is not a finite number");
+  return v;
+}
+
+int parseInteger(const std::string& option, const std::string& text)
+{
+  const double v = parseNumber(option, text);
+  if (v != std::floor(v) || std::abs(v) > 1e9)
+    throw BadInput(option + ": '" + text + "' is not an integer");
+  return static_cast<int>(v);
+}
+
 /// The option values of a timing run, checked (BadInput or std::invalid_argument).
 struct RunOptions
 {
@@ -374,21 +401,24 @@ struct RunOptions
   {
     for (const std::string& s : split(args["--sizes"]))
     {
-      const int v = std::stoi(s);
+      const int v = parseInteger("--sizes", s);
       if (v < 1 || v > 16384)
         throw BadInput("--sizes: " + s + " is outside 1..16384");
       this->sizes.push_back(v);
     }
-    this->frames = std::stoi(args["--frames"]);
+    this->frames = parseInteger("--frames", args["--frames"]);
     if (this->frames < 1 || this->frames > 1000)
       throw BadInput("--frames " + args["--frames"] + " is outside 1..1000");
     for (const std::string& m : split(args["--modes"]))
       this->modes.push_back(shadowless::shadingModeFromName(m == "transmitted-only" ? "transmitted" : m));
-    this->field.numberOfLights = std::stoi(args["--lights"]);
-    this->field.resolutionDivisor = static_cast<int>(std::lround(1.0 / std::stod(args["--field-scale"])));
+    this->field.numberOfLights = parseInteger("--lights", args["--lights"]);
+    const double scale = parseNumber("--field-scale", args["--field-scale"]);
+    if (!(scale >= 0.25 && scale <= 1.0))
+      throw BadInput("--field-scale " + args["--field-scale"] + " is outside 0.25..1");
+    this->field.resolutionDivisor = static_cast<int>(std::lround(1.0 / scale));
     this->field.validate();
-    this->azimuth = std::stod(args["--azimuth"]);
-    this->elevation = std::stod(args["--elevation"]);
+    this->azimuth = parseNumber("--azimuth", args["--azimuth"]);
+    this->elevation = parseNumber("--elevation", args["--elevation"]);
   }
 };
 
@@ -414,7 +444,7 @@ Volume loadVolume(const Arguments& args, std::string& source)
   }
   if (args.has("--phantom"))
   {
-    Volume v = phantom(std::stoi(args["--phantom"]));
+    Volume v = phantom(parseInteger("--phantom", args["--phantom"]));
     source = "phantom " + args["--phantom"];
     return v;
   }

@@ -42,3 +42,11 @@ if (SHADOWLESS_BUILD_PYTHON AND SHADOWLESS_BUILD_VTK)
     set_tests_properties(glhost.${_t} PROPERTIES LABELS "glhost;python" TIMEOUT 300)
   endforeach ()
 endif ()
+
+# The bench's numeric options are parsed whole: a malformed value names the option and
+# the text instead of std::stoi's bare "stoi", and is refused before any GL context opens.
+add_test(NAME glhost.bench_badinput
+  COMMAND ${_glhost_env} $<TARGET_FILE:shadowless-glhost-bench> --phantom 40 --lights 12abc)
+set_tests_properties(glhost.bench_badinput PROPERTIES LABELS "glhost" TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "--lights: '12abc' is not a finite number"
+  FAIL_REGULAR_EXPRESSION "GL_RENDERER|stoi")
