@@ -47,12 +47,29 @@ double parseNumber(const std::string& token, const std::string& what, const std:
   }
 }
 
+/// The nodes as vtkPiecewiseFunction::AddPoint and vtkColorTransferFunction::AddRGBPoint
+/// keep them (VTK 9.2, AllowDuplicateScalars off): sorted by x, a node at the x of an
+/// earlier one replacing it. The CPU path and the mapper (VTK's own objects) thus agree.
 template <typename P>
-std::vector<P> sorted(const std::vector<P>& pts)
+std::vector<P> effectiveNodes(const std::vector<P>& pts)
 {
   std::vector<P> s = pts;
   std::stable_sort(s.begin(), s.end(), byX<P>);
-  return s;
+  std::vector<P> out;
+  out.reserve(s.size());
+  for (const P& p : s)
+  {
+    // The stable sort keeps equal x in the order given: the last one is the one VTK keeps.
+    if (!out.empty() && out.back().x == p.x)
+    {
+      out.back() = p;
+    }
+    else
+    {
+      out.push_back(p);
+    }
+  }
+  return out;
 }
 
 std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n)
@@ -138,7 +155,7 @@ double TransferFunction::opacityAt(double x) const
   {
     return 0.0;
   }
-  const auto pts = sorted(this->opacity);
+  const auto pts = effectiveNodes(this->opacity);
   if (x <= pts.front().x)
   {
     return pts.front().a;
@@ -152,7 +169,7 @@ double TransferFunction::opacityAt(double x) const
     if (x <= pts[i].x)
     {
       const double d = pts[i].x - pts[i - 1].x;
-      const double t = d > 0.0 ? (x - pts[i - 1].x) / d : 1.0;
+      const double t = (x - pts[i - 1].x) / d; // d > 0: effectiveNodes are distinct
       return pts[i - 1].a + t * (pts[i].a - pts[i - 1].a);
     }
   }
@@ -169,7 +186,7 @@ glm::dvec3 TransferFunction::colorAt(double x) const
   {
     return glm::dvec3(0.0);
   }
-  const auto pts = sorted(this->color);
+  const auto pts = effectiveNodes(this->color);
   auto rgb = [](const ColorPoint& p) { return glm::dvec3(p.r, p.g, p.b); };
   if (x <= pts.front().x)
   {
@@ -184,7 +201,7 @@ glm::dvec3 TransferFunction::colorAt(double x) const
     if (x <= pts[i].x)
     {
       const double d = pts[i].x - pts[i - 1].x;
-      const double t = d > 0.0 ? (x - pts[i - 1].x) / d : 1.0;
+      const double t = (x - pts[i - 1].x) / d; // d > 0: effectiveNodes are distinct
       return rgb(pts[i - 1]) + t * (rgb(pts[i]) - rgb(pts[i - 1]));
     }
   }
@@ -211,7 +228,7 @@ std::vector<OpacityPoint> TransferFunction::parseOpacity(const std::string& text
   TransferFunction tf;
   tf.opacity = out;
   tf.validate();
-  return out;
+  return effectiveNodes(out);
 }
 
 std::vector<ColorPoint> TransferFunction::parseColor(const std::string& text)
@@ -235,7 +252,7 @@ std::vector<ColorPoint> TransferFunction::parseColor(const std::string& text)
   TransferFunction tf;
   tf.color = out;
   tf.validate();
-  return out;
+  return effectiveNodes(out);
 }
 
 TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, int width)
@@ -259,7 +276,7 @@ TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, i
   }
   if (width <= 0)
   {
-    const int ideal = std::max(idealWidth(sorted(tf.opacity), r0, r1), idealWidth(sorted(tf.color), r0, r1));
+    const int ideal = std::max(idealWidth(effectiveNodes(tf.opacity), r0, r1), idealWidth(effectiveNodes(tf.color), r0, r1));
     width = std::max(1024, nearestPowerOfTwo(std::max(ideal, 1)));
   }
   if (width < 2 || width > 16384)

@@ -29,6 +29,29 @@ void piecewiseSemantics()
   check(empty.opacityAt(3) == 0.0 && empty.colorAt(3) == glm::dvec3(1.0), "empty TF: transparent and white");
 }
 
+void duplicateNodes()
+{
+  // vtkPiecewiseFunction::AddPoint and vtkColorTransferFunction::AddRGBPoint (VTK 9.2,
+  // AllowDuplicateScalars off): a node at the x of an earlier one replaces it.
+  TransferFunction dup;
+  dup.opacity = { { 0, 0.2 }, { 0.5, 0.0 }, { 0.5, 1.0 } };
+  dup.color = { { 0.5, 1, 0, 0 }, { 0.5, 0, 1, 0 } };
+  check(std::abs(dup.opacityAt(0.25) - 0.6) < 1e-12 && dup.opacityAt(0.5) == 1.0,
+    "the later opacity node at x = 0.5 replaces the earlier one (a ramp to 1, no step)");
+  check(dup.colorAt(0.5) == glm::dvec3(0, 1, 0) && dup.colorAt(0.0) == glm::dvec3(0, 1, 0),
+    "the later colour node replaces the earlier one");
+  TransferFunction kept;
+  kept.opacity = { { 0, 0.2 }, { 0.5, 1.0 } };
+  kept.color = { { 0.5, 0, 1, 0 } };
+  const TransferTable a(dup, 0, 1);
+  const TransferTable b(kept, 0, 1);
+  check(a.opacityTable() == b.opacityTable() && a.colorTable() == b.colorTable(),
+    "the tables equal those of the nodes VTK keeps");
+  const auto parsed = TransferFunction::parseOpacity("0.5:0,0.5:1,0:0.2");
+  check(parsed.size() == 2 && parsed[0].x == 0.0 && parsed[1].x == 0.5 && parsed[1].a == 1.0,
+    "parseOpacity returns the nodes in effect, sorted");
+}
+
 void vtkTableRule()
 {
   TransferFunction tf;
@@ -178,7 +201,8 @@ void parameterTable()
 int main()
 {
   return runTests("TestTransferTable",
-    { { "piecewise-linear semantics", piecewiseSemantics }, { "VTK table rule and lookup", vtkTableRule },
+    { { "piecewise-linear semantics", piecewiseSemantics }, { "duplicate nodes as VTK", duplicateNodes },
+      { "VTK table rule and lookup", vtkTableRule },
       { "step correction (A9)", stepCorrection }, { "cache hashes", hashes },
       { "parsing and presets", parsingAndPresets }, { "constant and extreme ranges", constantAndDegenerateRanges },
       { "Eq 7 field grid", eq7Grid }, { "parameter table", parameterTable } });

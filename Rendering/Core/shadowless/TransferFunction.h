@@ -25,7 +25,9 @@ struct ColorPoint
  * Piecewise-linear scalar opacity and RGB colour, with the semantics of
  * vtkPiecewiseFunction and vtkColorTransferFunction with clamping on: values below the
  * first node take the first node's value, above the last the last's. An empty opacity
- * function is transparent everywhere, an empty colour function white.
+ * function is transparent everywhere, an empty colour function white. Nodes may come in
+ * any order; a node at the same x as an earlier one replaces it, as
+ * vtkPiecewiseFunction::AddPoint does (AllowDuplicateScalars off, VTK's default).
  *
  * Opacity is per unit distance (vtkVolumeProperty's ScalarOpacityUnitDistance, in
  * dataset units; 1 mm for CT): a step of length d has opacity 1 - (1 - a)^(d / unit)
@@ -37,12 +39,13 @@ struct TransferFunction
   std::vector<ColorPoint> color;
   double unitDistance = 1.0;
 
-  /// Sorts the nodes and checks them; throws std::invalid_argument naming the bad node.
+  /// Checks the nodes; throws std::invalid_argument naming the bad node.
   void validate() const;
   double opacityAt(double x) const;
   glm::dvec3 colorAt(double x) const;
 
-  /// Parse "x:a,x:a,..." and "x:r:g:b,..." (the command line's syntax).
+  /// Parse "x:a,x:a,..." and "x:r:g:b,..." (the command line's syntax) into the nodes in
+  /// effect: sorted by x, a later node at the same x replacing an earlier one.
   static std::vector<OpacityPoint> parseOpacity(const std::string& text);
   static std::vector<ColorPoint> parseColor(const std::string& text);
 };
