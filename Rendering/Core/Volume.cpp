@@ -1,5 +1,7 @@
 #include "shadowless/Volume.h"
 
+#include "shadowless/Limits.h"
+
 #include <glm/geometric.hpp>
 
 #include <cmath>
@@ -70,6 +72,39 @@ void VolumeView::validate() const
     std::ostringstream msg;
     msg << "volume " << dims[0] << "x" << dims[1] << "x" << dims[2] << " has " << points
         << " points; the limit is " << maxPoints;
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+void checkSpacing(const glm::dvec3& spacing)
+{
+  static const char* axis = "xyz";
+  int thinnest = 0;
+  int widest = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double s = spacing[a];
+    if (!(s >= limits::SpacingMin && s <= limits::SpacingMax))
+    {
+      std::ostringstream msg;
+      msg << "spacing " << axis[a] << " is " << s << "; it must be in [" << limits::SpacingMin
+          << ", " << limits::SpacingMax << "]";
+      if (s > 0.0 && std::isfinite(s))
+      {
+        msg << " (give the data in other units)";
+      }
+      throw std::invalid_argument(msg.str());
+    }
+    thinnest = s < spacing[thinnest] ? a : thinnest;
+    widest = s > spacing[widest] ? a : widest;
+  }
+  const double ratio = spacing[widest] / spacing[thinnest];
+  if (ratio > limits::SpacingRatioMax)
+  {
+    std::ostringstream msg;
+    msg << "spacing (" << spacing.x << ", " << spacing.y << ", " << spacing.z << ") is "
+        << ratio << " times wider along " << axis[widest] << " than along " << axis[thinnest]
+        << "; the limit is " << limits::SpacingRatioMax << " (resample the volume)";
     throw std::invalid_argument(msg.str());
   }
 }

@@ -71,6 +71,16 @@ constexpr double AmbientNormalisation = 0.5;
 
 // Upper bound on the memory one precompute may take, unless the caller raises it.
 constexpr double MemoryLimitGiBDefault = 8.0;
+
+// Volume spacing the Python API and the file readers accept (checkSpacing, Volume.h), in
+// dataset units (mm for CT). The GL path works in float32 and the ray caster clamps some
+// lengths at 1e-6 and 1e-12 absolute, so spacings far outside [1e-6, 1e6] would leave
+// their valid range; rescale such data to other units. The ratio bounds the field grid:
+// its cells are as wide as the smallest in-plane spacing (Eq 7), so an axis 1000 times
+// wider gets 1000 field cells per volume cell, and one 1000 times thinner a sliver.
+constexpr double SpacingMin = 1e-6;
+constexpr double SpacingMax = 1e6;
+constexpr double SpacingRatioMax = 1000.0;
 } // namespace limits
 
 /// One user-facing parameter: its name as the VTK setter spells it, range, default.

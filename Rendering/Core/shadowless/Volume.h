@@ -65,6 +65,15 @@ struct VolumeView
   Box cellBox() const;
 };
 
+/**
+ * The spacing the Python API and the file readers accept: every axis in
+ * [limits::SpacingMin, limits::SpacingMax] and the widest axis at most
+ * limits::SpacingRatioMax times the thinnest. Throws std::invalid_argument naming the
+ * axis, the value and the limit. VolumeView::validate asks less (finite and > 0): the
+ * mappers take whatever spacing a VTK image has.
+ */
+void checkSpacing(const glm::dvec3& spacing);
+
 /// Call f(const T* ptr) with the view's data cast to its element type.
 template <typename F>
 decltype(auto) dispatchScalars(const VolumeView& v, F&& f)
