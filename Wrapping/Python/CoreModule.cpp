@@ -137,15 +137,63 @@ py::tuple tuple3(const glm::dvec3& v)
   return py::make_tuple(v.x, v.y, v.z);
 }
 
+/// The one message for a parameter outside its range in the table of limits (Limits.h):
+/// "VALUE is out of range [MIN, MAX] (NAME)", or "" when the value is allowed. Used by
+/// compute_field, render and check_parameter (the command line's range checks).
+std::string rangeError(const ParameterSpec& s, double value)
+{
+  if (!(std::isfinite(value) && value >= s.min && value <= s.max))
+  {
+    return num(value) + " is out of range [" + num(s.min) + ", " + num(s.max) + "] (" + s.name + ")";
+  }
+  if (s.integer && value != std::floor(value))
+  {
+    return num(value) + " is not an integer (" + s.name + ")";
+  }
+  return {};
+}
+
 /// Range check against the one table of limits (Limits.h), naming the Python argument.
 void checkRange(const std::string& fn, const char* arg, const char* specName, double value)
 {
-  const ParameterSpec& s = parameterSpec(specName);
-  if (!(std::isfinite(value) && value >= s.min && value <= s.max))
+  const std::string error = rangeError(parameterSpec(specName), value);
+  if (!error.empty())
   {
-    valueError(fn + ": " + arg + "=" + num(value) + " is out of range [" + num(s.min) + ", " +
-      num(s.max) + "] (" + s.name + ")");
+    valueError(fn + ": " + arg + "=" + error);
   }
+}
+
+/// Run a check of the core; the std::invalid_argument it throws (which names the value and
+/// the limit) becomes a ValueError that names the Python function too.
+template <typename F>
+void prefixed(const std::string& fn, F&& check)
+{
+  try
+  {
+    check();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    valueError(fn + ": " + e.what());
+  }
+}
+
+/// A spacing the core accepts (checkSpacing, Volume.h).
+glm::dvec3 spacingArg(const std::string& fn, py::handle obj)
+{
+  const glm::dvec3 spacing = vec3Arg(fn, "spacing", obj);
+  prefixed(fn, [&] { checkSpacing(spacing); });
+  return spacing;
+}
+
+glm::dvec3 originArg(const std::string& fn, py::handle obj)
+{
+  const glm::dvec3 origin = vec3Arg(fn, "origin", obj);
+  if (!(std::isfinite(origin.x) && std::isfinite(origin.y) && std::isfinite(origin.z)))
+  {
+    valueError(fn + ": origin must be 3 finite numbers, got " + reprOf(obj));
+  }
+  return origin;
 }
 
 // ---- volumes ----------------------------------------------------------------------------
@@ -168,6 +216,14 @@ VolumeArg volumeArg(const std::string& fn, py::handle obj, py::handle spacing, p
   VolumeArg out;
   out.array = py::reinterpret_borrow<py::array>(obj);
   py::array& a = out.array;
+  if (a.ndim() == 4)
+  {
+    // As the mapper: one component per point; the caller picks one, e.g. volume[..., 0].
+    valueError(fn + ": volume must be a 3-D array indexed [z, y, x], got ndim=4 (shape " +
+      reprOf(py::getattr(a, "shape")) + "), i.e. " + std::to_string(a.shape(3)) +
+      " components per point; only single-component scalars are supported (select one, e.g. "
+      "volume[..., 0])");
+  }
   if (a.ndim() != 3)
   {
     valueError(fn + ": volume must be a 3-D array indexed [z, y, x], got ndim=" +
@@ -222,20 +278,9 @@ VolumeArg volumeArg(const std::string& fn, py::handle obj, py::handle spacing, p
   out.view.type = type;
   out.view.dims = { static_cast<int>(a.shape(2)), static_cast<int>(a.shape(1)),
     static_cast<int>(a.shape(0)) };
-  out.view.spacing = vec3Arg(fn, "spacing", spacing);
-  out.view.origin = vec3Arg(fn, "origin", origin);
-  for (int i = 0; i < 3; ++i)
-  {
-    if (!(std::isfinite(out.view.spacing[i]) && out.view.spacing[i] > 0.0))
-    {
-      valueError(fn + ": spacing must be 3 finite numbers > 0, got " + reprOf(spacing));
-    }
-    if (!std::isfinite(out.view.origin[i]))
-    {
-      valueError(fn + ": origin must be 3 finite numbers, got " + reprOf(origin));
-    }
-  }
-  out.view.validate();
+  out.view.spacing = spacingArg(fn, spacing);
+  out.view.origin = originArg(fn, origin);
+  prefixed(fn, [&] { out.view.validate(); });
   return out;
 }
 
@@ -293,14 +338,16 @@ std::vector<ColorPoint> colorArg(const std::string& fn, py::handle obj)
 TransferFunction tfArg(const std::string& fn, py::handle opacity, py::handle color, double unitDistance)
 {
   TransferFunction tf;
-  tf.opacity = opacityArg(fn, opacity);
-  tf.color = colorArg(fn, color);
+  prefixed(fn, [&] {
+    tf.opacity = opacityArg(fn, opacity);
+    tf.color = colorArg(fn, color);
+  });
   if (!(std::isfinite(unitDistance) && unitDistance > 0.0))
   {
     valueError(fn + ": unit_distance must be a finite number > 0, got " + num(unitDistance));
   }
   tf.unitDistance = unitDistance;
-  tf.validate();
+  prefixed(fn, [&] { tf.validate(); });
   return tf;
 }
 
@@ -458,16 +505,8 @@ FieldHandle fieldFromValues(py::object values, py::object spacing, py::object or
   FieldGrid g;
   g.dims = { static_cast<int>(arr.shape(2)), static_cast<int>(arr.shape(1)),
     static_cast<int>(arr.shape(0)) };
-  g.spacing = vec3Arg(fn, "spacing", spacing);
-  g.origin = vec3Arg(fn, "origin", origin);
-  for (int i = 0; i < 3; ++i)
-  {
-    if (!(std::isfinite(g.spacing[i]) && g.spacing[i] > 0.0) || !std::isfinite(g.origin[i]))
-    {
-      valueError(fn + ": spacing must be finite and > 0 and origin finite, got spacing " +
-        reprOf(spacing) + ", origin " + reprOf(origin));
-    }
-  }
+  g.spacing = spacingArg(fn, spacing);
+  g.origin = originArg(fn, origin);
   std::vector<float> v(arr.data(), arr.data() + arr.size());
   FieldHandle h;
   h.field = AmbientField::fromValues(g, std::move(v), choiceArg(fn, "precision", precision, Precisions));
@@ -547,7 +586,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   params.threads = threads;
   params.energyAudit = audit;
   params.memoryLimitBytes = memoryLimitGiB * 1024.0 * 1024.0 * 1024.0;
-  params.validate();
+  prefixed(fn, [&] { params.validate(); });
 
   // The core calls progress from this thread; the GIL is released around the
   // computation and taken back here. Pending signals (Ctrl-C) cancel too.
@@ -602,6 +641,10 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
       pending.restoreAndThrow(); // the callback's own exception, or KeyboardInterrupt
     }
     throw;
+  }
+  catch (const std::invalid_argument& e)
+  {
+    valueError(fn + ": " + e.what()); // e.g. the memory limit, naming the need and the limit
   }
   if (pending.set())
   {
@@ -674,10 +717,50 @@ Camera cameraArg(const std::string& fn, py::handle obj, Camera cam)
   return cam;
 }
 
+/// The framing angles render() and camera_framing() (the gpu backend's camera) accept.
+void checkFraming(const std::string& fn, double azimuth, double elevation, double viewAngle)
+{
+  if (!(std::isfinite(viewAngle) && viewAngle > 0.0 && viewAngle < 180.0))
+  {
+    valueError(fn + ": view_angle=" + num(viewAngle) + " must be in (0, 180) degrees");
+  }
+  if (!(std::isfinite(azimuth) && std::isfinite(elevation)))
+  {
+    valueError(fn + ": azimuth and elevation must be finite, got " + num(azimuth) + ", " +
+      num(elevation));
+  }
+}
+
 /// The core's framing (ResetCamera, Azimuth, Elevation with the view up turned along).
 Camera framingCamera(const Box& box, double azimuth, double elevation, double viewAngle)
 {
   return Camera::framing(box, azimuth, elevation, viewAngle);
+}
+
+/// camera_framing(): the camera render() frames a box with, as a dict.
+py::dict cameraFraming(py::object bounds, double azimuth, double elevation, double viewAngle)
+{
+  const std::string what = "camera_framing: bounds must be 6 finite numbers (xmin, xmax, ymin, "
+                           "ymax, zmin, zmax) with min <= max";
+  const auto v = numbers(bounds, 6, what);
+  Box b;
+  for (int a = 0; a < 3; ++a)
+  {
+    b.min[a] = v[2 * a];
+    b.max[a] = v[2 * a + 1];
+    if (!(std::isfinite(b.min[a]) && std::isfinite(b.max[a]) && b.min[a] <= b.max[a]))
+    {
+      valueError(what + ", got " + reprOf(bounds));
+    }
+  }
+  checkFraming("camera_framing", azimuth, elevation, viewAngle);
+  const Camera c = framingCamera(b, azimuth, elevation, viewAngle);
+  py::dict d;
+  d["position"] = tuple3(c.position);
+  d["focal_point"] = tuple3(c.focalPoint);
+  d["view_up"] = tuple3(c.viewUp);
+  d["view_angle"] = c.viewAngle;
+  return d;
 }
 
 #ifdef SHADOWLESS_WITH_GLHOST
@@ -772,15 +855,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   checkRange(fn, "dim2", "Dim2", dim2);
   checkRange(fn, "sample_distance", "SampleDistance", sampleDistance);
   checkRange(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
-  if (!(std::isfinite(viewAngle) && viewAngle > 0.0 && viewAngle < 180.0))
-  {
-    valueError(fn + ": view_angle=" + num(viewAngle) + " must be in (0, 180) degrees");
-  }
-  if (!(std::isfinite(azimuth) && std::isfinite(elevation)))
-  {
-    valueError(fn + ": azimuth and elevation must be finite, got " + num(azimuth) + ", " +
-      num(elevation));
-  }
+  checkFraming(fn, azimuth, elevation, viewAngle);
   if (threads < 0)
   {
     valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
@@ -794,7 +869,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   rp.linearScalars = linear;
   rp.background = vec3Arg(fn, "background", background);
   rp.threads = threads;
-  rp.validate();
+  prefixed(fn, [&] { rp.validate(); });
 
   const AmbientField* f = nullptr;
   std::uint64_t fieldOpacityHash = 0;
@@ -840,7 +915,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   RenderStats stats;
   std::uint64_t opacityHash = 0;
   py::dict glStats;
-  {
+  prefixed(fn, [&] {
     const TransferTable table(tf, range[0], range[1]);
     opacityHash = table.opacityHash();
     if (!onGL)
@@ -854,7 +929,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
       glStats = glRender(backend, vol.view, table, f, cam, rp, timedFrames, image, stats);
     }
 #endif
-  }
+  });
   if (fieldOpacityHash != 0 && opacityHash != fieldOpacityHash &&
     (rp.mode == ShadingMode::Fusion || rp.mode == ShadingMode::AmbientOnly))
   {
@@ -982,6 +1057,105 @@ py::list colorList(const std::vector<ColorPoint>& pts)
   }
   return l;
 }
+
+// ---- the module's two main functions ---------------------------------------------------
+//
+// Every argument but the volume is keyword-only. The numeric defaults are the core's own:
+// Limits.h for the parameters of parameter_specs(), the core's structs for the rest.
+
+const char* const ComputeFieldDoc = R"doc(Precompute the ambient light field V of a volume (Eqs 7-12); returns a Field.
+
+volume: 3-D numpy array [z, y, x] of uint8, int16, uint16, int32, float32 or float64, one
+  scalar per point (used in place when C-contiguous and native, else copied once); NaN
+  and Inf are transparent.
+spacing, origin: (x, y, z) of the point grid; each spacing within volume_limits()'s
+  spacing_min..spacing_max, the widest at most spacing_ratio_max times the thinnest.
+opacity: [(x, a), ...] (a in [0, 1], opacity per unit_distance) or "x:a,..."; color:
+  [(x, r, g, b), ...] (in [0, 1]) or "x:r:g:b,..."; None: transparent, white. Nodes come
+  in any order; one at the x of an earlier one replaces it (vtkPiecewiseFunction::AddPoint).
+unit_distance: the opacity's unit distance in dataset units (> 0).
+scalar_range: (min, max) the transfer-function tables span; None: the volume's finite range.
+lights, radius_scale, f0, epsilon, spawn_epsilon, generations: NumberOfLights,
+  DiscRadiusScale, F0, Epsilon, SpawnEpsilon, ReflectionGenerations of parameter_specs().
+light_set: 'antipodal' or 'fibonacci'. field_scale: one of field_scales() (1, 0.5, 0.25).
+precision: field storage, 'float32' or 'float16'.
+threads: 0 for all cores. audit: fill Field.audit (energy bookkeeping).
+progress: None or callable(fraction) returning None/True to go on, False to cancel (raises
+  Cancelled); Ctrl-C cancels too (raises KeyboardInterrupt).
+memory_limit_gib: refuse (ValueError) a precompute that would need more memory.
+
+A bad value raises ValueError naming the argument, the value and the limit; a wrong type,
+or any argument but the volume given by position, raises TypeError.)doc";
+
+void defineComputeField(py::module_& m)
+{
+  const AmbientFieldParams d;
+  const VolumeView v;
+  m.def("compute_field", &computeField, py::arg("volume"), py::kw_only(),
+    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin),
+    py::arg("opacity") = py::none(), py::arg("color") = py::none(),
+    py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
+    py::arg("lights") = limits::NumberOfLightsDefault, py::arg("light_set") = lightSetName(d.lightSet),
+    py::arg("radius_scale") = limits::DiscRadiusScaleDefault,
+    py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault,
+    py::arg("precision") = precisionPyName(d.precision), py::arg("f0") = limits::F0Default,
+    py::arg("epsilon") = limits::EpsilonDefault, py::arg("spawn_epsilon") = limits::SpawnEpsilonDefault,
+    py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = d.threads,
+    py::arg("audit") = d.energyAudit, py::arg("progress") = py::none(),
+    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault, ComputeFieldDoc);
+}
+
+const char* const RenderDoc = R"doc(Render a volume (Eqs 13-16); returns (image, stats).
+
+backend: 'cpu', the core's CPU fusion ray caster; or the VTK mapper's fusion shader
+  through the VTK-free headless GL host: 'egl', 'osmesa' or 'auto' (EGL, else OSMesa), no
+  display needed; a missing library raises RuntimeError naming the Debian packages.
+volume, spacing, origin, opacity, color, unit_distance, scalar_range: as compute_field.
+field: a Field from compute_field() on the same volume, opacity, unit distance and scalar
+  range; modes 'fusion' and 'ambient' need one ('transmitted' and 'dvr' none). A field of
+  another volume geometry raises ValueError, of another opacity warns (RuntimeWarning).
+width, height: image size in pixels, each in [1, 16384].
+azimuth, elevation (degrees, finite), view_angle (degrees, in (0, 180)): the camera frames
+  the volume like vtkRenderer::ResetCamera, then Azimuth and Elevation (camera_framing()).
+camera: None, or a dict with any of position, focal_point, view_up, view_angle, parallel,
+  parallel_scale, clipping_range, world_to_ndc (4x4 row-major), overriding that framing.
+dim1, dim2, sample_distance, early_termination: Dim1, Dim2 (the weights of Eq 15),
+  SampleDistance (0: half the in-plane spacing), EarlyTerminationThreshold of
+  parameter_specs().
+mode: 'fusion', 'ambient', 'transmitted' or 'dvr' (render_defaults()).
+interpolation: of the field, 'idw' (Eq 13), 'masked-trilinear' or 'trilinear'.
+linear: trilinear scalar sampling (False: nearest). background: (r, g, b), each in [0, 1].
+threads: 0 for all cores (cpu backend). timed_frames: GL backends: further draws to time,
+  in [0, 1000].
+
+image: float32 array (height, width, 4), rows top to bottom, RGB composited over the
+background (rgb = C + (1 - A) bg) and A. stats: dict(seconds, samples (None on GL),
+sample_distance, backend); the GL backends add gl_backend, egl_platform, gl_vendor,
+gl_renderer, gl_version, upload_seconds, compile_seconds, first_draw_seconds,
+draw_seconds (each draw + glFinish), readback_seconds and timed_frames, and seconds is the
+median of the timed draws (the first draw when timed_frames is 0).
+
+A bad value raises ValueError naming the argument, the value and the limit; a wrong type,
+or any argument but the volume given by position, raises TypeError.)doc";
+
+void defineRender(py::module_& m)
+{
+  const RenderParams d;
+  const VolumeView v;
+  m.def("render", &render, py::arg("volume"), py::kw_only(), py::arg("spacing") = tuple3(v.spacing),
+    py::arg("origin") = tuple3(v.origin), py::arg("opacity") = py::none(),
+    py::arg("color") = py::none(), py::arg("unit_distance") = TransferFunction{}.unitDistance,
+    py::arg("scalar_range") = py::none(), py::arg("field") = py::none(), py::arg("width") = d.width,
+    py::arg("height") = d.height, py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
+    py::arg("view_angle") = Camera{}.viewAngle, py::arg("dim1") = limits::Dim1Default,
+    py::arg("dim2") = limits::Dim2Default, py::arg("mode") = std::string(shadingModeName(d.mode)),
+    py::arg("interpolation") = std::string(interpolationName(d.interpolation)),
+    py::arg("sample_distance") = limits::SampleDistanceDefault,
+    py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
+    py::arg("linear") = d.linearScalars, py::arg("background") = tuple3(d.background),
+    py::arg("threads") = d.threads, py::arg("camera") = py::none(), py::arg("backend") = "cpu",
+    py::arg("timed_frames") = 0, RenderDoc);
+}
 } // namespace
 
 PYBIND11_MODULE(core, m)
@@ -1069,63 +1243,8 @@ PYBIND11_MODULE(core, m)
       return s.str();
     });
 
-  m.def("compute_field", &computeField, py::arg("volume"),
-    py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0),
-    py::arg("origin") = py::make_tuple(0.0, 0.0, 0.0), py::arg("opacity") = py::none(),
-    py::arg("color") = py::none(), py::arg("unit_distance") = 1.0,
-    py::arg("scalar_range") = py::none(), py::arg("lights") = limits::NumberOfLightsDefault,
-    py::arg("light_set") = "antipodal",
-    py::arg("radius_scale") = limits::DiscRadiusScaleDefault,
-    py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault,
-    py::arg("precision") = "float32", py::arg("f0") = limits::F0Default,
-    py::arg("epsilon") = limits::EpsilonDefault,
-    py::arg("spawn_epsilon") = limits::SpawnEpsilonDefault,
-    py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = 0,
-    py::arg("audit") = false, py::arg("progress") = py::none(),
-    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault,
-    R"doc(Precompute the ambient light field of a volume.
-
-volume: 3-D numpy array [z, y, x] of uint8, int16, uint16, int32, float32 or float64
-  (used in place when C-contiguous, else copied once). spacing, origin: (x, y, z) of the
-  point grid. opacity: [(x, a), ...] (opacity per unit_distance) or "x:a,..."; color:
-  [(x, r, g, b), ...] or "x:r:g:b,...". scalar_range: the range the transfer-function
-  tables span (default: the volume's finite range). lights, light_set ('antipodal' or
-  'fibonacci'), radius_scale, field_scale (1, 0.5, 0.25), precision ('float32' or
-  'float16'), f0, epsilon, spawn_epsilon, generations: see parameter_specs().
-  threads: 0 for all cores. audit: fill Field.audit. progress: callable(fraction)
-  returning None/True to continue, False to cancel (raises Cancelled). Ctrl-C cancels
-  too (raises KeyboardInterrupt).)doc");
-
-  m.def("render", &render, py::arg("volume"), py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0),
-    py::arg("origin") = py::make_tuple(0.0, 0.0, 0.0), py::arg("opacity") = py::none(),
-    py::arg("color") = py::none(), py::arg("unit_distance") = 1.0,
-    py::arg("scalar_range") = py::none(), py::arg("field") = py::none(), py::arg("width") = 256,
-    py::arg("height") = 256, py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
-    py::arg("view_angle") = 30.0, py::arg("dim1") = limits::Dim1Default,
-    py::arg("dim2") = limits::Dim2Default, py::arg("mode") = "fusion",
-    py::arg("interpolation") = std::string(shadowless::interpolationName(RenderParams{}.interpolation)), py::arg("sample_distance") = limits::SampleDistanceDefault,
-    py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
-    py::arg("linear") = true, py::arg("background") = py::make_tuple(0.0, 0.0, 0.0),
-    py::arg("threads") = 0, py::arg("camera") = py::none(), py::arg("backend") = "cpu",
-    py::arg("timed_frames") = 0,
-    R"doc(Render a volume with the CPU fusion ray caster; returns (image, stats).
-
-backend: 'cpu' (the core's ray caster), or the fusion shader of the VTK mapper through
-the VTK-free headless GL host: 'egl', 'osmesa' or 'auto' (EGL, else OSMesa); no display
-is needed. A missing library raises RuntimeError naming the Debian packages to install.
-GL stats add gl_backend, egl_platform, gl_renderer, gl_version, upload_seconds,
-compile_seconds, first_draw_seconds, draw_seconds (timed_frames further draws, each
-draw + glFinish), readback_seconds; seconds is their median (the first draw alone when
-timed_frames is 0).
-
-image: float32 array (height, width, 4), rows top to bottom, RGB composited over the
-background (rgb = C + (1 - A) bg) and A. stats: dict(seconds, samples, sample_distance).
-field: a Field from compute_field() on the same volume and opacity (required for modes
-'fusion' and 'ambient'; 'transmitted' and 'dvr' need none). mode: fusion, ambient,
-transmitted, dvr. interpolation: idw (Eq 13), masked-trilinear, trilinear.
-camera: None to frame the volume like vtkRenderer::ResetCamera then Azimuth/Elevation,
-or a dict with any of position, focal_point, view_up, view_angle, parallel,
-parallel_scale, clipping_range (overriding that framing).)doc");
+  defineComputeField(m);
+  defineRender(m);
 
   m.def("presets", []() { return presetNames(); }, "Names of the transfer-function presets.");
   m.def("gl_backends",
@@ -1168,28 +1287,8 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     py::arg("name"), py::arg("data_min") = 0.0, py::arg("data_max") = 1.0,
     "(opacity [(x, a)], color [(x, r, g, b)]) of a named preset; data_min/data_max are used "
     "by the relative presets (mr-default). Opacity is per unit distance 1.");
-  m.def("camera_framing",
-    [](py::sequence bounds, double azimuth, double elevation, double viewAngle)
-    {
-      if (py::len(bounds) != 6)
-      {
-        throw py::value_error("camera_framing: bounds must be (xmin, xmax, ymin, ymax, zmin, zmax)");
-      }
-      Box b;
-      for (int a = 0; a < 3; ++a)
-      {
-        b.min[a] = bounds[2 * a].cast<double>();
-        b.max[a] = bounds[2 * a + 1].cast<double>();
-      }
-      const Camera c = framingCamera(b, azimuth, elevation, viewAngle);
-      py::dict d;
-      d["position"] = py::make_tuple(c.position.x, c.position.y, c.position.z);
-      d["focal_point"] = py::make_tuple(c.focalPoint.x, c.focalPoint.y, c.focalPoint.z);
-      d["view_up"] = py::make_tuple(c.viewUp.x, c.viewUp.y, c.viewUp.z);
-      d["view_angle"] = c.viewAngle;
-      return d;
-    },
-    py::arg("bounds"), py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("view_angle") = 30.0,
+  m.def("camera_framing", &cameraFraming, py::arg("bounds"), py::arg("azimuth") = 0.0,
+    py::arg("elevation") = 0.0, py::arg("view_angle") = Camera{}.viewAngle,
     "The camera render() frames a box with (vtkRenderer::ResetCamera, then vtkCamera::Azimuth and "
     "Elevation with the view up turned along): position, focal_point, view_up, view_angle.");
   m.def("render_defaults",
@@ -1221,6 +1320,44 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     },
     "Every user-facing parameter: dicts of name, min, max, default, integer, "
     "invalidates_field, doc (the one table in Limits.h).");
+  m.def("check_parameter",
+    [](const std::string& name, double value)
+    {
+      const ParameterSpec* spec = nullptr;
+      try
+      {
+        spec = &parameterSpec(name);
+      }
+      catch (const std::out_of_range& e)
+      {
+        valueError(e.what());
+      }
+      const std::string error = rangeError(*spec, value);
+      if (!error.empty())
+      {
+        valueError(error);
+      }
+    },
+    py::arg("name"), py::arg("value"),
+    "Raise ValueError \"VALUE is out of range [MIN, MAX] (NAME)\" (or \"is not an integer\") "
+    "unless value is allowed for the parameter_specs() entry `name`; the message "
+    "compute_field and render give too.");
+  m.def("check_spacing",
+    [](py::object spacing) { checkSpacing(vec3Arg("check_spacing", "spacing", spacing)); },
+    py::arg("spacing"),
+    "Raise ValueError naming the axis, the value and the limit unless compute_field and render "
+    "accept this (x, y, z) spacing (volume_limits()).");
+  m.def("volume_limits",
+    []()
+    {
+      py::dict d;
+      d["spacing_min"] = limits::SpacingMin;
+      d["spacing_max"] = limits::SpacingMax;
+      d["spacing_ratio_max"] = limits::SpacingRatioMax;
+      return d;
+    },
+    "The spacing compute_field and render accept (Limits.h): each axis in [spacing_min, "
+    "spacing_max], the widest at most spacing_ratio_max times the thinnest.");
   m.def("parse_opacity",
     [](const std::string& text) { return opacityList(TransferFunction::parseOpacity(text)); },
     py::arg("text"), "Parse \"x:a,x:a,...\" into [(x, a), ...].");

@@ -89,9 +89,8 @@ def _fmt(v):
 # ---- argument types ---------------------------------------------------------------------
 
 
-def _ranged(spec):
+def _ranged(core, spec):
     kind = int if spec["integer"] else float
-    lo, hi = spec["min"], spec["max"]
 
     def parse(text):
         try:
@@ -100,10 +99,10 @@ def _ranged(spec):
             raise argparse.ArgumentTypeError(
                 f"'{text}' is not {'an integer' if kind is int else 'a number'}"
             ) from None
-        if not (math.isfinite(value) and lo <= value <= hi):
-            raise argparse.ArgumentTypeError(
-                f"{text} is out of range [{_fmt(lo)}, {_fmt(hi)}] ({spec['name']})"
-            )
+        try:  # the range and its message are the core's (shadowless.core.check_parameter)
+            core.check_parameter(spec["name"], value)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
         return value
 
     parse.__name__ = spec["name"]
@@ -150,7 +149,7 @@ def _threads(text):
     return value
 
 
-def _numbers(count, what):
+def _numbers(count, what, lo=-math.inf, hi=math.inf):
     def parse(text):
         parts = [p for p in re.split(r"[,:\s]+", text.strip()) if p]
         try:
@@ -159,6 +158,9 @@ def _numbers(count, what):
             values = ()
         if len(values) != count or not all(math.isfinite(v) for v in values):
             raise argparse.ArgumentTypeError(f"'{text}' is not {what}")
+        if not all(lo <= v <= hi for v in values):
+            raise argparse.ArgumentTypeError(
+                f"'{text}': each of {what} must be in [{_fmt(lo)}, {_fmt(hi)}]")
         return values
 
     return parse
@@ -208,7 +210,7 @@ def build_parser(core):
         doc = kw.pop("help", None) or spec["doc"]
         group.add_argument(
             flag,
-            type=_ranged(spec),
+            type=_ranged(core, spec),
             default=default,
             metavar="N" if spec["integer"] else "X",
             help=f"{doc} [{_fmt(spec['min'])}..{_fmt(spec['max'])}, default {_fmt(default)}]",
@@ -367,7 +369,7 @@ def build_parser(core):
     spec_option(rnd, "--early-termination")
     rnd.add_argument(
         "--background",
-        type=_numbers(3, "R,G,B"),
+        type=_numbers(3, "R,G,B", 0.0, 1.0),
         default=(0.0, 0.0, 0.0),
         metavar="R,G,B",
         help="background colour in [0, 1] (default 0,0,0)",
