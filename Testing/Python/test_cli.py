@@ -205,10 +205,11 @@ def test_read_volume_errors(tmp_path):
     w.Write()
     with pytest.raises(ValueError, match="no point scalars"):
         io.read_volume(nos)
-    # a truncated file: VTK only warns ("File operation failed"); read_volume raises
+    # a truncated file: VTK only warns ("File operation failed"); read_volume checks the
+    # header's promise itself
     full = _nrrd(tmp_path / "full.nrrd", ct_ball()).read_bytes()
     (tmp_path / "cut.nrrd").write_bytes(full[: len(full) // 2])
-    with pytest.raises(ValueError, match="cut.nrrd.*fail"):
+    with pytest.raises(ValueError, match=r"cut.nrrd.*\(21504 bytes\).*truncated"):
         io.read_volume(tmp_path / "cut.nrrd")
     (tmp_path / "garbage.nrrd").write_text("hello")
     with pytest.raises(ValueError, match="garbage.nrrd.*NRRD"):

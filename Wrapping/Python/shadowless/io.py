@@ -14,8 +14,16 @@ Volumes come back as ``(array, spacing, origin)``: a numpy array indexed ``[z, y
 (C order, VTK's x-fastest point order, sharing VTK's buffer where it can), and the
 ``(x, y, z)`` spacing and origin of the point grid. The rescale slope and intercept of
 NIfTI and DICOM files are applied (CT becomes Hounsfield units). Direction matrices are
-not applied: the volume is taken as axis-aligned; for NIfTI the origin is what
-vtkNIFTIImageReader gives (0: the qform/sform placement is not applied).
+not applied: the volume is taken as axis-aligned, so a rotation (of a .vti, a NRRD's
+space directions, a MetaImage TransformMatrix) only turns the view and is accepted, and a
+reflection, which would mirror the volume, or a shear or scale is refused; for NIfTI the
+origin is what vtkNIFTIImageReader gives (0: the qform/sform placement is not applied).
+
+Where VTK's readers misread a header or let a defect pass (_headers.py), read_volume
+checks the file itself: a NRRD whose first axis has 9 points or fewer is read on its own
+axes (vtkNrrdReader would take that axis for components), one with spacing 0 or a vector
+axis is named as such, and raw NRRD or MetaImage data shorter than the header promises
+are refused as truncated. docs/reliability.md ("Bad input") lists every check.
 """
 
 import os
@@ -24,6 +32,8 @@ import re
 import warnings
 
 import numpy as np
+
+from . import _headers
 
 __all__ = [
     "SUPPORTED_INPUTS",
@@ -178,7 +188,7 @@ def _kind(path):
     }.get(suffix)
 
 
-_FORMAT_NAMES = {"nrrd": "NRRD", "meta": "MetaImage", "nifti": "NIfTI"}
+_FORMAT_NAMES = {"nrrd": "NRRD", "meta": "MetaImage", "nifti": "NIfTI", "vti": "VTK XML image (.vti)"}
 
 
 def _supported():
@@ -189,8 +199,10 @@ def read_volume(path):
     """Read a scalar volume; returns (array [z, y, x], spacing (x, y, z), origin (x, y, z)).
 
     Raises FileNotFoundError for a missing input and VolumeError (a ValueError) for an
-    unknown format, a file VTK cannot read, no scalars, multi-component scalars or an
-    empty extent. The message names the input.
+    empty, unknown, mislabelled, truncated or unreadable file, no scalars, multi-component
+    scalars, an empty extent, a spacing shadowless.core refuses (core.check_spacing), a
+    direction matrix that is no rotation, or scalars none of which is finite. The message
+    is one line naming the input, the value and the limit.
     """
     volume, spacing, origin, _image = _read(path)
     return volume, spacing, origin
@@ -198,6 +210,34 @@ def read_volume(path):
 
 def _read(path, array_name=None):
     p = pathlib.Path(os.fspath(path))
+    kind = _input_kind(p)
+    nrrd = _nrrd_checks(p) if kind == "nrrd" else None
+    meta = _metaimage_checks(p) if kind == "meta" else None
+    reader = _reader(kind, p)
+    if kind in _FORMAT_NAMES and not reader.CanReadFile(str(p)):
+        raise _not_readable(p, _FORMAT_NAMES[kind])
+    if nrrd is not None:
+        data, offset = _nrrd_data(p, nrrd.header)
+        _check_data_size(p, reader, data, offset, f"'sizes: {nrrd.header.get('sizes')}'")
+    if meta is not None:
+        data, offset = meta.data_file(p)
+        _check_data_size(p, reader, data, offset, f"'DimSize = {meta.fields.get('DimSize')}'")
+    image, extent = _update(p, kind, reader)
+    scalars = _scalars(p, image, array_name)
+    volume, spacing = _point_values(p, image, extent, scalars, nrrd, reader)
+    volume = _rescaled(kind, reader, volume)
+    origin0 = image.GetOrigin()
+    # A non-zero extent start moves the first point.
+    origin = tuple(float(origin0[a] + extent[2 * a] * spacing[a]) for a in range(3))
+    _check_spacing(p, spacing)
+    m = image.GetDirectionMatrix()
+    _check_direction(p, [[m.GetElement(r, c) for c in range(3)] for r in range(3)],
+                     "its direction matrix")
+    _check_finite(p, volume)
+    return volume, spacing, origin, image
+
+
+def _input_kind(p):
     if not p.exists():
         raise FileNotFoundError(f"input '{p}' does not exist")
     kind = _kind(p)
@@ -206,27 +246,44 @@ def _read(path, array_name=None):
             f"input '{p}': unknown volume format '{''.join(p.suffixes) or p.name}'; "
             f"supported: {_supported()}"
         )
+    if kind != "dicom" and p.stat().st_size == 0:
+        raise VolumeError(f"input '{p}' is empty (0 bytes)")
+    return kind
+
+
+def _reader(kind, p):
     from vtkmodules import vtkIOImage, vtkIOXML
 
-    if kind == "nrrd":
-        reader = vtkIOImage.vtkNrrdReader()
-        reader.SetFileName(str(p))
-    elif kind == "meta":
-        reader = vtkIOImage.vtkMetaImageReader()
-        reader.SetFileName(str(p))
-    elif kind == "vti":
-        reader = vtkIOXML.vtkXMLImageDataReader()
-        reader.SetFileName(str(p))
-    elif kind == "nifti":
-        reader = vtkIOImage.vtkNIFTIImageReader()
-        reader.SetFileName(str(p))
-    else:
+    if kind == "dicom":
         reader = vtkIOImage.vtkDICOMImageReader()
         reader.SetDirectoryName(str(p))
+        return reader
+    reader = {
+        "nrrd": vtkIOImage.vtkNrrdReader,
+        "meta": vtkIOImage.vtkMetaImageReader,
+        "vti": vtkIOXML.vtkXMLImageDataReader,
+        "nifti": vtkIOImage.vtkNIFTIImageReader,
+    }[kind]()
+    reader.SetFileName(str(p))
+    return reader
 
-    if kind in _FORMAT_NAMES and not reader.CanReadFile(str(p)):
-        raise VolumeError(f"input '{p}' is not a readable {_FORMAT_NAMES[kind]} file")
 
+def _not_readable(p, what):
+    looks = _headers.looks_like(p)
+    return VolumeError(
+        f"input '{p}' is not a readable {what} file" + (f": it looks like {looks}" if looks else "")
+    )
+
+
+def _header_field(p, parse):
+    try:
+        return parse(p)
+    except _headers.HeaderError as e:
+        raise VolumeError(f"input '{p}': {e}") from None
+
+
+def _update(p, kind, reader):
+    """Run the reader; (image, extent), or VolumeError with VTK's first error."""
     with _watched(reader) as messages:
         reader.Update()
     error = messages.first_error()
@@ -242,8 +299,11 @@ def _read(path, array_name=None):
     if empty:
         raise VolumeError(f"input '{p}': the volume has an empty extent {tuple(extent)}")
     for message in messages.other_warnings():
-        warnings.warn(f"input '{p}': {message}", VTKWarning, stacklevel=3)
+        warnings.warn(f"input '{p}': {message}", VTKWarning, stacklevel=4)
+    return image, extent
 
+
+def _scalars(p, image, array_name):
     point_data = image.GetPointData()
     scalars = point_data.GetArray(array_name) if array_name else None
     if scalars is None:
@@ -260,25 +320,51 @@ def _read(path, array_name=None):
             )
         if scalars is None:
             raise VolumeError(f"input '{p}' has no point scalars")
+    return scalars
+
+
+def _point_values(p, image, extent, scalars, nrrd, reader):
+    """(volume [z, y, x], spacing): the scalars on the image's points, or on the NRRD's
+    own axes where vtkNrrdReader took its first axis for components."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    dims = [extent[2 * a + 1] - extent[2 * a] + 1 for a in range(3)]
     components = scalars.GetNumberOfComponents()
+    _check_scalar_type(p, scalars)
+    values = vtk_to_numpy(scalars)  # shares VTK's buffer and keeps the array alive
+    if nrrd is not None and _nrrd_axis0_taken(nrrd, dims, components):
+        return _nrrd_volume(nrrd, reader, values), nrrd.spacing
     if components != 1:
         raise VolumeError(
             f"input '{p}': scalars '{scalars.GetName() or ''}' have {components} components per "
             "point; only single-component scalars are supported"
         )
-
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-
-    nx = extent[1] - extent[0] + 1
-    ny = extent[3] - extent[2] + 1
-    nz = extent[5] - extent[4] + 1
-    values = vtk_to_numpy(scalars)  # shares VTK's buffer and keeps the array alive
-    if values.size != nx * ny * nz:
+    if values.size != dims[0] * dims[1] * dims[2]:
         raise VolumeError(
-            f"input '{p}': {values.size} scalars for an extent of {nx} x {ny} x {nz} points"
+            f"input '{p}': {values.size} scalars for an extent of {dims[0]} x {dims[1]} x "
+            f"{dims[2]} points"
         )
-    volume = values.reshape(nz, ny, nx)
+    return values.reshape(dims[::-1]), tuple(float(s) for s in image.GetSpacing())
 
+
+def _check_scalar_type(p, scalars):
+    """Every VTK integer and floating-point type is read (_WIDEN converts those the core
+    does not take); bits (vtkBitArray) are refused."""
+    from vtkmodules.util.numpy_support import get_vtk_to_numpy_typemap
+    from vtkmodules.util.vtkConstants import VTK_BIT
+
+    scalar_type = scalars.GetDataType()
+    if scalar_type == VTK_BIT or scalar_type not in get_vtk_to_numpy_typemap():
+        raise VolumeError(
+            f"input '{p}': scalars '{scalars.GetName() or ''}' are of VTK type "
+            f"{scalars.GetDataTypeAsString()}, which is not supported; store them as an integer "
+            "or floating-point type (e.g. unsigned char)"
+        )
+
+
+def _rescaled(kind, reader, volume):
+    """The rescale slope and intercept of NIfTI and DICOM applied; dtypes the core does not
+    take widened (_WIDEN)."""
     slope, intercept = 1.0, 0.0
     if kind in ("nifti", "dicom"):
         slope = float(reader.GetRescaleSlope())
@@ -289,15 +375,182 @@ def _read(path, array_name=None):
         if kind == "nifti" and slope == 0.0:  # NIfTI: scl_slope 0 means "not scaled"
             slope, intercept = 1.0, 0.0
     if slope != 1.0 or intercept != 0.0:
-        volume = _rescale(volume, slope, intercept)
-    elif volume.dtype in _WIDEN:
-        volume = volume.astype(_WIDEN[volume.dtype])
+        return _rescale(volume, slope, intercept)
+    if volume.dtype in _WIDEN:
+        return volume.astype(_WIDEN[volume.dtype])
+    return volume
 
-    spacing = tuple(float(s) for s in image.GetSpacing())
-    origin0 = image.GetOrigin()
-    # A non-zero extent start moves the first point.
-    origin = tuple(float(origin0[a] + extent[2 * a] * spacing[a]) for a in range(3))
-    return volume, spacing, origin, image
+
+# ---- the checks of the geometry and the values --------------------------------------------
+
+#: How far a direction matrix D may be from a rotation: max |D^T D - I| (matrices printed
+#: with 4 to 6 digits pass; a shear or a scale does not).
+DIRECTION_TOLERANCE = 1e-3
+
+
+def _check_spacing(p, spacing):
+    """The spacing shadowless.core accepts (Limits.h, core.check_spacing)."""
+    from . import core
+
+    try:
+        core.check_spacing(tuple(float(s) for s in spacing))
+    except ValueError as e:
+        raise VolumeError(f"input '{p}': {e}") from None
+
+
+def _check_direction(p, matrix, what):
+    """Volumes are read axis-aligned: a rotation only turns the view and is accepted; a
+    reflection would mirror the volume and anything else shear or scale it: refused."""
+    d = np.asarray(matrix, dtype=np.float64).reshape(3, 3)
+    shown = "(" + ", ".join(f"{v:g}" for v in d.ravel()) + ")"
+    if not np.all(np.isfinite(d)):
+        raise VolumeError(f"input '{p}': {what} {shown} is not finite")
+    error = float(np.abs(d.T @ d - np.eye(3)).max())
+    if error > DIRECTION_TOLERANCE:
+        raise VolumeError(
+            f"input '{p}': {what} {shown} is not a rotation: max |D^T D - I| is {error:.3g}, "
+            f"the limit {DIRECTION_TOLERANCE:g} (a volume is read axis-aligned; it cannot be "
+            "sheared or scaled)"
+        )
+    det = float(np.linalg.det(d))
+    if det < 0.0:
+        raise VolumeError(
+            f"input '{p}': {what} {shown} is a reflection (determinant {det:.3g}); read "
+            "axis-aligned, the volume would render mirrored: flip one axis of the data and "
+            "of the matrix first"
+        )
+
+
+def _check_finite(p, volume):
+    """Refuse scalars none of which is finite (an empty image, or a broken file)."""
+    if volume.dtype.kind != "f":
+        return
+    if not any(np.isfinite(slab).any() for slab in volume):  # stops at the first finite slab
+        raise VolumeError(
+            f"input '{p}': none of its {volume.size} {volume.dtype} scalars is finite "
+            "(all NaN or infinite): nothing would be visible"
+        )
+
+
+def _check_data_size(p, reader, data, offset, promise):
+    """Refuse uncompressed data shorter than the header promises: vtkNrrdReader says only
+    "File operation failed", vtkMetaImageReader nothing (MetaIO writes to std::cerr)."""
+    if data is None:
+        return
+    if not data.is_file():
+        raise FileNotFoundError(f"input '{p}': its data file '{data}' does not exist")
+    from vtkmodules.util.numpy_support import get_vtk_to_numpy_typemap
+    from vtkmodules.vtkCommonCore import vtkDataArray
+
+    with _watched(reader) as messages:
+        reader.UpdateInformation()
+    if messages.first_error():
+        raise VolumeError(f"input '{p}': {messages.first_error()}")
+    e = reader.GetDataExtent()
+    count = reader.GetNumberOfScalarComponents()
+    for a in range(3):
+        count *= e[2 * a + 1] - e[2 * a] + 1
+    scalar_type = reader.GetDataScalarType()
+    need = count * np.dtype(get_vtk_to_numpy_typemap()[scalar_type]).itemsize
+    have = data.stat().st_size - offset
+    if have < need:
+        where = f"the file holds {have} bytes after its {offset}-byte header" if data == p \
+            else f"its data file '{data}' holds {have} bytes"
+        type_name = vtkDataArray.CreateDataArray(scalar_type).GetDataTypeAsString()
+        raise VolumeError(
+            f"input '{p}': its header promises {promise}, {count} {type_name} values "
+            f"({need} bytes), but {where}: the file is truncated"
+        )
+
+
+def _metaimage_checks(p):
+    """The MetaImage header; refuses a TransformMatrix that is no rotation (VTK drops it)."""
+    header = _headers.read_metaimage_header(p)
+    direction = _header_field(p, lambda _p: header.direction())
+    if direction is not None:
+        _check_direction(p, np.reshape(direction, (3, 3)), "its TransformMatrix")
+    return header
+
+
+# ---- NRRD: what vtkNrrdReader misreads (_headers.py) ----------------------------------------
+
+
+class _Nrrd:
+    """A NRRD header that passed _nrrd_checks: its spatial axes and their spacing."""
+
+    def __init__(self, header, spatial, spacing):
+        self.header = header
+        self.spatial = spatial  # the header's spatial axes (at most 3)
+        self.spacing = spacing  # (x, y, z) of those axes, 1 for a missing one
+
+
+def _nrrd_checks(p):
+    """Refuse, before VTK reads it, a NRRD whose header vtkNrrdReader would misread or
+    report as something else: components, too many axes, a bad spacing or direction."""
+    header = _header_field(p, _headers.read_nrrd_header)
+    if header is None:
+        raise _not_readable(p, "NRRD")
+    return _header_field(p, lambda _p: _nrrd_layout(p, header))
+
+
+def _nrrd_layout(p, header):
+    sizes, components = header.sizes, header.component_axes()
+    for axis in components:
+        if sizes[axis] > 1:
+            raise VolumeError(
+                f"input '{p}': NRRD axis {axis} (kind '{header.kinds[axis]}') holds {sizes[axis]} "
+                "components per point; only single-component scalars are supported"
+            )
+    spatial = [a for a in range(header.dimension) if a not in components]
+    if len(spatial) > 3 and sizes[0] == 1:
+        spatial = spatial[1:]  # vtkNrrdReader takes it for one component
+    if len(spatial) > 3 or components not in ([], [0]):
+        raise VolumeError(
+            f"input '{p}': NRRD 'sizes: {' '.join(map(str, sizes))}' has {len(spatial)} spatial "
+            "axes and components after axis 0; a volume has at most 3 spatial axes, its "
+            "components (if any) on axis 0 (e.g. 'kinds: vector domain domain domain')"
+        )
+    spacings = header.spacings()
+    spacing = [spacings[a] if spacings[a] is not None else 1.0 for a in spatial]
+    spacing = tuple(spacing + [1.0] * (3 - len(spacing)))
+    _check_spacing(p, spacing)
+    vectors = [header.directions()[a] for a in spatial]
+    if len(vectors) == 3 and all(v is not None and len(v) == 3 for v in vectors):
+        columns = np.array(vectors, dtype=np.float64).T / np.array(spacing)
+        _check_direction(p, columns, "its space directions (normalised)")
+    return _Nrrd(header, spatial, spacing)
+
+
+def _nrrd_data(p, header):
+    """(file, offset) of raw data at a known place; (None, 0) for gzip or text data and
+    lists of files (VTK reports those itself)."""
+    if header.get("encoding") != "raw":
+        return None, 0
+    if header.get("data file") is None:
+        return (p, header.offset) if header.offset is not None else (None, 0)
+    return _headers.nrrd_data_file(p, header), 0
+
+
+def _nrrd_axis0_taken(nrrd, dims, components):
+    """Whether vtkNrrdReader took the header's first axis, a spatial one, for components
+    (it does so for 9 points or fewer): its extent is then the other axes'."""
+    if nrrd.spatial[:1] != [0] or components != nrrd.header.sizes[0]:
+        return False
+    rest = [nrrd.header.sizes[a] for a in nrrd.spatial[1:]]
+    return dims == rest + [1] * (3 - len(rest))
+
+
+def _nrrd_volume(nrrd, reader, values):
+    """The scalars on the header's own axes (the file order is x fastest either way)."""
+    sizes = [nrrd.header.sizes[a] for a in nrrd.spatial]
+    volume = values.reshape((sizes + [1] * (3 - len(sizes)))[::-1])
+    if reader.GetFileLowerLeft() == 0 and nrrd.header.get("encoding") == "raw":
+        # A left-handed space: vtkImageReader flips the rows of its y axis, here the file's
+        # axis 2 (z). Undo that and flip y, as it does for any other file of this space.
+        volume = volume[:, ::-1, :]
+        if len(sizes) == 3:
+            volume = volume[::-1]
+    return np.ascontiguousarray(volume)
 
 
 def _rescale(volume, slope, intercept):
