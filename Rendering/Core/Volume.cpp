@@ -86,14 +86,10 @@ void checkSpacing(const glm::dvec3& spacing)
     const double s = spacing[a];
     if (!(s >= limits::SpacingMin && s <= limits::SpacingMax))
     {
-      std::ostringstream msg;
-      msg << "spacing " << axis[a] << " is " << s << "; it must be in [" << limits::SpacingMin
-          << ", " << limits::SpacingMax << "]";
-      if (s > 0.0 && std::isfinite(s))
-      {
-        msg << " (give the data in other units)";
-      }
-      throw std::invalid_argument(msg.str());
+      const bool units = s > 0.0 && std::isfinite(s); // a scale the data's units could fix
+      throw std::invalid_argument(
+        rangeMessage(std::string("spacing ") + axis[a], s, limits::SpacingMin, limits::SpacingMax) +
+        (units ? " (give the data in other units)" : ""));
     }
     thinnest = s < spacing[thinnest] ? a : thinnest;
     widest = s > spacing[widest] ? a : widest;
@@ -102,6 +98,7 @@ void checkSpacing(const glm::dvec3& spacing)
   if (ratio > limits::SpacingRatioMax)
   {
     std::ostringstream msg;
+    msg.precision(10); // as rangeMessage
     msg << "spacing (" << spacing.x << ", " << spacing.y << ", " << spacing.z << ") is "
         << ratio << " times wider along " << axis[widest] << " than along " << axis[thinnest]
         << "; the limit is " << limits::SpacingRatioMax << " (resample the volume)";

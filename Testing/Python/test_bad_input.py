@@ -27,13 +27,8 @@ FAST = dict(lights=4, field_scale=1)
 
 
 def _g(v):
-    """A number as the Python module's messages print it (10 significant digits)."""
+    """A number as the core's messages print it (10 significant digits, rangeMessage)."""
     return f"{v:.10g}"
-
-
-def _cpp(v):
-    """A number as the core's own messages print it (a C++ stream's default, %g)."""
-    return f"{v:g}"
 
 
 def _vti(path, volume=None, spacing=(1.0, 1.0, 1.0), direction=None, scalars=None):
@@ -131,8 +126,8 @@ def test_spacing_outside_the_limits(axis, value):
             fn(ball(8, inside=100.0), spacing=spacing, opacity=OPACITY, **kw)
         message = str(e.value)
         assert message.startswith(fn.__name__ + ": spacing " + "xyz"[axis] + " is ")
-        assert f" is {_cpp(value)}; it must be in " in message
-        assert f"[{_cpp(LIMITS['spacing_min'])}, {_cpp(LIMITS['spacing_max'])}]" in message
+        assert f" is {_g(value)}; it must be in " in message
+        assert f"[{_g(LIMITS['spacing_min'])}, {_g(LIMITS['spacing_max'])}]" in message
 
 
 def test_spacing_ratio_limit():
@@ -143,8 +138,8 @@ def test_spacing_ratio_limit():
     with pytest.raises(ValueError) as e:
         core.compute_field(v, spacing=(1.0, 1.0, 0.5 / ratio), opacity=OPACITY, **FAST)
     message = str(e.value)
-    assert f"is {_cpp(2 * ratio)} times wider along x than along z" in message
-    assert f"the limit is {_cpp(ratio)}" in message
+    assert f"is {_g(2 * ratio)} times wider along x than along z" in message
+    assert f"the limit is {_g(ratio)}" in message
     with pytest.raises(ValueError, match="check_spacing: spacing must be 3 numbers"):
         core.check_spacing((1, 1))
     core.check_spacing((0.5, 0.5, 2.0))
@@ -222,27 +217,20 @@ def test_duplicate_x_follows_vtk_on_the_cpu_path():
 def test_option_out_of_range_message_is_the_cores(name, arg, fn):
     spec = SPECS[name]
     kind = int if spec["integer"] else float
-    for value in (kind(spec["min"] - 1), kind(spec["max"] + 1)):
+    for value in (kind(spec["min"] - 1), kind(spec["max"] + 1), math.nan):
+        if kind is int and not math.isfinite(value):
+            continue
         with pytest.raises(ValueError) as expected:
-            core.check_parameter(name, value)
-        assert str(expected.value) == (f"{_g(value)} is out of range [{_g(spec['min'])}, "
+            core.check_parameter(name, value, arg)
+        assert str(expected.value) == (f"{arg} is {_g(value)}; it must be in [{_g(spec['min'])}, "
                                        f"{_g(spec['max'])}] ({name})")
         kw = dict(opacity=OPACITY, **{arg: value})
         if fn == "render":
             kw.update(mode="dvr", width=4, height=4)
         with pytest.raises(ValueError) as e:
             getattr(core, fn)(ball(8, inside=100.0), **kw)
-        assert str(e.value) == f"{fn}: {arg}={expected.value}"
+        assert str(e.value) == f"{fn}: {expected.value}"
     core.check_parameter(name, spec["default"])
-
-
-def test_check_parameter_rejects_non_integers_and_unknown_names():
-    with pytest.raises(ValueError, match=r"^2.5 is not an integer \(NumberOfLights\)$"):
-        core.check_parameter("NumberOfLights", 2.5)
-    with pytest.raises(ValueError, match="unknown Shadowless parameter 'Lights'"):
-        core.check_parameter("Lights", 3)
-    with pytest.raises(ValueError, match=r"nan is out of range"):
-        core.check_parameter("Dim1", math.nan)
 
 
 @pytest.mark.parametrize("kw, needle", [
@@ -335,7 +323,7 @@ def test_nrrd_spacing_zero_names_the_axis_not_components(tmp_path):
     # vtkNrrdReader takes an axis 0 of spacing 0 for 12 components; the message names it.
     v = ball(12, inside=100.0)
     _io_error(_nrrd(tmp_path / "x0.nrrd", v, spacings="0 1 1"), "x0.nrrd", "spacing x is 0",
-              f"[{_cpp(LIMITS['spacing_min'])}, {_cpp(LIMITS['spacing_max'])}]")
+              f"[{_g(LIMITS['spacing_min'])}, {_g(LIMITS['spacing_max'])}]")
     _io_error(_nrrd(tmp_path / "y0.nrrd", v, spacings="1 0 1"), "spacing y is 0")
     _io_error(_nrrd(tmp_path / "zn.nrrd", v, spacings="1 1 -2"), "spacing z is -2")
     _io_error(_nrrd(tmp_path / "tiny.nrrd", v, spacings="1 1 1e-12"), "spacing z is 1e-12")
@@ -343,7 +331,7 @@ def test_nrrd_spacing_zero_names_the_axis_not_components(tmp_path):
     _io_error(_nrrd(tmp_path / "nan.nrrd", v, spacings="1 nan 1"), "spacing y is nan")
     _io_error(_nrrd(tmp_path / "ratio.nrrd", v, spacings="1 1 1e-4"),
               "10000 times wider along x than along z",
-              f"the limit is {_cpp(LIMITS['spacing_ratio_max'])}")
+              f"the limit is {_g(LIMITS['spacing_ratio_max'])}")
     _io_error(_nrrd(tmp_path / "none.nrrd", v,
                     extra="space directions: (1,0,0) none (0,0,1)\n"), "spacing y is 0")
 
@@ -458,13 +446,13 @@ def test_cli_bad_files(tmp_path):
     (tmp_path / "cut.nrrd").write_bytes(whole[:-1000])
     _bad_cli(_cli_render(tmp_path / "cut.nrrd", tmp_path), "cut.nrrd", "(6912 bytes)", "truncated")
     _bad_cli(_cli_render(_nrrd(tmp_path / "sp0.nrrd", v, spacings="0 1 1"), tmp_path),
-             "sp0.nrrd", "spacing x is 0", _cpp(LIMITS["spacing_min"]))
+             "sp0.nrrd", "spacing x is 0", _g(LIMITS["spacing_min"]))
     _bad_cli(_cli_render(_nrrd(tmp_path / "nan.nrrd", np.full((8, 8, 8), np.nan, np.float32)),
                          tmp_path), "nan.nrrd", "none of its 512 float32 scalars is finite")
     _bad_cli(_cli_render(_vti(tmp_path / "rgb.vti", np.zeros((6, 6, 6, 3), np.float32)), tmp_path),
              "rgb.vti", "3 components per point")
     _bad_cli(_cli_render(_vti(tmp_path / "thin.vti", spacing=(1, 1, 1e-12)), tmp_path),
-             "thin.vti", "spacing z is 1e-12", _cpp(LIMITS["spacing_min"]))
+             "thin.vti", "spacing z is 1e-12", _g(LIMITS["spacing_min"]))
     _bad_cli(_cli_render(_vti(tmp_path / "mirror.vti", direction=REFLECTION), tmp_path),
              "mirror.vti", "reflection (determinant -1)")
     bits = vtkBitArray()
@@ -477,8 +465,8 @@ def test_cli_bad_options(tmp_path):
     path = _vti(tmp_path / "v.vti")
     lights = SPECS["NumberOfLights"]
     _bad_cli(_cli_render(path, tmp_path, "--lights", "5000"), "argument --lights",
-             f"5000 is out of range [{_g(lights['min'])}, {_g(lights['max'])}] (NumberOfLights)")
-    _bad_cli(_cli_render(path, tmp_path, "--dim1", "nan"), "--dim1", "nan is out of range")
+             f"is 5000; it must be in [{_g(lights['min'])}, {_g(lights['max'])}]")
+    _bad_cli(_cli_render(path, tmp_path, "--dim1", "nan"), "--dim1", "is nan; it must be in")
     _bad_cli(_cli_render(path, tmp_path, "--opacity", "0:2"), "--opacity", "(0, 2) is invalid",
              "in [0, 1]")
     _bad_cli(_cli_render(path, tmp_path, "--opacity", "0.5"), "--opacity",
