@@ -52,3 +52,15 @@ def run_cli(*args, timeout=180, env=None):
     r.stdout = r.stdout.decode("utf-8", "replace")
     r.stderr = r.stderr.decode("utf-8", "replace")
     return r
+
+
+def assert_bad_input(r, *needles):
+    """A CLI run that refused bad input: exit status 2 and one stderr line
+    `shadowless: error: ...` naming every needle, no traceback."""
+    assert r.returncode == 2, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
+    assert "Traceback" not in r.stderr
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("shadowless: error: "), lines[0]
+    for n in needles:
+        assert str(n) in lines[0], (n, lines[0])

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import ball, run_cli
+from conftest import assert_bad_input, ball, run_cli
 
 from shadowless import core  # noqa: E402  (a missing build must fail, not skip)
 from shadowless import io as sio  # noqa: E402
@@ -74,17 +74,6 @@ def _mha(path, volume, extra=""):
               "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n")
     path.write_bytes(header.encode() + volume.astype("<f4").tobytes())
     return path
-
-
-def _bad_cli(r, *needles):
-    """One line `shadowless: error: ...` naming every needle, exit status 2, no traceback."""
-    assert r.returncode == 2, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
-    assert "Traceback" not in r.stderr
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("shadowless: error: "), lines[0]
-    for n in needles:
-        assert str(n) in lines[0], (n, lines[0])
 
 
 def _cli_render(path, tmp_path, *extra):
@@ -166,8 +155,8 @@ def test_origin_must_be_finite():
     ("0:0,,1:1", "item \"\" must be scalar:opacity"),
     ("", "has no points"),
 ])
-def test_malformed_opacity_text(text, needle, tmp_path):
-    with pytest.raises(ValueError, match=None) as e:
+def test_malformed_opacity_text(text, needle):
+    with pytest.raises(ValueError) as e:
         core.parse_opacity(text)
     assert needle in str(e.value)
     with pytest.raises(ValueError):
@@ -437,44 +426,44 @@ def test_direction_matrices(tmp_path):
 
 def test_cli_bad_files(tmp_path):
     v = ball(12, inside=100.0)
-    _bad_cli(_cli_render(tmp_path / "missing.nrrd", tmp_path), "missing.nrrd", "does not exist")
+    assert_bad_input(_cli_render(tmp_path / "missing.nrrd", tmp_path), "missing.nrrd", "does not exist")
     (tmp_path / "empty.nrrd").write_bytes(b"")
-    _bad_cli(_cli_render(tmp_path / "empty.nrrd", tmp_path), "empty.nrrd", "is empty (0 bytes)")
+    assert_bad_input(_cli_render(tmp_path / "empty.nrrd", tmp_path), "empty.nrrd", "is empty (0 bytes)")
     (tmp_path / "png.nrrd").write_bytes(PNG)
-    _bad_cli(_cli_render(tmp_path / "png.nrrd", tmp_path), "png.nrrd", "looks like a PNG image")
+    assert_bad_input(_cli_render(tmp_path / "png.nrrd", tmp_path), "png.nrrd", "looks like a PNG image")
     whole = _nrrd(tmp_path / "whole.nrrd", v).read_bytes()
     (tmp_path / "cut.nrrd").write_bytes(whole[:-1000])
-    _bad_cli(_cli_render(tmp_path / "cut.nrrd", tmp_path), "cut.nrrd", "(6912 bytes)", "truncated")
-    _bad_cli(_cli_render(_nrrd(tmp_path / "sp0.nrrd", v, spacings="0 1 1"), tmp_path),
+    assert_bad_input(_cli_render(tmp_path / "cut.nrrd", tmp_path), "cut.nrrd", "(6912 bytes)", "truncated")
+    assert_bad_input(_cli_render(_nrrd(tmp_path / "sp0.nrrd", v, spacings="0 1 1"), tmp_path),
              "sp0.nrrd", "spacing x is 0", _g(LIMITS["spacing_min"]))
-    _bad_cli(_cli_render(_nrrd(tmp_path / "nan.nrrd", np.full((8, 8, 8), np.nan, np.float32)),
+    assert_bad_input(_cli_render(_nrrd(tmp_path / "nan.nrrd", np.full((8, 8, 8), np.nan, np.float32)),
                          tmp_path), "nan.nrrd", "none of its 512 float32 scalars is finite")
-    _bad_cli(_cli_render(_vti(tmp_path / "rgb.vti", np.zeros((6, 6, 6, 3), np.float32)), tmp_path),
+    assert_bad_input(_cli_render(_vti(tmp_path / "rgb.vti", np.zeros((6, 6, 6, 3), np.float32)), tmp_path),
              "rgb.vti", "3 components per point")
-    _bad_cli(_cli_render(_vti(tmp_path / "thin.vti", spacing=(1, 1, 1e-12)), tmp_path),
+    assert_bad_input(_cli_render(_vti(tmp_path / "thin.vti", spacing=(1, 1, 1e-12)), tmp_path),
              "thin.vti", "spacing z is 1e-12", _g(LIMITS["spacing_min"]))
-    _bad_cli(_cli_render(_vti(tmp_path / "mirror.vti", direction=REFLECTION), tmp_path),
+    assert_bad_input(_cli_render(_vti(tmp_path / "mirror.vti", direction=REFLECTION), tmp_path),
              "mirror.vti", "reflection (determinant -1)")
     bits = vtkBitArray()
     bits.SetNumberOfTuples(64)
-    _bad_cli(_cli_render(_vti(tmp_path / "bits.vti", np.zeros((4, 4, 4)), scalars=bits), tmp_path),
+    assert_bad_input(_cli_render(_vti(tmp_path / "bits.vti", np.zeros((4, 4, 4)), scalars=bits), tmp_path),
              "bits.vti", "VTK type bit")
 
 
 def test_cli_bad_options(tmp_path):
     path = _vti(tmp_path / "v.vti")
     lights = SPECS["NumberOfLights"]
-    _bad_cli(_cli_render(path, tmp_path, "--lights", "5000"), "argument --lights",
+    assert_bad_input(_cli_render(path, tmp_path, "--lights", "5000"), "argument --lights",
              f"is 5000; it must be in [{_g(lights['min'])}, {_g(lights['max'])}]")
-    _bad_cli(_cli_render(path, tmp_path, "--dim1", "nan"), "--dim1", "is nan; it must be in")
-    _bad_cli(_cli_render(path, tmp_path, "--opacity", "0:2"), "--opacity", "(0, 2) is invalid",
+    assert_bad_input(_cli_render(path, tmp_path, "--dim1", "nan"), "--dim1", "is nan; it must be in")
+    assert_bad_input(_cli_render(path, tmp_path, "--opacity", "0:2"), "--opacity", "(0, 2) is invalid",
              "in [0, 1]")
-    _bad_cli(_cli_render(path, tmp_path, "--opacity", "0.5"), "--opacity",
+    assert_bad_input(_cli_render(path, tmp_path, "--opacity", "0.5"), "--opacity",
              "item \"0.5\" must be scalar:opacity")
-    _bad_cli(_cli_render(path, tmp_path, "--background", "0,0,2"), "--background",
+    assert_bad_input(_cli_render(path, tmp_path, "--background", "0,0,2"), "--background",
              "each of R,G,B must be in [0, 1]")
-    _bad_cli(_cli_render(path, tmp_path, "--view-angle", "0"), "view_angle=0", "(0, 180)")
-    _bad_cli(run_cli("render", path, "-o", tmp_path / "g.png", "--backend", "gpu",
+    assert_bad_input(_cli_render(path, tmp_path, "--view-angle", "0"), "view_angle=0", "(0, 180)")
+    assert_bad_input(run_cli("render", path, "-o", tmp_path / "g.png", "--backend", "gpu",
                      "--view-angle", "190"), "view_angle=190", "(0, 180)")
 
 

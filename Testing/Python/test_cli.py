@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ball, run_cli
+from conftest import assert_bad_input as _bad, ball, run_cli
 
 from shadowless import core  # noqa: E402  (a missing build must fail, not skip)
 vtk_np = pytest.importorskip("vtkmodules.util.numpy_support", reason="vtkmodules not importable")
@@ -387,16 +387,6 @@ def test_help_and_version():
 
 
 # ---- bad input -----------------------------------------------------------------------
-
-
-def _bad(r, *needles):
-    assert r.returncode == 2, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
-    assert "Traceback" not in r.stderr
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("shadowless: error: "), lines[0]
-    for n in needles:
-        assert str(n) in lines[0], (n, lines[0])
 
 
 def test_missing_input(tmp_path):
