@@ -1,5 +1,6 @@
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Enums.h"
+#include "shadowless/Limits.h"
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -85,9 +86,9 @@ glm::dmat4 Camera::projectionMatrix(double aspect, double nearZ, double farZ) co
 void RenderParams::validate() const
 {
   std::ostringstream msg;
-  if (this->width < 1 || this->height < 1 || this->width > 16384 || this->height > 16384)
+  if (this->width < 1 || this->height < 1 || this->width > limits::ImageSizeMax || this->height > limits::ImageSizeMax)
   {
-    msg << "image size " << this->width << "x" << this->height << " is outside 1x1 to 16384x16384";
+    msg << "image size " << this->width << "x" << this->height << " is outside 1x1 to " << limits::ImageSizeMax << "x" << limits::ImageSizeMax;
     throw std::invalid_argument(msg.str());
   }
   checkParameter("Dim1", this->dim1);

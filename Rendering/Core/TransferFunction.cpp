@@ -1,4 +1,5 @@
 #include "shadowless/TransferFunction.h"
+#include "shadowless/Limits.h"
 
 #include <algorithm>
 #include <cmath>
@@ -110,7 +111,7 @@ int idealWidth(const std::vector<P>& pts, double r0, double r1)
     return 0;
   }
   const double w = std::ceil((r1 - r0) / minDist);
-  return w > 16384.0 ? 16384 : static_cast<int>(w);
+  return w > limits::TransferTableWidthMax ? limits::TransferTableWidthMax : static_cast<int>(w);
 }
 } // namespace
 
@@ -279,10 +280,10 @@ TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, i
     const int ideal = std::max(idealWidth(effectiveNodes(tf.opacity), r0, r1), idealWidth(effectiveNodes(tf.color), r0, r1));
     width = std::max(1024, nearestPowerOfTwo(std::max(ideal, 1)));
   }
-  if (width < 2 || width > 16384)
+  if (width < 2 || width > limits::TransferTableWidthMax)
   {
     std::ostringstream msg;
-    msg << "transfer-function table width " << width << " is outside [2, 16384]";
+    msg << "transfer-function table width " << width << " is outside [2, " << limits::TransferTableWidthMax << "]";
     throw std::invalid_argument(msg.str());
   }
   this->R0 = r0;
@@ -306,11 +307,11 @@ TransferTable TransferTable::fromTables(std::vector<float> opacity, std::vector<
   double r1, double unitDistance)
 {
   const std::size_t w = opacity.size();
-  if (w < 2 || w > 16384 || rgb.size() != 3 * w)
+  if (w < 2 || w > static_cast<std::size_t>(limits::TransferTableWidthMax) || rgb.size() != 3 * w)
   {
     std::ostringstream msg;
     msg << "transfer tables have " << w << " opacity and " << rgb.size()
-        << " colour entries; they need 2 to 16384 opacity entries and three colour entries each";
+        << " colour entries; they need 2 to " << limits::TransferTableWidthMax << " opacity entries and three colour entries each";
     throw std::invalid_argument(msg.str());
   }
   if (!(std::isfinite(r0) && std::isfinite(r1)) || !(std::isfinite(unitDistance) && unitDistance > 0.0))

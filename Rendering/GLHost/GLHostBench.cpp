@@ -402,8 +402,8 @@ struct RunOptions
     for (const std::string& s : split(args["--sizes"]))
     {
       const int v = parseInteger("--sizes", s);
-      if (v < 1 || v > 16384)
-        throw BadInput("--sizes: " + s + " is outside 1..16384");
+      if (v < 1 || v > shadowless::limits::ImageSizeMax)
+        throw BadInput("--sizes: " + s + " is outside 1.." + std::to_string(shadowless::limits::ImageSizeMax));
       this->sizes.push_back(v);
     }
     this->frames = parseInteger("--frames", args["--frames"]);

@@ -817,9 +817,9 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
   RenderParams rp;
-  if (width < 1 || height < 1 || width > 16384 || height > 16384)
+  if (width < 1 || height < 1 || width > limits::ImageSizeMax || height > limits::ImageSizeMax)
   {
-    valueError(fn + ": width and height must be in [1, 16384], got " + std::to_string(width) +
+    valueError(fn + ": width and height must be in [1, " + std::to_string(limits::ImageSizeMax) + "], got " + std::to_string(width) +
       " x " + std::to_string(height));
   }
   rp.width = width;
@@ -1131,7 +1131,7 @@ volume, spacing, origin, opacity, color, unit_distance, scalar_range: as compute
 field: a Field from compute_field() on the same volume, opacity, unit distance and scalar
   range; modes 'fusion' and 'ambient' need one ('transmitted' and 'dvr' none). A field of
   another volume geometry raises ValueError, of another opacity warns (RuntimeWarning).
-width, height: image size in pixels, each in [1, 16384].
+width, height: image size in pixels, each in [1, volume_limits()["image_size_max"]].
 azimuth, elevation (degrees, finite), view_angle (degrees, in (0, 180)): the camera frames
   the volume like vtkRenderer::ResetCamera, then Azimuth and Elevation (camera_framing()).
 camera: None, or a dict with any of position, focal_point, view_up, view_angle, parallel,
@@ -1370,10 +1370,12 @@ PYBIND11_MODULE(core, m)
       d["spacing_min"] = limits::SpacingMin;
       d["spacing_max"] = limits::SpacingMax;
       d["spacing_ratio_max"] = limits::SpacingRatioMax;
+      d["image_size_max"] = limits::ImageSizeMax;
       return d;
     },
     "The spacing compute_field and render accept (Limits.h): each axis in [spacing_min, "
-    "spacing_max], the widest at most spacing_ratio_max times the thinnest.");
+    "spacing_max], the widest at most spacing_ratio_max times the thinnest; rendered images "
+    "are at most image_size_max pixels on a side.");
   m.def("parse_opacity",
     [](const std::string& text) { return opacityList(TransferFunction::parseOpacity(text)); },
     py::arg("text"), "Parse \"x:a,x:a,...\" into [(x, a), ...].");

@@ -86,6 +86,12 @@ constexpr double MemoryLimitGiBDefault = 8.0;
 constexpr double SpacingMin = 1e-6;
 constexpr double SpacingMax = 1e6;
 constexpr double SpacingRatioMax = 1000.0;
+
+// Largest rendered image side in pixels (the CPU caster, the Python API, the CLI and the
+// GL host bench), and largest transfer-function table: both 16384, the 2-D/1-D texture
+// size OpenGL 4.5 guarantees (GL_MAX_TEXTURE_SIZE >= 16384).
+constexpr int ImageSizeMax = 16384;
+constexpr int TransferTableWidthMax = 16384;
 } // namespace limits
 
 /// One user-facing parameter: its name as the VTK setter spells it, range, default.

@@ -38,8 +38,6 @@ EXIT_CANCELLED = 130
 AUTO_PRESET = "auto"
 HOUNSFIELD_AIR_BELOW = -500.0
 
-MAX_IMAGE_SIZE = 16384
-
 # CLI option -> parameter name in core.parameter_specs().
 SPEC_OPTIONS = {
     "--lights": "NumberOfLights",
@@ -114,12 +112,13 @@ def _size(text):
     m = re.fullmatch(r"\s*(\d+)\s*(?:[xX]\s*(\d+)\s*)?", text)
     if not m:
         raise argparse.ArgumentTypeError(f"'{text}' is not WxH (e.g. 512x512) or N")
+    from . import core  # the limit is the core's (Limits.h ImageSizeMax)
+
     w = int(m.group(1))
     h = int(m.group(2)) if m.group(2) else w
-    if not (1 <= w <= MAX_IMAGE_SIZE and 1 <= h <= MAX_IMAGE_SIZE):
-        raise argparse.ArgumentTypeError(
-            f"'{text}': width and height must be in [1, {MAX_IMAGE_SIZE}]"
-        )
+    size_max = core.volume_limits()["image_size_max"]
+    if not (1 <= w <= size_max and 1 <= h <= size_max):
+        raise argparse.ArgumentTypeError(f"'{text}': width and height must be in [1, {size_max}]")
     return (w, h)
 
 
