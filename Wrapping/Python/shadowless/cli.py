@@ -4,8 +4,8 @@
     shadowless render INPUT -o IMAGE.png   [options]   precompute it and render
 
 ``render --backend gpu`` (the default) renders through the VTK mapper
-(shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow, which needs an
-X display (run under xvfb-run on a headless machine); ``--backend cpu`` renders with the
+(shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow: an X window when
+DISPLAY is set, else the headless EGL window (no X server needed); ``--backend cpu`` renders with the
 core's CPU ray caster (numpy, no display); ``--backend egl`` and ``--backend osmesa`` run
 the mapper's fusion shader through the VTK-free headless GL host (no display, no VTK).
 All write the same PNG, EXR and --stats JSON.
@@ -339,8 +339,8 @@ def build_parser(core):
         "fusion ray caster",
         description="Precompute the ambient light field (unless --mode needs none, or --field "
         "gives one) and render the volume: --backend gpu (default) through "
-        "vtkAmbientFieldVolumeMapper in an off-screen VTK window (needs an X display: run "
-        "under xvfb-run without one), --backend cpu with the core's CPU fusion ray caster.",
+        "vtkAmbientFieldVolumeMapper in an off-screen VTK window (X when DISPLAY is set, "
+        "else the headless EGL window), --backend cpu with the core's CPU fusion ray caster.",
     )
     common(pr)
     pr.add_argument("-o", "--output", required=True, metavar="IMAGE.png", help="8-bit PNG output")
