@@ -288,7 +288,8 @@ def test_parameter_specs_table(core):
             "ReflectionGenerations", "FieldResolutionScale", "Dim1", "Dim2",
             "SampleDistance", "EarlyTerminationThreshold"} <= names
     for s in specs:
-        assert set(s) == {"name", "min", "max", "default", "integer", "invalidates_field", "doc"}
+        assert set(s) == {"name", "min", "max", "default", "integer", "invalidates_field", "doc", "enabled_by"}
+        assert s["enabled_by"] in names | {""}, s
         assert s["min"] <= s["default"] <= s["max"], s
         assert s["doc"]
 

@@ -1215,12 +1215,14 @@ parallel_scale, clipping_range (overriding that framing).)doc");
         d["integer"] = s.integer;
         d["invalidates_field"] = s.invalidatesField;
         d["doc"] = s.doc;
+        d["enabled_by"] = s.enabledBy;
         l.append(d);
       }
       return l;
     },
-    "Every user-facing parameter: dicts of name, min, max, default, integer, "
-    "invalidates_field, doc (the one table in Limits.h).");
+    "Every user-facing parameter, from the one table in Limits.h: dicts of name, min, max, "
+    "default, integer, invalidates_field, doc and enabled_by (the parameter that must be > 0 "
+    "for this one to have an effect, or '').");
   m.def("parse_opacity",
     [](const std::string& text) { return opacityList(TransferFunction::parseOpacity(text)); },
     py::arg("text"), "Parse \"x:a,x:a,...\" into [(x, a), ...].");

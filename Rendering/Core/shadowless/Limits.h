@@ -83,6 +83,9 @@ struct ParameterSpec
   bool integer;
   bool invalidatesField; ///< whether changing it requires a new precompute
   std::string doc;
+  /// A parameter that must be > 0 for this one to have any effect (F0 for the reflection
+  /// parameters: with F0 = 0 no reflected ray is cast), or empty when it always has.
+  std::string enabledBy = {};
 };
 
 /// The table of all parameters, built from the constants above (one source of truth).
