@@ -36,8 +36,11 @@
 #include <cmath>
 #include <future>
 #include <limits>
-#include <thread>
+#include <map>
 #include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
 #include <tuple>
 
 vtkAbstractObjectFactoryNewMacro(vtkAmbientFieldVolumeMapper);
@@ -119,34 +122,88 @@ SHADOWLESS_ENUM_SETTER(RenderBackend, GPU, CPU)
 
 namespace
 {
+using ParameterGetter = double (*)(vtkAmbientFieldVolumeMapper*);
+
+// The enumerations the field depends on; shadowless::parameterSpecs() holds only numbers.
+const char* const FieldEnumerations[] = { "LightSet", "FieldPrecision" };
+
+// A parameter the field depends on, read through the mapper's getter of that name.
+double parameterValue(vtkAmbientFieldVolumeMapper* m, const std::string& name)
+{
+#define SHADOWLESS_GETTER(Name)                                                                    \
+  {                                                                                                \
+    #Name, [](vtkAmbientFieldVolumeMapper* mapper) -> double { return mapper->Get##Name(); }       \
+  }
+  static const std::map<std::string, ParameterGetter> getters = { SHADOWLESS_GETTER(NumberOfLights),
+    SHADOWLESS_GETTER(LightSet), SHADOWLESS_GETTER(DiscRadiusScale), SHADOWLESS_GETTER(F0),
+    SHADOWLESS_GETTER(Epsilon), SHADOWLESS_GETTER(SpawnEpsilon),
+    SHADOWLESS_GETTER(ReflectionGenerations), SHADOWLESS_GETTER(FieldResolutionScale),
+    SHADOWLESS_GETTER(FieldPrecision) };
+#undef SHADOWLESS_GETTER
+  const auto it = getters.find(name);
+  if (it == getters.end())
+  {
+    throw std::logic_error("vtkAmbientFieldVolumeMapper: no getter for the field parameter '" + name + "'");
+  }
+  return it->second(m);
+}
+
+// The value of every parameter the field depends on: each entry of
+// shadowless::parameterSpecs() that invalidates the field (while its enabling parameter,
+// if it has one, is > 0) and the field's enumerations.
+std::map<std::string, double> fieldParameterValues(vtkAmbientFieldVolumeMapper* m)
+{
+  std::map<std::string, double> values;
+  for (const shadowless::ParameterSpec& s : shadowless::parameterSpecs())
+  {
+    if (s.invalidatesField && (s.enabledBy.empty() || parameterValue(m, s.enabledBy) > 0.0))
+    {
+      values[s.name] = parameterValue(m, s.name);
+    }
+  }
+  for (const char* name : FieldEnumerations)
+  {
+    values[name] = parameterValue(m, name);
+  }
+  return values;
+}
+} // namespace
+
 // Everything the field depends on (architecture.md: "one explicit function"). Camera,
-// colours, Dim1/Dim2, sample distance, shading mode and window size are deliberately
-// absent.
-struct FieldKey
+// colours, shading mode and window size are deliberately absent, and so are Dim1/Dim2,
+// the sample distance and the early termination, whose ParameterSpec entries say that
+// they do not invalidate the field.
+struct vtkAmbientFieldVolumeMapper::FieldKey
 {
   const void* image = nullptr;
-  vtkMTimeType imageTime = 0;
   const void* array = nullptr;
-  vtkMTimeType arrayTime = 0;
-  std::uint64_t opacityHash = 0; // opacity table, its range and unit distance
-  int lights = 0;
-  int lightSet = 0;
-  double radius = 0.0;
-  double f0 = 0.0;
-  double epsilon = 0.0;
-  double spawnEpsilon = 0.0;
-  int generations = 0;
-  int divisor = 0;
-  int precision = 0;
+  vtkMTimeType dataTime = 0;                // the later of the image's and the array's MTime
+  std::uint64_t opacityHash = 0;            // opacity table, its range and unit distance
+  std::map<std::string, double> parameters; // fieldParameterValues()
 
-  auto tie() const
+  bool operator==(const FieldKey& o) const
   {
-    return std::tie(image, imageTime, array, arrayTime, opacityHash, lights, lightSet, radius, f0,
-      epsilon, spawnEpsilon, generations, divisor, precision);
+    return std::tie(image, array, dataTime, opacityHash, parameters) ==
+      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters);
   }
-  bool operator==(const FieldKey& o) const { return tie() == o.tie(); }
+  /// Whether a field made for `o` lies on the grid of this key over the same data (the
+  /// grid follows from the data and FieldResolutionScale alone).
+  bool sameDataAndGrid(const FieldKey& o) const
+  {
+    return image == o.image && array == o.array && dataTime == o.dataTime &&
+      parameters.at("FieldResolutionScale") == o.parameters.at("FieldResolutionScale");
+  }
 };
-} // namespace
+
+// What ValidateInput() and SelectScalars() found: the values to render and their grid.
+struct vtkAmbientFieldVolumeMapper::ScalarInput
+{
+  vtkImageData* image = nullptr;
+  vtkDataArray* scalars = nullptr;
+  int dims[3] = { 0, 0, 0 };
+  double origin[3] = { 0, 0, 0 }; // of the first value (a cell centre for cell data)
+  double spacing[3] = { 1, 1, 1 };
+};
 
 struct vtkAmbientFieldVolumeMapper::Internals
 {
@@ -157,8 +214,6 @@ struct vtkAmbientFieldVolumeMapper::Internals
   vtkMTimeType scalarsTime = 0;
   unsigned long scalarsVersion = 0;
   shadowless::VolumeView view;
-  double dataToWorld[16];
-  double boxMin[3], boxMax[3];
 
   // Transfer-function tables.
   shadowless::TransferTable table;
@@ -167,7 +222,7 @@ struct vtkAmbientFieldVolumeMapper::Internals
   double tableRange[2] = { 0, 0 };
   unsigned long tableVersion = 0;
   std::vector<float> stepOpacity;
-  double stepOpacityDistance = -1.0;
+  double stepOpacityDistance = -1.0; // the resolved sample distance it is corrected for
   unsigned long stepOpacityTableVersion = 0;
 
   // Empty-space skipping: per block of BlockSize^3 cells, whether any opacity is possible.
@@ -263,23 +318,22 @@ void vtkAmbientFieldVolumeMapper::SetLastError(const std::string& text)
 
 namespace
 {
-shadowless::AmbientFieldParams fieldParams(const vtkAmbientFieldVolumeMapper* m, int lights, int lightSet,
-  double radius, double f0, double eps, double spawn, int gens, double scale, int precision, int threads)
+shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
 {
-  (void)m;
   shadowless::AmbientFieldParams p;
-  p.numberOfLights = lights;
-  p.lightSet = lightSet == vtkAmbientFieldVolumeMapper::FIBONACCI ? shadowless::LightSet::Fibonacci
-                                                                   : shadowless::LightSet::Antipodal;
-  p.discRadiusScale = radius;
-  p.f0 = f0;
-  p.epsilon = eps;
-  p.spawnEpsilon = spawn;
-  p.reflectionGenerations = gens;
-  p.resolutionDivisor = static_cast<int>(std::lround(1.0 / scale));
-  p.precision = precision == vtkAmbientFieldVolumeMapper::FLOAT16 ? shadowless::FieldPrecision::Float16
-                                                                  : shadowless::FieldPrecision::Float32;
-  p.threads = threads;
+  p.numberOfLights = m->GetNumberOfLights();
+  p.lightSet = m->GetLightSet() == vtkAmbientFieldVolumeMapper::FIBONACCI ? shadowless::LightSet::Fibonacci
+                                                                          : shadowless::LightSet::Antipodal;
+  p.discRadiusScale = m->GetDiscRadiusScale();
+  p.f0 = m->GetF0();
+  p.epsilon = m->GetEpsilon();
+  p.spawnEpsilon = m->GetSpawnEpsilon();
+  p.reflectionGenerations = m->GetReflectionGenerations();
+  p.resolutionDivisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
+  p.precision = m->GetFieldPrecision() == vtkAmbientFieldVolumeMapper::FLOAT16
+    ? shadowless::FieldPrecision::Float16
+    : shadowless::FieldPrecision::Float32;
+  p.threads = m->GetNumberOfThreads();
   return p;
 }
 
@@ -299,18 +353,96 @@ int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r
   ideal = std::min(std::max(ideal, 1), 16384);
   return std::max(1024, vtkMath::NearestPowerOfTwo(ideal));
 }
-} // namespace
 
-namespace
+// The property's opacity and colour (or gray) functions sampled over the finite data
+// range, as vtkGPUVolumeRayCastMapper does. Throws (the core's message) on a bad table.
+shadowless::TransferTable sampleTransferFunctions(vtkVolumeProperty* prop, vtkPiecewiseFunction* opacity,
+  vtkColorTransferFunction* color, vtkPiecewiseFunction* gray, const double range[2])
 {
-FieldKey currentKey(vtkAmbientFieldVolumeMapper* m, const void* image, vtkMTimeType imageTime,
-  const void* array, vtkMTimeType arrayTime, std::uint64_t opacityHash);
+  double r0 = range[0], r1 = range[1];
+  if (r1 <= r0)
+  {
+    r1 = r0 + std::max(1e-6, std::abs(r0) * 1e-6);
+  }
+  const int w = tableWidth(opacity, color, r0, r1);
+  std::vector<float> a(w), rgb(3 * static_cast<std::size_t>(w));
+  opacity->GetTable(r0, r1, w, a.data());
+  if (color)
+  {
+    color->GetTable(r0, r1, w, rgb.data());
+  }
+  else
+  {
+    std::vector<float> g(w);
+    gray->GetTable(r0, r1, w, g.data());
+    for (int i = 0; i < w; ++i)
+    {
+      rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g[i];
+    }
+  }
+  return shadowless::TransferTable::fromTables(
+    std::move(a), std::move(rgb), r0, r1, prop->GetScalarOpacityUnitDistance(0));
 }
 
+// The first n values of component 0 as float.
+void scalarsToFloat(vtkDataArray* scalars, vtkIdType n, float* dst)
+{
+  if (scalars->HasStandardMemoryLayout())
+  {
+    switch (scalars->GetDataType())
+    {
+      vtkTemplateMacro(std::transform(static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)),
+        static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)) + n, dst,
+        [](VTK_TT x) { return static_cast<float>(x); }));
+      default:
+        for (vtkIdType i = 0; i < n; ++i)
+        {
+          dst[i] = static_cast<float>(scalars->GetComponent(i, 0));
+        }
+    }
+  }
+  else
+  {
+    for (vtkIdType i = 0; i < n; ++i)
+    {
+      dst[i] = static_cast<float>(scalars->GetComponent(i, 0));
+    }
+  }
+}
+} // namespace
+
+//------------------------------------------------------------------------------
 bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out)
 {
-  Internals& in = *this->Internal;
-  in.lastError.clear();
+  this->Internal->lastError.clear();
+  ScalarInput input;
+  if (!this->PrepareFieldInputs(vol, input))
+  {
+    return false;
+  }
+  // The field, only when the shading reads it (no work a scene does not need).
+  const bool usesField = (this->ShadingMode == FUSION || this->ShadingMode == AMBIENT_ONLY) && this->Dim1 > 0.0;
+  if (usesField && !this->RefreshField())
+  {
+    return false;
+  }
+  this->DescribeView(vol, usesField, out);
+  this->DirectionMatrix(vol, input.image, out);
+  this->ClipPlanesInData(out);
+  this->UpdateOccupancy(out);
+  return true;
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::PrepareFieldInputs(vtkVolume* vol, ScalarInput& input)
+{
+  return this->ValidateInput(vol, input) && this->ConvertScalars(input) &&
+    this->UpdateTables(vol, input.scalars);
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::ValidateInput(vtkVolume* vol, ScalarInput& input)
+{
   if (!vol)
   {
     this->SetLastError("vtkAmbientFieldVolumeMapper: no vtkVolume");
@@ -339,9 +471,19 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     this->SetLastError(msg.str());
     return false;
   }
+  return this->SelectScalars(image, input);
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::SelectScalars(vtkImageData* image, ScalarInput& input)
+{
   int extent[6];
   image->GetExtent(extent);
-  int dims[3] = { extent[1] - extent[0] + 1, extent[3] - extent[2] + 1, extent[5] - extent[4] + 1 };
+  int* dims = input.dims;
+  for (int a = 0; a < 3; ++a)
+  {
+    dims[a] = extent[2 * a + 1] - extent[2 * a] + 1;
+  }
   if (dims[0] < 1 || dims[1] < 1 || dims[2] < 1)
   {
     std::ostringstream msg;
@@ -367,20 +509,16 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     this->SetLastError(msg.str());
     return false;
   }
-  double origin[3], spacing[3];
-  image->GetOrigin(origin);
-  image->GetSpacing(spacing);
+  image->GetOrigin(input.origin);
+  image->GetSpacing(input.spacing);
   for (int a = 0; a < 3; ++a)
   {
-    origin[a] += extent[2 * a] * spacing[a];
-  }
-  if (cellFlag)
-  {
-    // Cell data: values at cell centres, one fewer per axis.
-    for (int a = 0; a < 3; ++a)
+    input.origin[a] += extent[2 * a] * input.spacing[a];
+    if (cellFlag)
     {
+      // Cell data: values at cell centres, one fewer per axis.
       dims[a] = std::max(1, dims[a] - 1);
-      origin[a] += 0.5 * spacing[a];
+      input.origin[a] += 0.5 * input.spacing[a];
     }
   }
   const vtkIdType n = static_cast<vtkIdType>(dims[0]) * dims[1] * dims[2];
@@ -392,46 +530,34 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     this->SetLastError(msg.str());
     return false;
   }
+  input.image = image;
+  input.scalars = scalars;
+  return true;
+}
 
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::ConvertScalars(const ScalarInput& input)
+{
   // Scalars as float, refreshed when the array or the image changes.
-  const vtkMTimeType scalarsTime = std::max(scalars->GetMTime(), image->GetMTime());
-  if (in.scalarsImage != image || in.scalarsArray != scalars || in.scalarsTime != scalarsTime ||
+  Internals& in = *this->Internal;
+  const vtkIdType n = static_cast<vtkIdType>(input.dims[0]) * input.dims[1] * input.dims[2];
+  const vtkMTimeType scalarsTime = std::max(input.scalars->GetMTime(), input.image->GetMTime());
+  if (in.scalarsImage != input.image || in.scalarsArray != input.scalars || in.scalarsTime != scalarsTime ||
     in.scalars.size() != static_cast<std::size_t>(n))
   {
     in.scalars.resize(static_cast<std::size_t>(n));
-    float* dst = in.scalars.data();
-    if (scalars->HasStandardMemoryLayout())
-    {
-      switch (scalars->GetDataType())
-      {
-        vtkTemplateMacro(std::transform(static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)),
-          static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)) + n, dst,
-          [](VTK_TT x) { return static_cast<float>(x); }));
-        default:
-          for (vtkIdType i = 0; i < n; ++i)
-          {
-            dst[i] = static_cast<float>(scalars->GetComponent(i, 0));
-          }
-      }
-    }
-    else
-    {
-      for (vtkIdType i = 0; i < n; ++i)
-      {
-        dst[i] = static_cast<float>(scalars->GetComponent(i, 0));
-      }
-    }
-    in.scalarsImage = image;
-    in.scalarsArray = scalars;
+    scalarsToFloat(input.scalars, n, in.scalars.data());
+    in.scalarsImage = input.image;
+    in.scalarsArray = input.scalars;
     in.scalarsTime = scalarsTime;
     ++in.scalarsVersion;
   }
   shadowless::VolumeView& view = in.view;
   view.data = in.scalars.data();
   view.type = shadowless::ScalarType::Float32;
-  view.dims = { dims[0], dims[1], dims[2] };
-  view.spacing = glm::dvec3(spacing[0], spacing[1], spacing[2]);
-  view.origin = glm::dvec3(origin[0], origin[1], origin[2]);
+  view.dims = { input.dims[0], input.dims[1], input.dims[2] };
+  view.spacing = glm::dvec3(input.spacing[0], input.spacing[1], input.spacing[2]);
+  view.origin = glm::dvec3(input.origin[0], input.origin[1], input.origin[2]);
   try
   {
     view.validate();
@@ -441,35 +567,14 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
     return false;
   }
+  return true;
+}
 
-  // Dataset (unrotated: origin + spacing * index) -> world: volume matrix x direction.
-  vtkNew<vtkMatrix4x4> d2w;
-  d2w->Identity();
-  const double* dir = image->GetDirectionMatrix()->GetData();
-  vtkNew<vtkMatrix4x4> rot;
-  for (int r = 0; r < 3; ++r)
-  {
-    for (int c = 0; c < 3; ++c)
-    {
-      rot->SetElement(r, c, dir[3 * r + c]);
-    }
-    double t = origin[r];
-    for (int c = 0; c < 3; ++c)
-    {
-      t -= dir[3 * r + c] * origin[c];
-    }
-    rot->SetElement(r, 3, t);
-  }
-  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), rot, d2w);
-  std::copy(d2w->GetData(), d2w->GetData() + 16, in.dataToWorld);
-  const shadowless::Box box = view.pointBox();
-  for (int a = 0; a < 3; ++a)
-  {
-    in.boxMin[a] = box.min[a];
-    in.boxMax[a] = box.max[a];
-  }
-
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::UpdateTables(vtkVolume* vol, vtkDataArray* scalars)
+{
   // Transfer-function tables over the finite data range, as vtkGPUVolumeRayCastMapper.
+  Internals& in = *this->Internal;
   vtkVolumeProperty* prop = vol->GetProperty();
   if (!prop)
   {
@@ -490,31 +595,9 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
   if (in.tableProperty != prop || in.tableTime != tableTime || in.tableRange[0] != range[0] ||
     in.tableRange[1] != range[1] || in.tableVersion == 0)
   {
-    double r0 = range[0], r1 = range[1];
-    if (r1 <= r0)
-    {
-      r1 = r0 + std::max(1e-6, std::abs(r0) * 1e-6);
-    }
-    const int w = tableWidth(opacity, color, r0, r1);
-    std::vector<float> a(w), rgb(3 * static_cast<std::size_t>(w));
-    opacity->GetTable(r0, r1, w, a.data());
-    if (color)
-    {
-      color->GetTable(r0, r1, w, rgb.data());
-    }
-    else
-    {
-      std::vector<float> g(w);
-      gray->GetTable(r0, r1, w, g.data());
-      for (int i = 0; i < w; ++i)
-      {
-        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g[i];
-      }
-    }
     try
     {
-      in.table = shadowless::TransferTable::fromTables(
-        std::move(a), std::move(rgb), r0, r1, prop->GetScalarOpacityUnitDistance(0));
+      in.table = sampleTransferFunctions(prop, opacity, color, gray, range);
     }
     catch (const std::exception& e)
     {
@@ -527,46 +610,42 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     in.tableRange[1] = range[1];
     ++in.tableVersion;
   }
-  const double sd = shadowless::resolveSampleDistance(view, this->SampleDistance);
+  const double sd = shadowless::resolveSampleDistance(in.view, this->SampleDistance);
   if (in.stepOpacityDistance != sd || in.stepOpacityTableVersion != in.tableVersion)
   {
     in.stepOpacity = in.table.correctedOpacityTable(sd);
     in.stepOpacityDistance = sd;
     in.stepOpacityTableVersion = in.tableVersion;
   }
+  return true;
+}
 
-  // The field, only when the shading reads it (no work a scene does not need).
-  const bool usesField = (this->ShadingMode == FUSION || this->ShadingMode == AMBIENT_ONLY) && this->Dim1 > 0.0;
-  if (usesField && !this->UpdateField(vol))
-  {
-    return false;
-  }
-
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::DescribeView(vtkVolume* vol, bool usesField, PreparedView& out)
+{
+  const Internals& in = *this->Internal;
+  const shadowless::Box box = in.view.pointBox();
   for (int a = 0; a < 3; ++a)
   {
-    out.Dims[a] = dims[a];
-    out.Origin[a] = origin[a];
-    out.Spacing[a] = spacing[a];
-    out.BoxMin[a] = in.boxMin[a];
-    out.BoxMax[a] = in.boxMax[a];
+    out.Dims[a] = in.view.dims[a];
+    out.Origin[a] = in.view.origin[a];
+    out.Spacing[a] = in.view.spacing[a];
+    out.BoxMin[a] = box.min[a];
+    out.BoxMax[a] = box.max[a];
   }
-  std::copy(in.dataToWorld, in.dataToWorld + 16, out.DataToWorld);
   out.Scalars = in.scalars.data();
   out.ScalarsVersion = in.scalarsVersion;
+  const double sd = in.stepOpacityDistance;
   out.ScalarRange[0] = in.table.rangeMin();
   out.ScalarRange[1] = in.table.rangeMax();
   out.TableWidth = in.table.width();
   out.StepOpacity = in.stepOpacity.data();
   out.Color = in.table.colorTable().data();
   out.TableVersion = in.tableVersion * 1000003ul + static_cast<unsigned long>(sd * 1e6);
-  out.LinearInterpolation = prop->GetInterpolationType() == VTK_LINEAR_INTERPOLATION;
+  out.LinearInterpolation = vol->GetProperty()->GetInterpolationType() == VTK_LINEAR_INTERPOLATION;
   // While an asynchronous precompute runs: the previous field if it belongs to the same
   // data and grid (stale light, same geometry), else no ambient term yet.
-  const FieldKey now =
-    currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
-  const bool fieldFits = in.hasField && in.key.image == now.image && in.key.imageTime == now.imageTime &&
-    in.key.array == now.array && in.key.arrayTime == now.arrayTime && in.key.divisor == now.divisor;
-  out.UsesField = usesField && fieldFits;
+  out.UsesField = usesField && in.hasField && in.key.sameDataAndGrid(this->CurrentFieldKey());
   out.Field = out.UsesField ? in.fieldValues.data() : nullptr;
   out.FieldVersion = in.fieldVersion;
   const shadowless::FieldGrid& g = in.field.grid();
@@ -577,42 +656,78 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     out.FieldSpacing[a] = g.spacing[a];
   }
   out.SampleDistance = sd;
+}
 
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::DirectionMatrix(vtkVolume* vol, vtkImageData* image, PreparedView& out)
+{
+  // Dataset (unrotated: origin + spacing * index) -> world: volume matrix x direction,
+  // the direction rotating about the first value's position.
+  const double* origin = out.Origin;
+  const double* dir = image->GetDirectionMatrix()->GetData();
+  vtkNew<vtkMatrix4x4> rot;
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      rot->SetElement(r, c, dir[3 * r + c]);
+    }
+    double t = origin[r];
+    for (int c = 0; c < 3; ++c)
+    {
+      t -= dir[3 * r + c] * origin[c];
+    }
+    rot->SetElement(r, 3, t);
+  }
+  vtkNew<vtkMatrix4x4> d2w;
+  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), rot, d2w);
+  std::copy(d2w->GetData(), d2w->GetData() + 16, out.DataToWorld);
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::ClipPlanesInData(PreparedView& out)
+{
   // Clipping planes, world -> dataset: plane_d = DataToWorld^T plane_w.
   out.NumberOfClipPlanes = 0;
-  if (vtkPlaneCollection* planes = this->GetClippingPlanes())
+  vtkPlaneCollection* planes = this->GetClippingPlanes();
+  if (!planes)
   {
-    vtkCollectionSimpleIterator it;
-    planes->InitTraversal(it);
-    while (vtkPlane* plane = planes->GetNextPlane(it))
+    return;
+  }
+  vtkCollectionSimpleIterator it;
+  planes->InitTraversal(it);
+  while (vtkPlane* plane = planes->GetNextPlane(it))
+  {
+    if (out.NumberOfClipPlanes == 6)
     {
-      if (out.NumberOfClipPlanes == 6)
+      this->SetLastError("vtkAmbientFieldVolumeMapper: more than 6 clipping planes; the rest are ignored");
+      break;
+    }
+    double n[3], o[3];
+    plane->GetNormal(n);
+    plane->GetOrigin(o);
+    const double pw[4] = { n[0], n[1], n[2], -(n[0] * o[0] + n[1] * o[1] + n[2] * o[2]) };
+    double* pd = out.ClipPlanes[out.NumberOfClipPlanes++];
+    for (int c = 0; c < 4; ++c)
+    {
+      pd[c] = 0.0;
+      for (int r = 0; r < 4; ++r)
       {
-        this->SetLastError("vtkAmbientFieldVolumeMapper: more than 6 clipping planes; the rest are ignored");
-        break;
-      }
-      double n[3], o[3];
-      plane->GetNormal(n);
-      plane->GetOrigin(o);
-      const double pw[4] = { n[0], n[1], n[2], -(n[0] * o[0] + n[1] * o[1] + n[2] * o[2]) };
-      double* pd = out.ClipPlanes[out.NumberOfClipPlanes++];
-      for (int c = 0; c < 4; ++c)
-      {
-        pd[c] = 0.0;
-        for (int r = 0; r < 4; ++r)
-        {
-          pd[c] += in.dataToWorld[4 * r + c] * pw[r];
-        }
+        pd[c] += out.DataToWorld[4 * r + c] * pw[r];
       }
     }
   }
+}
 
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::UpdateOccupancy(PreparedView& out)
+{
   // Occupancy of blocks (exact empty-space skipping): the core's, shared with the GL host.
+  Internals& in = *this->Internal;
   constexpr int B = shadowless::DefaultOccupancyBlockSize;
-  out.BlockSize = B;
   if (in.occupancyScalars != in.scalarsVersion || in.occupancyTable != in.tableVersion)
   {
-    const shadowless::OccupancyGrid grid = shadowless::computeOccupancy(view, in.table, B);
+    const shadowless::OccupancyGrid grid = shadowless::computeOccupancy(in.view, in.table, B);
     for (int a = 0; a < 3; ++a)
     {
       in.blockDims[a] = grid.dims[a];
@@ -622,52 +737,41 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
     in.occupancyTable = in.tableVersion;
     ++in.occupancyVersion;
   }
+  out.BlockSize = B;
   for (int a = 0; a < 3; ++a)
   {
     out.BlockDims[a] = in.blockDims[a];
   }
   out.Occupancy = in.occupancy.data();
   out.OccupancyVersion = in.occupancyVersion;
-  return true;
 }
 
-namespace
+//------------------------------------------------------------------------------
+vtkAmbientFieldVolumeMapper::FieldKey vtkAmbientFieldVolumeMapper::CurrentFieldKey()
 {
-FieldKey currentKey(vtkAmbientFieldVolumeMapper* m, const void* image, vtkMTimeType imageTime,
-  const void* array, vtkMTimeType arrayTime, std::uint64_t opacityHash)
-{
+  const Internals& in = *this->Internal;
   FieldKey k;
-  k.image = image;
-  k.imageTime = imageTime;
-  k.array = array;
-  k.arrayTime = arrayTime;
-  k.opacityHash = opacityHash;
-  k.lights = m->GetNumberOfLights();
-  k.lightSet = m->GetLightSet();
-  k.radius = m->GetDiscRadiusScale();
-  k.f0 = m->GetF0();
-  // The reflection parameters matter only when reflections are on.
-  k.epsilon = k.f0 > 0.0 ? m->GetEpsilon() : 0.0;
-  k.spawnEpsilon = k.f0 > 0.0 ? m->GetSpawnEpsilon() : 0.0;
-  k.generations = k.f0 > 0.0 ? m->GetReflectionGenerations() : 0;
-  k.divisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
-  k.precision = m->GetFieldPrecision();
+  k.image = in.scalarsImage;
+  k.array = in.scalarsArray;
+  k.dataTime = in.scalarsTime;
+  k.opacityHash = in.table.opacityHash();
+  k.parameters = fieldParameterValues(this);
   return k;
 }
-} // namespace
 
+//------------------------------------------------------------------------------
 bool vtkAmbientFieldVolumeMapper::FieldNeedsUpdate(vtkVolume* vol)
 {
-  (void)vol;
-  Internals& in = *this->Internal;
-  if (!in.hasField)
+  ScalarInput input;
+  if (!this->PrepareFieldInputs(vol, input))
   {
     return true;
   }
-  return !(currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime,
-             in.table.opacityHash()) == in.key);
+  const Internals& in = *this->Internal;
+  return !(in.hasField && this->CurrentFieldKey() == in.key);
 }
 
+//------------------------------------------------------------------------------
 bool vtkAmbientFieldVolumeMapper::PrepareForRender(vtkVolume* vol)
 {
   PreparedView view;
@@ -677,21 +781,16 @@ bool vtkAmbientFieldVolumeMapper::PrepareForRender(vtkVolume* vol)
 //------------------------------------------------------------------------------
 bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
 {
+  this->Internal->lastError.clear();
+  ScalarInput input;
+  return this->PrepareFieldInputs(vol, input) && this->RefreshField();
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::RefreshField()
+{
   Internals& in = *this->Internal;
-  if (in.scalars.empty())
-  {
-    PreparedView unused;
-    const int mode = this->ShadingMode;
-    this->ShadingMode = PLAIN_DVR; // prepare the input without recursing into the field
-    const bool ok = this->PrepareInput(vol, unused);
-    this->ShadingMode = mode;
-    if (!ok)
-    {
-      return false;
-    }
-  }
-  const FieldKey key =
-    currentKey(this, in.scalarsImage, in.scalarsTime, in.scalarsArray, in.scalarsTime, in.table.opacityHash());
+  const FieldKey key = this->CurrentFieldKey();
   if (in.hasField && key == in.key) // what FieldNeedsUpdate() says, without a second key
   {
     this->CancelPrecompute(); // a pending field for a state that is no longer wanted
@@ -702,57 +801,69 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
     in.lastError = in.failedError; // aborted or failed for this very state (logged then)
     return false;
   }
-  shadowless::AmbientFieldParams p = fieldParams(this, this->NumberOfLights, this->LightSet, this->DiscRadiusScale,
-    this->F0, this->Epsilon, this->SpawnEpsilon, this->ReflectionGenerations, this->FieldResolutionScale,
-    this->FieldPrecision, this->NumberOfThreads);
-
   if (this->AsynchronousPrecompute && in.interactor)
   {
-    if (in.job && in.job->key == key)
-    {
-      return true; // already computing this field; render with what there is
-    }
-    this->CancelPrecompute(); // an older change's field: the latest wins
-    auto job = std::make_unique<Internals::Job>();
-    job->key = key;
-    job->scalars = in.scalars;
-    job->view = in.view;
-    job->view.data = job->scalars.data();
-    job->table = in.table;
-    Internals::Job* j = job.get();
-    if (this->NumberOfThreads == 0)
-    {
-      // Leave one core to the thread that keeps drawing (and to a software rasteriser).
-      const unsigned hw = std::thread::hardware_concurrency();
-      p.threads = hw > 1 ? static_cast<int>(hw) - 1 : 1;
-    }
-    p.progress = [j](double f)
-    {
-      j->progress = f;
-      return !j->cancel.load();
-    };
-    job->result = std::async(std::launch::async,
-      [j, p]() { return shadowless::computeAmbientField(j->view, j->table, p); });
-    in.job = std::move(job);
-    this->InvokeEvent(vtkCommand::StartEvent, nullptr);
-    if (!in.timerInteractor)
-    {
-      // The event loop's thread polls the worker (every 100 ms) and re-renders.
-      vtkRenderWindowInteractor* iren = in.interactor;
-      in.timerObserver =
-        iren->AddObserver(vtkCommand::TimerEvent, this, &vtkAmbientFieldVolumeMapper::OnPrecomputeTimer);
-      in.timerId = iren->CreateRepeatingTimer(100);
-      in.timerInteractor = iren;
-    }
-    return true;
+    this->StartPrecomputeJob(key);
+    return true; // renders meanwhile with what there is
   }
+  return this->ComputeFieldNow(key);
+}
 
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
+{
+  Internals& in = *this->Internal;
+  if (in.job && in.job->key == key)
+  {
+    return; // already computing this field
+  }
+  this->CancelPrecompute(); // an older change's field: the latest wins
+  auto job = std::make_unique<Internals::Job>();
+  job->key = key;
+  job->scalars = in.scalars;
+  job->view = in.view;
+  job->view.data = job->scalars.data();
+  job->table = in.table;
+  Internals::Job* j = job.get();
+  shadowless::AmbientFieldParams p = fieldParams(this);
+  if (this->NumberOfThreads == 0)
+  {
+    // Leave one core to the thread that keeps drawing (and to a software rasteriser).
+    const unsigned hw = std::thread::hardware_concurrency();
+    p.threads = hw > 1 ? static_cast<int>(hw) - 1 : 1;
+  }
+  p.progress = [j](double f)
+  {
+    j->progress = f;
+    return !j->cancel.load();
+  };
+  job->result =
+    std::async(std::launch::async, [j, p]() { return shadowless::computeAmbientField(j->view, j->table, p); });
+  in.job = std::move(job);
+  this->InvokeEvent(vtkCommand::StartEvent, nullptr);
+  if (!in.timerInteractor)
+  {
+    // The event loop's thread polls the worker (every 100 ms) and re-renders.
+    vtkRenderWindowInteractor* iren = in.interactor;
+    in.timerObserver =
+      iren->AddObserver(vtkCommand::TimerEvent, this, &vtkAmbientFieldVolumeMapper::OnPrecomputeTimer);
+    in.timerId = iren->CreateRepeatingTimer(100);
+    in.timerInteractor = iren;
+  }
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
+{
+  Internals& in = *this->Internal;
+  shadowless::AmbientFieldParams p = fieldParams(this);
   this->AbortExecute = 0;
   p.progress = [this](double f)
   {
     this->UpdateProgress(f); // observers may SetAbortExecute(1)
     return !this->AbortExecute;
   };
+  std::string error;
   try
   {
     this->InvokeEvent(vtkCommand::StartEvent, nullptr);
@@ -760,22 +871,21 @@ bool vtkAmbientFieldVolumeMapper::UpdateField(vtkVolume* vol)
   }
   catch (const shadowless::Cancelled&)
   {
-    in.hasField = false;
     this->AbortExecute = 0;
-    in.failedKey = key;
-    in.hasFailedKey = true;
-    in.failedError = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
-                     "(it is not restarted until something the field depends on changes)";
-    this->SetLastError(in.failedError);
-    return false;
+    error = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
+            "(it is not restarted until something the field depends on changes)";
   }
   catch (const std::exception& e)
+  {
+    error = std::string("vtkAmbientFieldVolumeMapper: ") + e.what();
+  }
+  if (!error.empty())
   {
     in.hasField = false;
     in.failedKey = key;
     in.hasFailedKey = true;
-    in.failedError = std::string("vtkAmbientFieldVolumeMapper: ") + e.what();
-    this->SetLastError(in.failedError);
+    in.failedError = error;
+    this->SetLastError(error);
     return false;
   }
   in.hasFailedKey = false;

@@ -49,7 +49,7 @@
 #include <string> // for std::string
 
 class vtkRenderWindowInteractor;
-
+class vtkDataArray;
 class vtkImageData;
 class vtkRenderer;
 class vtkVolume;
@@ -329,14 +329,20 @@ public:
   vtkGetVector3Macro(FieldSpacing, double);
 
   /**
-   * Whether the field must be recomputed for this volume's current state: the one place
-   * that says what the field depends on.
+   * Whether the field must be recomputed for this volume as it is now: its property's
+   * opacity, the input data and the mapper's parameters are read afresh, so an edit made
+   * since the last render counts. The field depends on the values of the parameters whose
+   * shadowless::parameterSpecs() entry says invalidatesField (those with an enabledBy
+   * entry only while that parameter is > 0), the light set, the field precision, the
+   * input image and scalar array (identity and MTime) and the opacity table. An input
+   * that cannot be rendered reports its error and counts as out of date.
    */
   bool FieldNeedsUpdate(vtkVolume* vol);
 
   /**
-   * Compute the field now if it is out of date (Render() calls it). Returns false and
-   * reports an error when the input cannot be rendered.
+   * Compute the field for this volume as it is now if it is out of date (Render() does
+   * the same), so a caller can precompute ahead of a render. Returns false and reports an
+   * error when the input cannot be rendered or the precompute fails.
    */
   bool UpdateField(vtkVolume* vol);
 
@@ -435,6 +441,27 @@ private:
 
   struct Internals;
   std::unique_ptr<Internals> Internal;
+  struct ScalarInput; // the input image, its scalar array and the grid of its values
+  struct FieldKey;    // everything the field depends on
+
+  // The steps of PrepareInput(), in order. Those returning bool report the error and
+  // return false when the input cannot be rendered.
+  bool ValidateInput(vtkVolume* vol, ScalarInput& input);
+  bool SelectScalars(vtkImageData* image, ScalarInput& input);
+  bool ConvertScalars(const ScalarInput& input);
+  bool UpdateTables(vtkVolume* vol, vtkDataArray* scalars);
+  /// ValidateInput() to UpdateTables(): everything the field is computed from, current.
+  bool PrepareFieldInputs(vtkVolume* vol, ScalarInput& input);
+  /// The field of the current inputs: kept, computed now, or started on a worker.
+  bool RefreshField();
+  void DescribeView(vtkVolume* vol, bool usesField, PreparedView& out);
+  void DirectionMatrix(vtkVolume* vol, vtkImageData* image, PreparedView& out);
+  void ClipPlanesInData(PreparedView& out);
+  void UpdateOccupancy(PreparedView& out);
+
+  FieldKey CurrentFieldKey();
+  bool ComputeFieldNow(const FieldKey& key);
+  void StartPrecomputeJob(const FieldKey& key);
   void OnPrecomputeTimer(vtkObject* caller, unsigned long event, void* data);
   void StopPrecomputeTimer();
   /// Takes the field now in the internals' `field` as the current one (both paths).

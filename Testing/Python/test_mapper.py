@@ -143,6 +143,113 @@ def test_field_recomputes_exactly_when_a_dependency_changes():
     assert m.GetFieldMemoryBytes() == 24 * 24 * 24 * 2  # float16 at scale 1
 
 
+def test_field_needs_update_sees_edits_made_since_the_last_render():
+    # FieldNeedsUpdate() and UpdateField() read the volume's property and data as they are
+    # now, so a caller can precompute ahead of a render.
+    m = new_mapper()
+    s = Scene(m, image_data(shell_phantom(24)))
+    s.render()
+    assert m.GetPrecomputeCount() == 1 and not m.FieldNeedsUpdate(s.volume)
+    s.ren.GetActiveCamera().Azimuth(40)
+    assert not m.FieldNeedsUpdate(s.volume), "camera move"
+    s.prop.GetRGBTransferFunction(0).AddRGBPoint(700, 0.2, 0.9, 0.1)
+    assert not m.FieldNeedsUpdate(s.volume), "colour-only TF edit"
+    recoloured = volume_property(color=((0, 0.1, 0.2, 0.9), (1000, 0.9, 0.1, 0.1)))
+    s.volume.SetProperty(recoloured)
+    assert not m.FieldNeedsUpdate(s.volume), "a new property with the same opacity"
+    recoloured.GetScalarOpacity(0).AddPoint(750, 0.5)
+    assert m.FieldNeedsUpdate(s.volume), "AddPoint on the same opacity function"
+    assert m.UpdateField(s.volume) and m.GetPrecomputeCount() == 2
+    assert not m.FieldNeedsUpdate(s.volume)
+    s.render()
+    assert m.GetPrecomputeCount() == 2, "the render after UpdateField does not recompute"
+    s.volume.SetProperty(volume_property(opacity=((0, 0.0), (300, 0.0), (600, 0.5), (1000, 1.0))))
+    assert m.FieldNeedsUpdate(s.volume), "SetProperty with a new opacity"
+    assert m.UpdateField(s.volume) and m.GetPrecomputeCount() == 3
+    s.render()
+    assert m.GetPrecomputeCount() == 3, "the render after UpdateField does not recompute"
+
+
+def test_update_field_before_the_first_render():
+    m = new_mapper()
+    s = Scene(m, image_data(shell_phantom(24)))
+    assert m.FieldNeedsUpdate(s.volume)
+    assert m.UpdateField(s.volume) and m.GetPrecomputeCount() == 1
+    assert not m.FieldNeedsUpdate(s.volume)
+    assert s.render()[..., 3].max() > 100 and m.GetPrecomputeCount() == 1
+
+
+SPECS = core.parameter_specs()
+
+
+def _other_value(spec, current):
+    """A value of the parameter within its range that differs from `current`."""
+    return spec["max"] if current != spec["max"] else spec["min"]
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=[s["name"] for s in SPECS])
+def test_field_key_follows_the_parameter_table(spec):
+    # Changing a parameter makes FieldNeedsUpdate() true exactly when its entry of
+    # parameter_specs() says it invalidates the field (only while the parameter named by
+    # enabled_by is > 0), and changing it back makes it false again.
+    specs = {s["name"]: s for s in SPECS}
+    name, enabler = spec["name"], spec["enabled_by"]
+    m = new_mapper()
+    s = Scene(m, image_data(shell_phantom(16)))
+    get, put = getattr(m, "Get" + name), getattr(m, "Set" + name)
+    cast = int if spec["integer"] else float
+    states = [True]
+    if enabler:
+        assert getattr(m, "Get" + enabler)() == 0.0
+        states = [False, True]
+    for enabled in states:
+        if enabled and enabler:
+            e = specs[enabler]
+            getattr(m, "Set" + enabler)(0.5 * (e["min"] + e["max"]))
+        assert m.UpdateField(s.volume), m.GetLastErrorText()
+        assert not m.FieldNeedsUpdate(s.volume)
+        before = get()
+        put(cast(_other_value(spec, before)))
+        assert get() != before
+        assert m.FieldNeedsUpdate(s.volume) == (spec["invalidates_field"] and enabled), (name, enabled)
+        put(cast(before))
+        assert not m.FieldNeedsUpdate(s.volume), name
+
+
+@pytest.mark.parametrize("name", [s["name"] for s in SPECS if s["enabled_by"]])
+def test_a_disabled_parameter_changes_no_field(name):
+    # What the key leaves out while enabled_by is 0 indeed changes nothing: two mappers
+    # apart only in that parameter draw the same image.
+    spec = {s["name"]: s for s in SPECS}[name]
+    cast = int if spec["integer"] else float
+    images = []
+    for value in (spec["min"], spec["max"]):
+        m = new_mapper(**{name: cast(value)})
+        images.append(Scene(m, image_data(shell_phantom(16))).render())
+        assert m.GetPrecomputeCount() == 1
+    assert images[0][..., 3].max() > 50
+    assert np.array_equal(images[0], images[1])
+
+
+@pytest.mark.parametrize("name,value,invalidates", [
+    ("LightSet", Mapper.FIBONACCI, True),
+    ("FieldPrecision", Mapper.FLOAT16, True),
+    ("AmbientInterpolation", Mapper.INVERSE_DISTANCE, False),
+    ("ShadingMode", Mapper.AMBIENT_ONLY, False),
+    ("RenderBackend", Mapper.CPU, False),
+])
+def test_field_key_of_the_enumerations(name, value, invalidates):
+    m = new_mapper()
+    s = Scene(m, image_data(shell_phantom(16)))
+    assert m.UpdateField(s.volume)
+    before = getattr(m, "Get" + name)()
+    getattr(m, "Set" + name)(value)
+    assert before != value
+    assert m.FieldNeedsUpdate(s.volume) == invalidates
+    getattr(m, "Set" + name)(before)
+    assert not m.FieldNeedsUpdate(s.volume)
+
+
 def test_no_field_for_shading_that_does_not_read_it():
     s = Scene(new_mapper(), image_data(shell_phantom(24)))
     for mode in (Mapper.TRANSMITTED_ONLY, Mapper.PLAIN_DVR):
