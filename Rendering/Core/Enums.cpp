@@ -41,14 +41,14 @@ std::string EnumSpec::names() const
 const EnumSpec& lightSetSpec()
 {
   static const EnumSpec spec{ "LightSet", "light set",
-    { { 0, "ANTIPODAL", "antipodal" }, { 1, "FIBONACCI", "fibonacci" } } };
+    { { 0, "ANTIPODAL", "antipodal" }, { 1, "FIBONACCI", "fibonacci" } }, true };
   return spec;
 }
 
 const EnumSpec& fieldPrecisionSpec()
 {
   static const EnumSpec spec{ "FieldPrecision", "field precision",
-    { { 0, "FLOAT32", "float32" }, { 1, "FLOAT16", "float16" } } };
+    { { 0, "FLOAT32", "float32" }, { 1, "FLOAT16", "float16" } }, true };
   return spec;
 }
 

@@ -22,6 +22,7 @@
 #include "vtkVolumeProperty.h"
 
 #include "shadowless/AmbientField.h"
+#include "shadowless/Enums.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Limits.h"
 #include "shadowless/Occupancy.h"
@@ -129,9 +130,6 @@ namespace
 {
 using ParameterGetter = double (*)(vtkAmbientFieldVolumeMapper*);
 
-// The enumerations the field depends on; shadowless::parameterSpecs() holds only numbers.
-const char* const FieldEnumerations[] = { "LightSet", "FieldPrecision" };
-
 // A parameter the field depends on, read through the mapper's getter of that name.
 double parameterValue(vtkAmbientFieldVolumeMapper* m, const std::string& name)
 {
@@ -154,8 +152,8 @@ double parameterValue(vtkAmbientFieldVolumeMapper* m, const std::string& name)
 }
 
 // The value of every parameter the field depends on: each entry of
-// shadowless::parameterSpecs() that invalidates the field (while its enabling parameter,
-// if it has one, is > 0) and the field's enumerations.
+// shadowless::parameterSpecs() and shadowless::enumSpecs() that invalidates the field
+// (a number only while its enabling parameter, if it has one, is > 0).
 std::map<std::string, double> fieldParameterValues(vtkAmbientFieldVolumeMapper* m)
 {
   std::map<std::string, double> values;
@@ -166,9 +164,12 @@ std::map<std::string, double> fieldParameterValues(vtkAmbientFieldVolumeMapper* 
       values[s.name] = parameterValue(m, s.name);
     }
   }
-  for (const char* name : FieldEnumerations)
+  for (const shadowless::EnumSpec* e : shadowless::enumSpecs())
   {
-    values[name] = parameterValue(m, name);
+    if (e->invalidatesField)
+    {
+      values[e->property] = parameterValue(m, e->property);
+    }
   }
   return values;
 }
@@ -327,17 +328,15 @@ shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
 {
   shadowless::AmbientFieldParams p;
   p.numberOfLights = m->GetNumberOfLights();
-  p.lightSet = m->GetLightSet() == vtkAmbientFieldVolumeMapper::FIBONACCI ? shadowless::LightSet::Fibonacci
-                                                                          : shadowless::LightSet::Antipodal;
+  // The mapper's constants are the core enums' values (Enums.h, Testing/Python/test_rules.py).
+  p.lightSet = static_cast<shadowless::LightSet>(m->GetLightSet());
   p.discRadiusScale = m->GetDiscRadiusScale();
   p.f0 = m->GetF0();
   p.epsilon = m->GetEpsilon();
   p.spawnEpsilon = m->GetSpawnEpsilon();
   p.reflectionGenerations = m->GetReflectionGenerations();
   p.resolutionDivisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
-  p.precision = m->GetFieldPrecision() == vtkAmbientFieldVolumeMapper::FLOAT16
-    ? shadowless::FieldPrecision::Float16
-    : shadowless::FieldPrecision::Float32;
+  p.precision = static_cast<shadowless::FieldPrecision>(m->GetFieldPrecision());
   p.threads = m->GetNumberOfThreads();
   return p;
 }

@@ -333,8 +333,8 @@ public:
    * Whether the field must be recomputed for this volume as it is now: its property's
    * opacity, the input data and the mapper's parameters are read afresh, so an edit made
    * since the last render counts. The field depends on the values of the parameters whose
-   * shadowless::parameterSpecs() entry says invalidatesField (those with an enabledBy
-   * entry only while that parameter is > 0), the light set, the field precision, the
+   * entry of shadowless::parameterSpecs() or shadowless::enumSpecs() says
+   * invalidatesField (one with an enabledBy entry only while that parameter is > 0), the
    * input image and scalar array (identity and MTime) and the opacity table. An input
    * that cannot be rendered reports its error and counts as out of date.
    */

@@ -231,23 +231,21 @@ def test_a_disabled_parameter_changes_no_field(name):
     assert np.array_equal(images[0], images[1])
 
 
-@pytest.mark.parametrize("name,value,invalidates", [
-    ("LightSet", Mapper.FIBONACCI, True),
-    ("FieldPrecision", Mapper.FLOAT16, True),
-    ("AmbientInterpolation", Mapper.INVERSE_DISTANCE, False),
-    ("ShadingMode", Mapper.AMBIENT_ONLY, False),
-    ("RenderBackend", Mapper.CPU, False),
-])
-def test_field_key_of_the_enumerations(name, value, invalidates):
+ENUMS = core.enum_specs()
+
+
+@pytest.mark.parametrize("spec", ENUMS, ids=[s["name"] for s in ENUMS])
+def test_field_key_follows_the_enumeration_tables(spec):
+    # The same for the enumerated properties: enum_specs()'s invalidates_field decides.
+    name = spec["name"]
     m = new_mapper()
     s = Scene(m, image_data(shell_phantom(16)))
     assert m.UpdateField(s.volume)
     before = getattr(m, "Get" + name)()
-    getattr(m, "Set" + name)(value)
-    assert before != value
-    assert m.FieldNeedsUpdate(s.volume) == invalidates
+    getattr(m, "Set" + name)(next(e["value"] for e in spec["entries"] if e["value"] != before))
+    assert m.FieldNeedsUpdate(s.volume) == spec["invalidates_field"], name
     getattr(m, "Set" + name)(before)
-    assert not m.FieldNeedsUpdate(s.volume)
+    assert not m.FieldNeedsUpdate(s.volume), name
 
 
 def test_no_field_for_shading_that_does_not_read_it():

@@ -984,6 +984,7 @@ py::list enumSpecsList()
     d["name"] = spec->property;
     d["what"] = spec->what;
     d["entries"] = entries;
+    d["invalidates_field"] = spec->invalidatesField;
     out.append(d);
   }
   return out;
@@ -1269,8 +1270,9 @@ parallel_scale, clipping_range (overriding that framing).)doc");
     "(NAME)\") when value is outside the range of parameter_specs()'s entry `name`.");
   m.def("enum_specs", &enumSpecsList,
     "Every enumeration a user picks from (the one table per enum in Enums.h): dicts of name "
-    "(the mapper's property, e.g. ShadingMode), what, and entries: dicts of value, vtk_name "
-    "(the mapper's constant) and name (the command line's and this module's spelling).");
+    "(the mapper's property, e.g. ShadingMode), what, invalidates_field, and entries: dicts of "
+    "value, vtk_name (the mapper's constant) and name (the command line's and this module's "
+    "spelling).");
   m.def("shading_reads_field",
     [](const std::string& mode, double dim1)
     { return shadingReadsField(choiceArg("shading_reads_field", "mode", mode, Modes), dim1); },

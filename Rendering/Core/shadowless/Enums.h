@@ -27,6 +27,7 @@ struct EnumSpec
   const char* property; ///< the mapper's property: "ShadingMode" (SetShadingMode)
   const char* what;     ///< how a message names it: "shading mode"
   std::vector<EnumEntry> entries; ///< in value order 0, 1, ...
+  bool invalidatesField = false;  ///< whether changing it requires a new precompute
 
   /// The name of a value; "unknown" for a value outside the table.
   const char* nameOf(int value) const;
