@@ -376,7 +376,7 @@ protected:
   ~vtkAmbientFieldVolumeMapper() override;
 
   /// What the OpenGL implementation needs to draw, filled by PrepareInput(). Pointers
-  /// stay valid until the next PrepareInput() call.
+  /// stay valid until the next PrepareInput(), FieldNeedsUpdate() or UpdateField() call.
   struct PreparedView
   {
     int Dims[3];
@@ -460,7 +460,9 @@ private:
   void ClipPlanesInData(PreparedView& out);
   void UpdateOccupancy(PreparedView& out);
 
+  /// The key of the inputs PrepareFieldInputs() made current.
   FieldKey CurrentFieldKey();
+  /// RefreshField()'s two ways to a new field: on this thread, or on a worker thread.
   bool ComputeFieldNow(const FieldKey& key);
   void StartPrecomputeJob(const FieldKey& key);
   void OnPrecomputeTimer(vtkObject* caller, unsigned long event, void* data);
