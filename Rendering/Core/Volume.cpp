@@ -1,5 +1,7 @@
 #include "shadowless/Volume.h"
 
+#include "shadowless/Limits.h"
+
 #include <glm/geometric.hpp>
 
 #include <cmath>
@@ -70,6 +72,36 @@ void VolumeView::validate() const
     std::ostringstream msg;
     msg << "volume " << dims[0] << "x" << dims[1] << "x" << dims[2] << " has " << points
         << " points; the limit is " << maxPoints;
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+void checkSpacing(const glm::dvec3& spacing)
+{
+  static const char* axis = "xyz";
+  int thinnest = 0;
+  int widest = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double s = spacing[a];
+    if (!(s >= limits::SpacingMin && s <= limits::SpacingMax))
+    {
+      const bool units = s > 0.0 && std::isfinite(s); // a scale the data's units could fix
+      throw std::invalid_argument(
+        rangeMessage(std::string("spacing ") + axis[a], s, limits::SpacingMin, limits::SpacingMax) +
+        (units ? " (give the data in other units)" : ""));
+    }
+    thinnest = s < spacing[thinnest] ? a : thinnest;
+    widest = s > spacing[widest] ? a : widest;
+  }
+  const double ratio = spacing[widest] / spacing[thinnest];
+  if (ratio > limits::SpacingRatioMax)
+  {
+    std::ostringstream msg;
+    msg.precision(10); // as rangeMessage
+    msg << "spacing (" << spacing.x << ", " << spacing.y << ", " << spacing.z << ") is "
+        << ratio << " times wider along " << axis[widest] << " than along " << axis[thinnest]
+        << "; the limit is " << limits::SpacingRatioMax << " (resample the volume)";
     throw std::invalid_argument(msg.str());
   }
 }

@@ -100,7 +100,7 @@ def _ranged(core, spec):
             raise argparse.ArgumentTypeError(
                 f"'{text}' is not {'an integer' if kind is int else 'a number'}"
             ) from None
-        try:
+        try:  # the range and its message are the core's (shadowless.core.check_parameter)
             core.check_parameter(spec["name"], value)
         except ValueError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
@@ -150,7 +150,7 @@ def _threads(text):
     return value
 
 
-def _numbers(count, what):
+def _numbers(count, what, lo=-math.inf, hi=math.inf):
     def parse(text):
         parts = [p for p in re.split(r"[,:\s]+", text.strip()) if p]
         try:
@@ -159,6 +159,9 @@ def _numbers(count, what):
             values = ()
         if len(values) != count or not all(math.isfinite(v) for v in values):
             raise argparse.ArgumentTypeError(f"'{text}' is not {what}")
+        if not all(lo <= v <= hi for v in values):
+            raise argparse.ArgumentTypeError(
+                f"'{text}': each of {what} must be in [{_fmt(lo)}, {_fmt(hi)}]")
         return values
 
     return parse
@@ -389,7 +392,7 @@ def build_parser(core):
     spec_option(rnd, "--early-termination")
     rnd.add_argument(
         "--background",
-        type=_numbers(3, "R,G,B"),
+        type=_numbers(3, "R,G,B", 0.0, 1.0),
         default=(0.0, 0.0, 0.0),
         metavar="R,G,B",
         help="background colour in [0, 1] (default 0,0,0)",
