@@ -1038,6 +1038,7 @@ py::list enumSpecsList()
     d["name"] = spec->property;
     d["what"] = spec->what;
     d["entries"] = entries;
+    d["invalidates_field"] = spec->invalidatesField;
     out.append(d);
   }
   return out;
@@ -1331,12 +1332,14 @@ PYBIND11_MODULE(core, m)
         d["integer"] = s.integer;
         d["invalidates_field"] = s.invalidatesField;
         d["doc"] = s.doc;
+        d["enabled_by"] = s.enabledBy;
         l.append(d);
       }
       return l;
     },
-    "Every user-facing parameter: dicts of name, min, max, default, integer, "
-    "invalidates_field, doc (the one table in Limits.h).");
+    "Every user-facing parameter, from the one table in Limits.h: dicts of name, min, max, "
+    "default, integer, invalidates_field, doc and enabled_by (the parameter that must be > 0 "
+    "for this one to have an effect, or '').");
   m.def("check_parameter",
     [](const std::string& name, double value, const std::string& label)
     { checkParameter(name, value, label); },
@@ -1345,8 +1348,9 @@ PYBIND11_MODULE(core, m)
     "(NAME)\") when value is outside the range of parameter_specs()'s entry `name`.");
   m.def("enum_specs", &enumSpecsList,
     "Every enumeration a user picks from (the one table per enum in Enums.h): dicts of name "
-    "(the mapper's property, e.g. ShadingMode), what, and entries: dicts of value, vtk_name "
-    "(the mapper's constant) and name (the command line's and this module's spelling).");
+    "(the mapper's property, e.g. ShadingMode), what, invalidates_field, and entries: dicts of "
+    "value, vtk_name (the mapper's constant) and name (the command line's and this module's "
+    "spelling).");
   m.def("shading_reads_field",
     [](const std::string& mode, double dim1)
     { return shadingReadsField(choiceArg("shading_reads_field", "mode", mode, Modes), dim1); },

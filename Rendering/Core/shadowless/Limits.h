@@ -104,6 +104,9 @@ struct ParameterSpec
   bool integer;
   bool invalidatesField; ///< whether changing it requires a new precompute
   std::string doc;
+  /// A parameter that must be > 0 for this one to have any effect (F0 for the reflection
+  /// parameters: with F0 = 0 no reflected ray is cast), or empty when it always has.
+  std::string enabledBy = {};
 
   /// Whether value lies in [min, max] (false for NaN and infinities outside it).
   bool contains(double value) const { return value >= this->min && value <= this->max; }
