@@ -115,6 +115,12 @@ int idealWidth(const std::vector<P>& pts, double r0, double r1)
 }
 } // namespace
 
+int transferTableWidth(int idealSamples)
+{
+  const int clamped = std::min(std::max(idealSamples, 1), limits::TransferTableWidthMax);
+  return std::max(1024, nearestPowerOfTwo(clamped));
+}
+
 void TransferFunction::validate() const
 {
   if (!(std::isfinite(this->unitDistance) && this->unitDistance > 0.0))
@@ -278,7 +284,7 @@ TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, i
   if (width <= 0)
   {
     const int ideal = std::max(idealWidth(effectiveNodes(tf.opacity), r0, r1), idealWidth(effectiveNodes(tf.color), r0, r1));
-    width = std::max(1024, nearestPowerOfTwo(std::max(ideal, 1)));
+    width = transferTableWidth(ideal);
   }
   if (width < 2 || width > limits::TransferTableWidthMax)
   {

@@ -354,8 +354,7 @@ int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r
   {
     ideal = std::max(ideal, ctf->EstimateMinNumberOfSamples(r0, r1));
   }
-  ideal = std::min(std::max(ideal, 1), 16384);
-  return std::max(1024, vtkMath::NearestPowerOfTwo(ideal));
+  return shadowless::transferTableWidth(ideal);
 }
 
 // The property's opacity and colour (or gray) functions sampled over the finite data

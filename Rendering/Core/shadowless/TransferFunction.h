@@ -51,6 +51,15 @@ struct TransferFunction
 };
 
 /**
+ * Width of a transfer-function table for a TF whose finest feature needs `idealSamples`
+ * entries over the table's range: VTK's rule (vtkOpenGLVolumeLookupTable), max(1024, the
+ * next power of two of idealSamples clamped to [1, TransferTableWidthMax]). The core's
+ * TransferTable and the VTK mapper (which gets idealSamples from VTK's own
+ * EstimateMinNumberOfSamples) both size their tables with it.
+ */
+int transferTableWidth(int idealSamples);
+
+/**
  * The continuous table coordinate of a normalised scalar s under GL texel-centre
  * addressing (GL_LINEAR, GL_CLAMP_TO_EDGE) in a table of `width` entries: s W - 0.5,
  * clamped to [0, W - 1]; a linear lookup blends entries floor(c) and floor(c) + 1.
