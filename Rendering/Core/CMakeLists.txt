@@ -10,6 +10,7 @@ add_library(shadowless_core SHARED
   Interpolation.cpp
   FusionRayCaster.cpp
   Occupancy.cpp
+  FusionPass.cpp
 )
 add_library(Shadowless::Core ALIAS shadowless_core)
 target_include_directories(shadowless_core PUBLIC
