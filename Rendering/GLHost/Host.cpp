@@ -1,17 +1,14 @@
 // The fusion pass of vtkOpenGLAmbientFieldVolumeMapper::Render, without VTK: the same
-// textures (formats, filters, wrap), the same uniforms, the same full-viewport quad.
+// shader, the same uniforms and textures (shadowless::buildFusionPass, applied here with
+// glUniform* and glTexImage*), the same full-viewport quad.
 #include "shadowless/gl/Host.h"
 
 #include "Context.h"
 
-#include "shadowless/Interpolation.h"
-#include "shadowless/Limits.h"
+#include "shadowless/FusionPass.h"
 #include "shadowless/Occupancy.h"
 
 #include <glad/gl.h>
-
-#include <glm/gtc/type_ptr.hpp>
-#include <glm/mat4x4.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -112,6 +109,210 @@ std::vector<float> scalarsAsFloat(const VolumeView& v)
       }
     });
   return out;
+}
+
+/// Refuses bad inputs before any work, naming the value and the limit; returns whether
+/// the shading reads the field.
+bool checkRenderInputs(const VolumeView& volume, const AmbientField* field, const TransferTable& table,
+  const RenderParams& params, int timedFrames)
+{
+  volume.validate();
+  params.validate();
+  if (timedFrames < 0 || timedFrames > 10000)
+  {
+    throw std::invalid_argument("timedFrames is " + std::to_string(timedFrames) + "; it must be in [0, 10000]");
+  }
+  if (table.width() < 2)
+  {
+    throw std::invalid_argument("transfer table is empty");
+  }
+  const std::size_t pixels = static_cast<std::size_t>(params.width) * params.height;
+  if (!params.depth.empty() && params.depth.size() != pixels)
+  {
+    std::ostringstream msg;
+    msg << "depth image has " << params.depth.size() << " values; the image has " << pixels << " pixels";
+    throw std::invalid_argument(msg.str());
+  }
+  // The shading reads the field exactly when the mapper's PrepareInput says so.
+  const bool usesField =
+    (params.mode == ShadingMode::Fusion || params.mode == ShadingMode::AmbientOnly) && params.dim1 > 0.0;
+  if (usesField && !field)
+  {
+    throw std::invalid_argument(std::string("shading mode '") + shadingModeName(params.mode) +
+      "' with dim1 > 0 needs an ambient field");
+  }
+  return usesField;
+}
+
+/// A frame's CPU-side inputs, all from the core (one implementation with the mapper),
+/// and the fusion-pass scene that points into them.
+struct HostScene
+{
+  std::vector<float> scalars;
+  std::vector<float> stepOpacity;
+  std::vector<float> fieldValues;
+  std::vector<float> farDepth; ///< a cleared depth buffer, when no depth is given
+  OccupancyGrid occupancy;
+  FusionPassScene scene;
+
+  HostScene(const VolumeView& volume, const AmbientField* field, const TransferTable& table, const Camera& camera,
+    const RenderParams& params, double sampleDistance)
+    : scalars(scalarsAsFloat(volume))
+    , stepOpacity(table.correctedOpacityTable(sampleDistance))
+    , occupancy(computeOccupancy(volume, table, DefaultOccupancyBlockSize))
+  {
+    FusionPassScene& s = this->scene;
+    s.volume = volume;
+    s.volume.data = this->scalars.data();
+    s.volume.type = ScalarType::Float32;
+    s.linear = params.linearScalars;
+    s.tableWidth = table.width();
+    s.colour = table.colorTable().data();
+    s.stepOpacity = this->stepOpacity.data();
+    s.rangeMin = table.rangeMin();
+    s.rangeMax = table.rangeMax();
+    if (field)
+    {
+      this->fieldValues = field->toFloat32();
+      s.field = this->fieldValues.data();
+      s.fieldGrid = field->grid();
+      s.fieldPrecision = field->precision();
+    }
+    s.blockDims = this->occupancy.dims;
+    s.blockSize = this->occupancy.blockSize;
+    s.occupied = this->occupancy.occupied.data();
+    s.ndcToData = ndcToDataMatrix(volume.pointBox(), camera, params);
+    s.viewportSize = { params.width, params.height };
+    if (params.depth.empty())
+    {
+      this->farDepth.assign(static_cast<std::size_t>(params.width) * params.height, 1.0f);
+    }
+    s.depth = params.depth.empty() ? this->farDepth.data() : params.depth.data();
+    s.sampleDistance = sampleDistance;
+    s.dim1 = params.dim1;
+    s.dim2 = params.dim2;
+    s.earlyTermination = params.earlyTermination;
+    s.mode = params.mode;
+    s.interpolation = params.interpolation;
+    s.clipPlanes = params.clipPlanes;
+  }
+  HostScene(const HostScene&) = delete;
+  HostScene& operator=(const HostScene&) = delete;
+};
+
+struct TexelTransfer
+{
+  GLint internalFormat;
+  GLenum format;
+  GLenum type;
+};
+
+TexelTransfer texelTransfer(TexelFormat f)
+{
+  switch (f)
+  {
+    case TexelFormat::R16F:
+      return { GL_R16F, GL_RED, GL_FLOAT };
+    case TexelFormat::RGBA32F:
+      return { GL_RGBA32F, GL_RGBA, GL_FLOAT };
+    case TexelFormat::R8:
+      return { GL_R8, GL_RED, GL_UNSIGNED_BYTE };
+    case TexelFormat::R32F:
+    case TexelFormat::Depth: // the host's depth is an image of window depths
+      break;
+  }
+  return { GL_R32F, GL_RED, GL_FLOAT };
+}
+
+/// The fusion pass's textures on their units (the host's adapter of FusionTexture).
+std::vector<Texture> uploadTextures(const FusionPassInputs& pass)
+{
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  std::vector<Texture> textures(pass.textures.size());
+  for (std::size_t i = 0; i < pass.textures.size(); ++i)
+  {
+    const FusionTexture& t = pass.textures[i];
+    if (!t.data)
+    {
+      throw std::logic_error("the GL host has no texels for " + t.sampler);
+    }
+    const GLenum target = t.dimensions == 3 ? GL_TEXTURE_3D : GL_TEXTURE_2D;
+    const TexelTransfer f = texelTransfer(t.format);
+    glActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(t.unit));
+    glBindTexture(target, textures[i].id);
+    parameters(target, t.linear);
+    if (target == GL_TEXTURE_3D)
+    {
+      glTexImage3D(target, 0, f.internalFormat, t.size[0], t.size[1], t.size[2], 0, f.format, f.type, t.data);
+    }
+    else
+    {
+      glTexImage2D(target, 0, f.internalFormat, t.size[0], t.size[1], 0, f.format, f.type, t.data);
+    }
+  }
+  return textures;
+}
+
+/// The fusion pass's uniforms and samplers on the bound program (the host's adapter of
+/// FusionUniform).
+void setUniforms(GLuint program, const FusionPassInputs& pass)
+{
+  for (const FusionUniform& u : pass.uniforms)
+  {
+    const GLint loc = glGetUniformLocation(program, u.name.c_str());
+    const GLsizei n = u.elementCount();
+    const float* v = u.values.data();
+    switch (u.type)
+    {
+      case UniformType::Int:
+        glUniform1i(loc, u.intValue);
+        break;
+      case UniformType::Float:
+        glUniform1fv(loc, n, v);
+        break;
+      case UniformType::Vec2:
+        glUniform2fv(loc, n, v);
+        break;
+      case UniformType::Vec3:
+        glUniform3fv(loc, n, v);
+        break;
+      case UniformType::Vec4:
+        if (n > 0)
+        {
+          glUniform4fv(loc, n, v);
+        }
+        break;
+      case UniformType::Mat4:
+        glUniformMatrix4fv(loc, n, GL_FALSE, v);
+        break;
+    }
+  }
+  for (const FusionTexture& t : pass.textures)
+  {
+    glUniform1i(glGetUniformLocation(program, t.sampler.c_str()), t.unit);
+  }
+}
+
+/// An 8-bit VTK window composites the premultiplied fragment over its background with
+/// (ONE, ONE_MINUS_SRC_ALPHA), the fragment's colour clamped to [0, 1] first.
+void compositeOverBackground(const std::vector<float>& raw, const RenderParams& params, FrameResult& result)
+{
+  const std::size_t pixels = static_cast<std::size_t>(params.width) * params.height;
+  result.image.width = params.width;
+  result.image.height = params.height;
+  result.image.rgba.resize(4 * pixels);
+  result.rgba8.resize(4 * pixels);
+  auto clamp01 = [](double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); };
+  for (std::size_t i = 0; i < pixels; ++i)
+  {
+    const double A = clamp01(raw[4 * i + 3]);
+    for (int c = 0; c < 4; ++c)
+    {
+      const double v = c < 3 ? clamp01(clamp01(raw[4 * i + c]) + (1.0 - A) * params.background[c]) : A;
+      result.image.rgba[4 * i + c] = static_cast<float>(v);
+      result.rgba8[4 * i + c] = static_cast<std::uint8_t>(std::lrint(255.0 * v));
+    }
+  }
 }
 } // namespace
 
@@ -258,6 +459,45 @@ struct Host::Impl
     this->fboSize[1] = h;
   }
 
+  /// Draws the fusion fragment on every pixel (no blending: the host composites after)
+  /// once plus timedFrames times, each timed to its glFinish; returns the float image.
+  std::vector<float> drawFrames(int w, int h, int timedFrames, FrameTimings& t)
+  {
+    glBindFramebuffer(GL_FRAMEBUFFER, this->fbo);
+    glViewport(0, 0, w, h);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_BLEND);
+    glDisable(GL_SCISSOR_TEST);
+    glDepthMask(GL_FALSE);
+    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    glBindVertexArray(this->vao);
+    auto draw = []()
+    {
+      const auto start = Clock::now();
+      glClear(GL_COLOR_BUFFER_BIT);
+      glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+      glFinish();
+      return since(start);
+    };
+    t.firstDrawSeconds = draw();
+    checkGL("while drawing the fusion pass");
+    for (int i = 0; i < timedFrames; ++i)
+    {
+      t.drawSeconds.push_back(draw());
+    }
+    const auto readStart = Clock::now();
+    std::vector<float> raw(4 * static_cast<std::size_t>(w) * h);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, raw.data());
+    t.readbackSeconds = since(readStart);
+    glBindVertexArray(0);
+    glUseProgram(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    checkGL("while reading the image back");
+    return raw;
+  }
+
   void release()
   {
     if (!this->context)
@@ -372,239 +612,35 @@ std::unique_ptr<Host> Host::create(Backend backend)
 FrameResult Host::renderFusion(const VolumeView& volume, const AmbientField* field, const TransferTable& table,
   const Camera& camera, const RenderParams& params, int timedFrames)
 {
-  volume.validate();
-  params.validate();
-  if (timedFrames < 0 || timedFrames > 10000)
-  {
-    throw std::invalid_argument("timedFrames is " + std::to_string(timedFrames) + "; it must be in [0, 10000]");
-  }
-  if (table.width() < 2)
-  {
-    throw std::invalid_argument("transfer table is empty");
-  }
-  const int W = params.width, H = params.height;
-  const std::size_t pixels = static_cast<std::size_t>(W) * H;
-  if (!params.depth.empty() && params.depth.size() != pixels)
-  {
-    std::ostringstream msg;
-    msg << "depth image has " << params.depth.size() << " values; the image has " << pixels << " pixels";
-    throw std::invalid_argument(msg.str());
-  }
-  if (params.clipPlanes.size() > 6)
-  {
-    throw std::invalid_argument(
-      "there are " + std::to_string(params.clipPlanes.size()) + " clipping planes; the shader takes at most 6");
-  }
-  // The shading reads the field exactly when the mapper's PrepareInput says so.
-  const bool usesField =
-    (params.mode == ShadingMode::Fusion || params.mode == ShadingMode::AmbientOnly) && params.dim1 > 0.0;
-  if (usesField && !field)
-  {
-    throw std::invalid_argument(std::string("shading mode '") + shadingModeName(params.mode) +
-      "' with dim1 > 0 needs an ambient field");
-  }
   Impl& p = *this->P;
-  const int maxSize = p.info.max3DTextureSize;
-  auto checkSize = [&](const std::array<int, 3>& d, const char* what)
+  const bool usesField = checkRenderInputs(volume, field, table, params, timedFrames);
+  const std::string oversized =
+    oversizedTextureError(volume.dims, usesField ? &field->grid().dims : nullptr, p.info.max3DTextureSize);
+  if (!oversized.empty())
   {
-    if (d[0] > maxSize || d[1] > maxSize || d[2] > maxSize)
-    {
-      std::ostringstream msg;
-      msg << "the " << what << " is " << d[0] << "x" << d[1] << "x" << d[2] << "; this GL's 3D textures ("
-          << p.info.renderer << ") are limited to " << maxSize << " per axis";
-      throw std::invalid_argument(msg.str());
-    }
-  };
-  checkSize(volume.dims, "volume");
-  if (usesField)
-  {
-    checkSize(field->grid().dims, "ambient field");
+    throw std::invalid_argument(oversized + " (" + p.info.renderer + ")");
   }
-
   FrameResult result;
   FrameTimings& t = result.timings;
-  const double sd = resolveSampleDistance(volume, params.sampleDistance);
-  result.sampleDistance = sd;
+  result.sampleDistance = resolveSampleDistance(volume, params.sampleDistance);
   result.usedField = usesField;
-  // CPU-side inputs, all from the core (one implementation with the mapper).
-  const std::vector<float> scalars = scalarsAsFloat(volume);
-  const std::vector<float> stepOpacity = table.correctedOpacityTable(sd);
-  const std::vector<float>& colour = table.colorTable();
-  std::vector<float> rgba(4 * static_cast<std::size_t>(table.width()));
-  for (int i = 0; i < table.width(); ++i)
-  {
-    rgba[4 * i + 0] = colour[3 * i + 0];
-    rgba[4 * i + 1] = colour[3 * i + 1];
-    rgba[4 * i + 2] = colour[3 * i + 2];
-    rgba[4 * i + 3] = stepOpacity[i];
-  }
-  const OccupancyGrid occupancy = computeOccupancy(volume, table, DefaultOccupancyBlockSize);
-  std::vector<unsigned char> occupancyBytes(occupancy.occupied.begin(), occupancy.occupied.end());
-  for (unsigned char& b : occupancyBytes)
-  {
-    b = b ? 255 : 0;
-  }
-  const Box box = volume.pointBox();
-  const glm::mat4 ndcToData(ndcToDataMatrix(box, camera, params));
+  const HostScene scene(volume, usesField ? field : nullptr, table, camera, params, result.sampleDistance);
+  const FusionPassInputs pass = buildFusionPass(scene.scene);
 
   p.makeCurrent();
   p.ensureProgram(t);
-  p.ensureFramebuffer(W, H);
+  p.ensureFramebuffer(params.width, params.height);
   glFinish();
-
-  // ---- textures, as vtkOpenGLAmbientFieldVolumeMapper::Render makes them ----
   const auto uploadStart = Clock::now();
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  Texture texScalars, texField, texTable, texOccupancy, texDepth;
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_3D, texScalars.id);
-  parameters(GL_TEXTURE_3D, params.linearScalars);
-  glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, volume.dims[0], volume.dims[1], volume.dims[2], 0, GL_RED, GL_FLOAT,
-    scalars.data());
-  glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_3D, texField.id);
-  parameters(GL_TEXTURE_3D, false);
-  std::array<int, 3> fieldDims{ 1, 1, 1 };
-  glm::dvec3 fieldOrigin(0.0), fieldSpacing(1.0);
-  if (usesField)
-  {
-    const FieldGrid& g = field->grid();
-    fieldDims = g.dims;
-    fieldOrigin = g.origin;
-    fieldSpacing = g.spacing;
-    const std::vector<float> values = field->toFloat32();
-    glTexImage3D(GL_TEXTURE_3D, 0, field->precision() == FieldPrecision::Float16 ? GL_R16F : GL_R32F, g.dims[0],
-      g.dims[1], g.dims[2], 0, GL_RED, GL_FLOAT, values.data());
-  }
-  else
-  {
-    const float zero = 0.0f; // a complete 3D texture for the sampler (the mapper reuses the scalars')
-    glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, 1, 1, 1, 0, GL_RED, GL_FLOAT, &zero);
-  }
-  glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_2D, texTable.id);
-  parameters(GL_TEXTURE_2D, params.linearScalars);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, table.width(), 1, 0, GL_RGBA, GL_FLOAT, rgba.data());
-  glActiveTexture(GL_TEXTURE3);
-  glBindTexture(GL_TEXTURE_3D, texOccupancy.id);
-  parameters(GL_TEXTURE_3D, false);
-  glTexImage3D(GL_TEXTURE_3D, 0, GL_R8, occupancy.dims[0], occupancy.dims[1], occupancy.dims[2], 0, GL_RED,
-    GL_UNSIGNED_BYTE, occupancyBytes.data());
-  // The depth of opaque geometry: the given one, else a cleared (far) depth buffer.
-  glActiveTexture(GL_TEXTURE4);
-  glBindTexture(GL_TEXTURE_2D, texDepth.id);
-  parameters(GL_TEXTURE_2D, false);
-  const std::vector<float> farDepth = params.depth.empty() ? std::vector<float>(pixels, 1.0f) : std::vector<float>();
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, W, H, 0, GL_RED, GL_FLOAT,
-    params.depth.empty() ? farDepth.data() : params.depth.data());
+  const std::vector<Texture> textures = uploadTextures(pass);
   glFinish();
   checkGL("while uploading the textures");
   t.uploadSeconds = since(uploadStart);
-
-  // ---- uniforms, as the mapper sets them ----
-  const GLuint prog = p.program;
-  glUseProgram(prog);
-  auto loc = [&](const char* name) { return glGetUniformLocation(prog, name); };
-  auto u3 = [&](const char* name, const glm::dvec3& v)
-  { glUniform3f(loc(name), static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.z)); };
-  auto u3i = [&](const char* name, const std::array<int, 3>& v)
-  { glUniform3f(loc(name), static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])); };
-  glUniformMatrix4fv(loc("in_ndcToData"), 1, GL_FALSE, glm::value_ptr(ndcToData));
-  glUniform2f(loc("in_viewportOrigin"), 0.0f, 0.0f);
-  glUniform2f(loc("in_viewportSize"), static_cast<float>(W), static_cast<float>(H));
-  u3("in_boxMin", box.min);
-  u3("in_boxMax", box.max);
-  u3("in_dataOrigin", volume.origin);
-  u3("in_dataSpacing", volume.spacing);
-  u3i("in_dataDims", volume.dims);
-  u3("in_fieldOrigin", fieldOrigin);
-  u3("in_fieldSpacing", fieldSpacing);
-  u3i("in_fieldDimsF", fieldDims);
-  glUniform1f(loc("in_r0"), static_cast<float>(table.rangeMin()));
-  glUniform1f(loc("in_invRange"), static_cast<float>(1.0 / (table.rangeMax() - table.rangeMin())));
-  glUniform1f(loc("in_sampleDistance"), static_cast<float>(sd));
-  glUniform1f(loc("in_dim1"), static_cast<float>(params.dim1));
-  glUniform1f(loc("in_dim2"), static_cast<float>(params.dim2));
-  glUniform1f(loc("in_threshold"), static_cast<float>(params.earlyTermination));
-  glUniform1f(loc("in_zeroThreshold"), DefaultZeroThreshold);
-  glUniform1f(loc("in_invNorm"), static_cast<float>(1.0 / limits::AmbientNormalisation));
-  glUniform1i(loc("in_mode"), static_cast<int>(params.mode));
-  glUniform1i(loc("in_interpolation"), static_cast<int>(params.interpolation));
-  glUniform1i(loc("in_useField"), usesField ? 1 : 0);
-  glUniform1i(loc("in_useDepth"), 1);
-  glUniform1i(loc("in_numClipPlanes"), static_cast<int>(params.clipPlanes.size()));
-  if (!params.clipPlanes.empty())
-  {
-    float planes[24];
-    for (std::size_t i = 0; i < params.clipPlanes.size(); ++i)
-    {
-      for (int c = 0; c < 4; ++c)
-      {
-        planes[4 * i + c] = static_cast<float>(params.clipPlanes[i][c]);
-      }
-    }
-    glUniform4fv(loc("in_clipPlanes"), static_cast<GLsizei>(params.clipPlanes.size()), planes);
-  }
-  u3i("in_blockDimsF", occupancy.dims);
-  glUniform1f(loc("in_blockSize"), static_cast<float>(occupancy.blockSize));
-  glUniform1i(loc("in_scalars"), 0);
-  glUniform1i(loc("in_field"), 1);
-  glUniform1i(loc("in_table"), 2);
-  glUniform1i(loc("in_occupancy"), 3);
-  glUniform1i(loc("in_depth"), 4);
+  glUseProgram(p.program);
+  setUniforms(p.program, pass);
   checkGL("while setting the fusion uniforms");
-
-  // ---- draw: the fusion fragment on every pixel (no blending; composited below) ----
-  glBindFramebuffer(GL_FRAMEBUFFER, p.fbo);
-  glViewport(0, 0, W, H);
-  glDisable(GL_DEPTH_TEST);
-  glDisable(GL_BLEND);
-  glDisable(GL_SCISSOR_TEST);
-  glDepthMask(GL_FALSE);
-  glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-  glBindVertexArray(p.vao);
-  auto draw = [&]()
-  {
-    const auto start = Clock::now();
-    glClear(GL_COLOR_BUFFER_BIT);
-    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
-    glFinish();
-    return since(start);
-  };
-  t.firstDrawSeconds = draw();
-  checkGL("while drawing the fusion pass");
-  for (int i = 0; i < timedFrames; ++i)
-  {
-    t.drawSeconds.push_back(draw());
-  }
-  const auto readStart = Clock::now();
-  std::vector<float> raw(4 * pixels);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, W, H, GL_RGBA, GL_FLOAT, raw.data());
-  t.readbackSeconds = since(readStart);
-  glBindVertexArray(0);
-  glUseProgram(0);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  checkGL("while reading the image back");
-
-  // An 8-bit VTK window composites the premultiplied fragment over its background with
-  // (ONE, ONE_MINUS_SRC_ALPHA), the fragment's colour clamped to [0, 1] first.
-  result.image.width = W;
-  result.image.height = H;
-  result.image.rgba.resize(4 * pixels);
-  result.rgba8.resize(4 * pixels);
-  auto clamp01 = [](double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); };
-  for (std::size_t i = 0; i < pixels; ++i)
-  {
-    const double A = clamp01(raw[4 * i + 3]);
-    for (int c = 0; c < 4; ++c)
-    {
-      const double v = c < 3 ? clamp01(clamp01(raw[4 * i + c]) + (1.0 - A) * params.background[c]) : A;
-      result.image.rgba[4 * i + c] = static_cast<float>(v);
-      result.rgba8[4 * i + c] = static_cast<std::uint8_t>(std::lrint(255.0 * v));
-    }
-  }
+  const std::vector<float> raw = p.drawFrames(params.width, params.height, timedFrames, t);
+  compositeOverBackground(raw, params, result);
   return result;
 }
 

@@ -1,6 +1,8 @@
 // The fusion shader as VTK 9.2 compiles it, from the mapper's own .glsl text.
 #include "shadowless/gl/Host.h"
 
+#include "shadowless/FusionPass.h"
+
 #include "shadowlessGLHostShaders.h" // generated from Rendering/VolumeOpenGL2/glsl
 
 #include <sstream>
@@ -82,7 +84,7 @@ ShaderSources fusionShaderSources()
 {
   ShaderSources out;
   out.vertex = QuadVertexShader;
-  out.fragment = shader::shadowlessFusionFS;
+  out.fragment = fusionShaderSource(shader::shadowlessFusionFS); // the core's constants, as the mapper
   if (!substitute(out.vertex, "//VTK::System::Dec", VertexPrelude) ||
     !substitute(out.fragment, "//VTK::System::Dec", FragmentPrelude))
   {

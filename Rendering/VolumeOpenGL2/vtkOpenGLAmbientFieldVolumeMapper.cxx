@@ -18,77 +18,31 @@
 #include "shadowlessFusionFS.h"
 #include "shadowlessImageFS.h"
 
-#include "shadowless/FusionRayCaster.h"
-#include "shadowless/Interpolation.h"
-#include "shadowless/Limits.h"
+#include "shadowless/FusionPass.h"
 
-#include <glm/gtc/type_ptr.hpp>
-#include <glm/mat4x4.hpp>
+#include <glm/matrix.hpp>
 
+#include <array>
 #include <chrono>
-#include <sstream>
+#include <map>
+#include <string>
 #include <vector>
 
 vtkStandardNewMacro(vtkOpenGLAmbientFieldVolumeMapper);
 
-// GL objects, owned here and released with the window (the public header stays GL-free).
-struct vtkOpenGLAmbientFieldVolumeMapper::GLState
-{
-  vtkNew<vtkTextureObject> scalars;
-  vtkNew<vtkTextureObject> field;
-  vtkNew<vtkTextureObject> table;
-  vtkNew<vtkTextureObject> depth;
-  vtkNew<vtkTextureObject> image;
-  vtkNew<vtkOpenGLFramebufferObject> depthFBO; // single-sample copy of the viewport's depth
-  vtkNew<vtkTextureObject> occupancy;
-  unsigned long occupancyVersion = 0;
-  std::unique_ptr<vtkOpenGLQuadHelper> fusionQuad;
-  std::unique_ptr<vtkOpenGLQuadHelper> imageQuad;
-  unsigned long scalarsVersion = 0;
-  bool scalarsLinear = true;
-  unsigned long fieldVersion = 0;
-  unsigned long tableVersion = 0;
-  bool tableLinear = true;
-  int depthSize[2] = { 0, 0 };
-  int depthFormat = -1;
-  vtkOpenGLRenderWindow* window = nullptr;
-
-  void release(vtkWindow* w)
-  {
-    for (vtkTextureObject* t : { scalars.Get(), field.Get(), table.Get(), depth.Get(), image.Get(), occupancy.Get() })
-    {
-      t->ReleaseGraphicsResources(w);
-    }
-    if (fusionQuad)
-    {
-      fusionQuad->ReleaseGraphicsResources(w);
-    }
-    if (imageQuad)
-    {
-      imageQuad->ReleaseGraphicsResources(w);
-    }
-    depthFBO->ReleaseGraphicsResources(w);
-    fusionQuad.reset();
-    imageQuad.reset();
-    scalarsVersion = fieldVersion = tableVersion = occupancyVersion = 0;
-    depthSize[0] = depthSize[1] = 0;
-    window = nullptr;
-  }
-};
-
-vtkOpenGLAmbientFieldVolumeMapper::vtkOpenGLAmbientFieldVolumeMapper()
-  : LastRenderSeconds(0.0)
-  , GL(new GLState)
-{
-}
-
-vtkOpenGLAmbientFieldVolumeMapper::~vtkOpenGLAmbientFieldVolumeMapper() = default;
-
-void vtkOpenGLAmbientFieldVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
-{
-  this->GL->release(window);
-  this->Superclass::ReleaseGraphicsResources(window);
-}
+// The shader takes the core's enum values (the builder passes ShadingMode and
+// AmbientInterpolation as ints): the mapper's enums must be the same numbers.
+static_assert(vtkAmbientFieldVolumeMapper::FUSION == static_cast<int>(shadowless::ShadingMode::Fusion) &&
+    vtkAmbientFieldVolumeMapper::AMBIENT_ONLY == static_cast<int>(shadowless::ShadingMode::AmbientOnly) &&
+    vtkAmbientFieldVolumeMapper::TRANSMITTED_ONLY == static_cast<int>(shadowless::ShadingMode::TransmittedOnly) &&
+    vtkAmbientFieldVolumeMapper::PLAIN_DVR == static_cast<int>(shadowless::ShadingMode::PlainDVR),
+  "the mapper's ShadingModes must equal shadowless::ShadingMode");
+static_assert(vtkAmbientFieldVolumeMapper::INVERSE_DISTANCE ==
+      static_cast<int>(shadowless::AmbientInterpolation::InverseDistance) &&
+    vtkAmbientFieldVolumeMapper::MASKED_TRILINEAR ==
+      static_cast<int>(shadowless::AmbientInterpolation::MaskedTrilinear) &&
+    vtkAmbientFieldVolumeMapper::TRILINEAR == static_cast<int>(shadowless::AmbientInterpolation::Trilinear),
+  "the mapper's AmbientInterpolations must equal shadowless::AmbientInterpolation");
 
 namespace
 {
@@ -104,7 +58,315 @@ void clampToEdge(vtkTextureObject* t)
   t->SetWrapT(vtkTextureObject::ClampToEdge);
   t->SetWrapR(vtkTextureObject::ClampToEdge);
 }
+
+/// Activates textures for one draw and deactivates them, last first, when it goes out
+/// of scope: every exit of a draw leaves the texture units as it found them.
+class ScopedTextureBinding
+{
+public:
+  ScopedTextureBinding() = default;
+  ScopedTextureBinding(const ScopedTextureBinding&) = delete;
+  ScopedTextureBinding& operator=(const ScopedTextureBinding&) = delete;
+  ~ScopedTextureBinding()
+  {
+    for (auto it = this->Active.rbegin(); it != this->Active.rend(); ++it)
+    {
+      (*it)->Deactivate();
+    }
+  }
+  /// Activates t and returns its texture unit.
+  int Activate(vtkTextureObject* t)
+  {
+    t->Activate();
+    this->Active.push_back(t);
+    return t->GetTextureUnit();
+  }
+
+private:
+  std::vector<vtkTextureObject*> Active;
+};
+
+/// A FusionTexture's upload through vtkTextureObject (the mapper's adapter).
+void upload(vtkTextureObject* t, const shadowless::FusionTexture& d)
+{
+  using shadowless::TexelFormat;
+  const bool bytes = d.format == TexelFormat::R8;
+  const int components = d.format == TexelFormat::RGBA32F ? 4 : 1;
+  t->SetInternalFormat(d.format == TexelFormat::R16F ? GL_R16F
+      : d.format == TexelFormat::RGBA32F           ? GL_RGBA32F
+      : bytes                                      ? GL_R8
+                                                   : GL_R32F);
+  t->SetFormat(components == 4 ? GL_RGBA : GL_RED);
+  t->SetDataType(bytes ? GL_UNSIGNED_BYTE : GL_FLOAT);
+  const int type = bytes ? VTK_UNSIGNED_CHAR : VTK_FLOAT;
+  void* data = const_cast<void*>(d.data);
+  if (d.dimensions == 3)
+  {
+    t->Create3DFromRaw(d.size[0], d.size[1], d.size[2], components, type, data);
+  }
+  else
+  {
+    t->Create2DFromRaw(d.size[0], d.size[1], components, type, data);
+  }
+  setLinear(t, d.linear);
+  clampToEdge(t);
+}
+
+/// Every FusionUniform through vtkShaderProgram (the mapper's adapter).
+void setUniforms(vtkShaderProgram* prog, const shadowless::FusionPassInputs& pass)
+{
+  using shadowless::UniformType;
+  for (const shadowless::FusionUniform& u : pass.uniforms)
+  {
+    const char* name = u.name.c_str();
+    const float* v = u.values.data();
+    switch (u.type)
+    {
+      case UniformType::Int:
+        prog->SetUniformi(name, u.intValue);
+        break;
+      case UniformType::Float:
+        prog->SetUniformf(name, v[0]);
+        break;
+      case UniformType::Vec2:
+        prog->SetUniform2f(name, v);
+        break;
+      case UniformType::Vec3:
+        prog->SetUniform3f(name, v);
+        break;
+      case UniformType::Vec4:
+        if (u.elementCount() > 0)
+        {
+          prog->SetUniform4fv(name, u.elementCount(), v);
+        }
+        break;
+      case UniformType::Mat4:
+        prog->SetUniformMatrix4x4(name, const_cast<float*>(v));
+        break;
+    }
+  }
+}
 } // namespace
+
+// GL objects, owned here and released with the window (the public header stays GL-free).
+struct vtkOpenGLAmbientFieldVolumeMapper::GLState
+{
+  /// A fusion texture kept between frames, re-uploaded only when its source changed.
+  struct Slot
+  {
+    vtkNew<vtkTextureObject> texture;
+    bool uploaded = false;
+    unsigned long version = 0;
+    std::array<int, 3> size{ 0, 0, 0 };
+    shadowless::TexelFormat format = shadowless::TexelFormat::R32F;
+    bool linear = false;
+  };
+  std::map<std::string, Slot> textures; ///< by sampler name
+  vtkNew<vtkTextureObject> depth;
+  vtkNew<vtkOpenGLFramebufferObject> depthFBO; // single-sample copy of the viewport's depth
+  vtkNew<vtkTextureObject> image;
+  std::unique_ptr<vtkOpenGLQuadHelper> fusionQuad;
+  std::unique_ptr<vtkOpenGLQuadHelper> imageQuad;
+  int depthSize[2] = { 0, 0 };
+  int depthFormat = -1;
+  int max3DTextureSize = 0; ///< the window's GL_MAX_3D_TEXTURE_SIZE, once asked
+  vtkOpenGLRenderWindow* window = nullptr;
+
+  void release(vtkWindow* w)
+  {
+    for (auto& slot : this->textures)
+    {
+      slot.second.texture->ReleaseGraphicsResources(w);
+    }
+    this->textures.clear();
+    this->depth->ReleaseGraphicsResources(w);
+    this->image->ReleaseGraphicsResources(w);
+    for (vtkOpenGLQuadHelper* quad : { this->fusionQuad.get(), this->imageQuad.get() })
+    {
+      if (quad)
+      {
+        quad->ReleaseGraphicsResources(w);
+      }
+    }
+    this->depthFBO->ReleaseGraphicsResources(w);
+    this->fusionQuad.reset();
+    this->imageQuad.reset();
+    this->depthSize[0] = this->depthSize[1] = 0;
+    this->max3DTextureSize = 0;
+    this->window = nullptr;
+  }
+
+  /// Releases what belongs to another window and gives every texture this one.
+  void useWindow(vtkOpenGLRenderWindow* renWin)
+  {
+    if (this->window && this->window != renWin)
+    {
+      this->release(this->window);
+    }
+    this->window = renWin;
+    this->depth->SetContext(renWin);
+    this->image->SetContext(renWin);
+    for (auto& slot : this->textures)
+    {
+      slot.second.texture->SetContext(renWin);
+    }
+  }
+
+  int maxTextureSize()
+  {
+    if (this->max3DTextureSize == 0)
+    {
+      glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &this->max3DTextureSize);
+    }
+    return this->max3DTextureSize;
+  }
+
+  void copyDepth(vtkOpenGLRenderWindow* renWin, const int viewport[4]);
+  void uploadTextures(const shadowless::FusionPassInputs& pass);
+  vtkShaderProgram* readyFusionProgram(vtkOpenGLRenderWindow* renWin);
+  void bindTextures(vtkShaderProgram* prog, const shadowless::FusionPassInputs& pass, ScopedTextureBinding& bound);
+  std::vector<float> readDepth(vtkOpenGLRenderWindow* renWin, int width, int height);
+  void drawImage(vtkOpenGLRenderWindow* renWin, const float* rgba, int width, int height);
+};
+
+// The depth of the opaque geometry drawn so far in this viewport: a blit (resolving
+// multisampling) into our own FBO, whose depth texture must have the render
+// framebuffer's depth format exactly (glBlitFramebuffer rejects any mismatch).
+void vtkOpenGLAmbientFieldVolumeMapper::GLState::copyDepth(vtkOpenGLRenderWindow* renWin, const int viewport[4])
+{
+  const int x0 = viewport[0], y0 = viewport[1], width = viewport[2], height = viewport[3];
+  vtkOpenGLState* ostate = renWin->GetState();
+  GLint depthBits = 0, depthType = 0;
+  glGetFramebufferAttachmentParameteriv(
+    GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depthBits);
+  glGetFramebufferAttachmentParameteriv(
+    GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &depthType);
+  const int format = depthType == GL_FLOAT ? vtkTextureObject::Float32
+    : depthBits == 16                      ? vtkTextureObject::Fixed16
+    : depthBits == 24                      ? vtkTextureObject::Fixed24
+                                           : vtkTextureObject::Fixed32;
+  if (this->depthSize[0] != width || this->depthSize[1] != height || this->depthFormat != format)
+  {
+    this->depth->AllocateDepth(width, height, format);
+    setLinear(this->depth, false);
+    clampToEdge(this->depth);
+    this->depthFBO->SetContext(renWin);
+    ostate->PushFramebufferBindings();
+    this->depthFBO->Bind();
+    this->depthFBO->AddDepthAttachment(this->depth);
+    ostate->PopFramebufferBindings();
+    this->depthSize[0] = width;
+    this->depthSize[1] = height;
+    this->depthFormat = format;
+  }
+  ostate->PushDrawFramebufferBinding();
+  this->depthFBO->Bind(GL_DRAW_FRAMEBUFFER);
+  ostate->vtkglBlitFramebuffer(
+    x0, y0, x0 + width, y0 + height, 0, 0, width, height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  ostate->PopDrawFramebufferBinding();
+}
+
+void vtkOpenGLAmbientFieldVolumeMapper::GLState::uploadTextures(const shadowless::FusionPassInputs& pass)
+{
+  for (const shadowless::FusionTexture& d : pass.textures)
+  {
+    if (d.format == shadowless::TexelFormat::Depth)
+    {
+      continue; // copyDepth's
+    }
+    Slot& s = this->textures[d.sampler];
+    if (s.uploaded && s.version == d.version && s.size == d.size && s.format == d.format && s.linear == d.linear)
+    {
+      continue;
+    }
+    s.texture->SetContext(this->window);
+    upload(s.texture, d);
+    s.uploaded = true;
+    s.version = d.version;
+    s.size = d.size;
+    s.format = d.format;
+    s.linear = d.linear;
+  }
+}
+
+vtkShaderProgram* vtkOpenGLAmbientFieldVolumeMapper::GLState::readyFusionProgram(vtkOpenGLRenderWindow* renWin)
+{
+  if (this->fusionQuad)
+  {
+    renWin->GetShaderCache()->ReadyShaderProgram(this->fusionQuad->Program);
+    return this->fusionQuad->Program;
+  }
+  const std::string fs = vtkOpenGLAmbientFieldVolumeMapper::GetFusionShaderTemplate();
+  this->fusionQuad.reset(new vtkOpenGLQuadHelper(renWin, nullptr, fs.c_str(), ""));
+  if (!this->fusionQuad->Program || !this->fusionQuad->Program->GetCompiled())
+  {
+    this->fusionQuad.reset();
+    return nullptr;
+  }
+  return this->fusionQuad->Program;
+}
+
+void vtkOpenGLAmbientFieldVolumeMapper::GLState::bindTextures(
+  vtkShaderProgram* prog, const shadowless::FusionPassInputs& pass, ScopedTextureBinding& bound)
+{
+  for (const shadowless::FusionTexture& d : pass.textures)
+  {
+    vtkTextureObject* t =
+      d.format == shadowless::TexelFormat::Depth ? this->depth.Get() : this->textures[d.sampler].texture.Get();
+    prog->SetUniformi(d.sampler.c_str(), bound.Activate(t));
+  }
+}
+
+std::vector<float> vtkOpenGLAmbientFieldVolumeMapper::GLState::readDepth(
+  vtkOpenGLRenderWindow* renWin, int width, int height)
+{
+  std::vector<float> values(static_cast<std::size_t>(width) * height);
+  vtkOpenGLState* ostate = renWin->GetState();
+  ostate->PushReadFramebufferBinding();
+  this->depthFBO->Bind(GL_READ_FRAMEBUFFER);
+  glReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, values.data());
+  ostate->PopReadFramebufferBinding();
+  return values;
+}
+
+void vtkOpenGLAmbientFieldVolumeMapper::GLState::drawImage(
+  vtkOpenGLRenderWindow* renWin, const float* rgba, int width, int height)
+{
+  this->image->SetInternalFormat(GL_RGBA32F);
+  this->image->Create2DFromRaw(width, height, 4, VTK_FLOAT, const_cast<float*>(rgba));
+  setLinear(this->image, false);
+  clampToEdge(this->image);
+  if (!this->imageQuad)
+  {
+    this->imageQuad.reset(new vtkOpenGLQuadHelper(renWin, nullptr, shadowlessImageFS, ""));
+  }
+  else
+  {
+    renWin->GetShaderCache()->ReadyShaderProgram(this->imageQuad->Program);
+  }
+  ScopedTextureBinding bound;
+  this->imageQuad->Program->SetUniformi("in_image", bound.Activate(this->image));
+  this->imageQuad->Render();
+}
+
+vtkOpenGLAmbientFieldVolumeMapper::vtkOpenGLAmbientFieldVolumeMapper()
+  : LastRenderSeconds(0.0)
+  , GL(new GLState)
+{
+}
+
+vtkOpenGLAmbientFieldVolumeMapper::~vtkOpenGLAmbientFieldVolumeMapper() = default;
+
+void vtkOpenGLAmbientFieldVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  this->GL->release(window);
+  this->Superclass::ReleaseGraphicsResources(window);
+}
+
+std::string vtkOpenGLAmbientFieldVolumeMapper::GetFusionShaderTemplate()
+{
+  return shadowless::fusionShaderSource(shadowlessFusionFS);
+}
 
 void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 {
@@ -114,12 +376,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     this->SetLastError("vtkOpenGLAmbientFieldVolumeMapper: needs an OpenGL render window");
     return;
   }
-  GLState& gl = *this->GL;
-  if (gl.window && gl.window != renWin)
-  {
-    gl.release(gl.window);
-  }
-  gl.window = renWin;
+  this->GL->useWindow(renWin);
   this->WatchPrecompute(ren); // the interactor an asynchronous precompute polls with
 
   PreparedView v;
@@ -128,260 +385,134 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   const auto start = std::chrono::steady_clock::now();
-  int width, height, x0, y0;
-  ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
-  if (width < 1 || height < 1)
+  int viewport[4]; // x, y, width, height
+  ren->GetTiledSizeAndOrigin(&viewport[2], &viewport[3], &viewport[0], &viewport[1]);
+  if (viewport[2] < 1 || viewport[3] < 1)
   {
     return;
   }
+  // The state this pass changes, restored on every exit.
   vtkOpenGLState* ostate = renWin->GetState();
   vtkOpenGLState::ScopedglEnableDisable depthSaver(ostate, GL_DEPTH_TEST);
   vtkOpenGLState::ScopedglEnableDisable blendSaver(ostate, GL_BLEND);
   vtkOpenGLState::ScopedglBlendFuncSeparate blendFuncSaver(ostate);
   vtkOpenGLState::ScopedglDepthMask depthMaskSaver(ostate);
 
-  // The depth of the opaque geometry drawn so far in this viewport.
-  for (vtkTextureObject* t :
-    { gl.scalars.Get(), gl.field.Get(), gl.table.Get(), gl.depth.Get(), gl.image.Get(), gl.occupancy.Get() })
-  {
-    t->SetContext(renWin);
-  }
-  // Blit (resolving multisampling) into our own FBO, whose depth texture must have the
-  // render framebuffer's depth format exactly: glBlitFramebuffer rejects any mismatch.
-  GLint depthBits = 0, depthType = 0;
-  glGetFramebufferAttachmentParameteriv(
-    GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depthBits);
-  glGetFramebufferAttachmentParameteriv(
-    GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &depthType);
-  const int depthFormat = depthType == GL_FLOAT ? vtkTextureObject::Float32
-    : depthBits == 16                         ? vtkTextureObject::Fixed16
-    : depthBits == 24                         ? vtkTextureObject::Fixed24
-                                              : vtkTextureObject::Fixed32;
-  if (gl.depthSize[0] != width || gl.depthSize[1] != height || gl.depthFormat != depthFormat)
-  {
-    gl.depth->AllocateDepth(width, height, depthFormat);
-    gl.depth->SetMinificationFilter(vtkTextureObject::Nearest);
-    gl.depth->SetMagnificationFilter(vtkTextureObject::Nearest);
-    clampToEdge(gl.depth);
-    gl.depthFBO->SetContext(renWin);
-    ostate->PushFramebufferBindings();
-    gl.depthFBO->Bind();
-    gl.depthFBO->AddDepthAttachment(gl.depth);
-    ostate->PopFramebufferBindings();
-    gl.depthSize[0] = width;
-    gl.depthSize[1] = height;
-    gl.depthFormat = depthFormat;
-  }
-  ostate->PushDrawFramebufferBinding();
-  gl.depthFBO->Bind(GL_DRAW_FRAMEBUFFER);
-  ostate->vtkglBlitFramebuffer(
-    x0, y0, x0 + width, y0 + height, 0, 0, width, height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
-  ostate->PopDrawFramebufferBinding();
-  gl.depth->Activate();
-
+  this->GL->copyDepth(renWin, viewport);
   ostate->vtkglDisable(GL_DEPTH_TEST);
   ostate->vtkglDepthMask(GL_FALSE);
   ostate->vtkglEnable(GL_BLEND);
   // Premultiplied colour over what is there (vtkVolumeStateRAII's convention).
   ostate->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
 
-  if (this->RenderBackend == CPU)
+  const bool drawn = this->RenderBackend == CPU ? this->DrawCPUImage(ren, vol, renWin, viewport)
+                                                : this->DrawFusionQuad(ren, renWin, v, viewport);
+  if (drawn)
   {
-    std::vector<float> depth(static_cast<std::size_t>(width) * height);
-    ostate->PushReadFramebufferBinding();
-    gl.depthFBO->Bind(GL_READ_FRAMEBUFFER);
-    glReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
-    ostate->PopReadFramebufferBinding();
-    std::vector<float> rgba(4 * static_cast<std::size_t>(width) * height);
-    if (!this->RenderCPU(ren, vol, rgba.data(), width, height, depth.data()))
-    {
-      gl.depth->Deactivate();
-      return;
-    }
-    gl.image->SetInternalFormat(GL_RGBA32F);
-    gl.image->Create2DFromRaw(width, height, 4, VTK_FLOAT, rgba.data());
-    setLinear(gl.image, false);
-    clampToEdge(gl.image);
-    if (!gl.imageQuad)
-    {
-      gl.imageQuad.reset(new vtkOpenGLQuadHelper(renWin, nullptr, shadowlessImageFS, ""));
-    }
-    else
-    {
-      renWin->GetShaderCache()->ReadyShaderProgram(gl.imageQuad->Program);
-    }
-    gl.image->Activate();
-    gl.imageQuad->Program->SetUniformi("in_image", gl.image->GetTextureUnit());
-    gl.imageQuad->Render();
-    gl.image->Deactivate();
-    gl.depth->Deactivate();
     this->LastRenderSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return;
   }
+}
 
-  // Textures, re-uploaded only when their source changed.
-  if (gl.scalarsVersion != v.ScalarsVersion || gl.scalarsLinear != v.LinearInterpolation)
-  {
-    int maxSize = 0;
-    glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &maxSize);
-    if (v.Dims[0] > maxSize || v.Dims[1] > maxSize || v.Dims[2] > maxSize)
-    {
-      std::ostringstream msg;
-      msg << "vtkOpenGLAmbientFieldVolumeMapper: the volume is " << v.Dims[0] << "x" << v.Dims[1] << "x"
-          << v.Dims[2] << "; this GPU's 3D textures are limited to " << maxSize << " per axis";
-      this->SetLastError(msg.str());
-      gl.depth->Deactivate();
-      return;
-    }
-    gl.scalars->SetInternalFormat(GL_R32F);
-    gl.scalars->SetFormat(GL_RED);
-    gl.scalars->SetDataType(GL_FLOAT);
-    gl.scalars->Create3DFromRaw(v.Dims[0], v.Dims[1], v.Dims[2], 1, VTK_FLOAT, const_cast<float*>(v.Scalars));
-    setLinear(gl.scalars, v.LinearInterpolation);
-    clampToEdge(gl.scalars);
-    gl.scalarsVersion = v.ScalarsVersion;
-    gl.scalarsLinear = v.LinearInterpolation;
-  }
-  if (v.UsesField && gl.fieldVersion != v.FieldVersion)
-  {
-    gl.field->SetInternalFormat(this->FieldPrecision == FLOAT16 ? GL_R16F : GL_R32F);
-    gl.field->SetFormat(GL_RED);
-    gl.field->SetDataType(GL_FLOAT);
-    gl.field->Create3DFromRaw(
-      v.FieldDims[0], v.FieldDims[1], v.FieldDims[2], 1, VTK_FLOAT, const_cast<float*>(v.Field));
-    setLinear(gl.field, false);
-    clampToEdge(gl.field);
-    gl.fieldVersion = v.FieldVersion;
-  }
-  if (gl.tableVersion != v.TableVersion || gl.tableLinear != v.LinearInterpolation)
-  {
-    std::vector<float> rgba(4 * static_cast<std::size_t>(v.TableWidth));
-    for (int i = 0; i < v.TableWidth; ++i)
-    {
-      rgba[4 * i + 0] = v.Color[3 * i + 0];
-      rgba[4 * i + 1] = v.Color[3 * i + 1];
-      rgba[4 * i + 2] = v.Color[3 * i + 2];
-      rgba[4 * i + 3] = v.StepOpacity[i];
-    }
-    gl.table->SetInternalFormat(GL_RGBA32F);
-    gl.table->Create2DFromRaw(v.TableWidth, 1, 4, VTK_FLOAT, rgba.data());
-    setLinear(gl.table, v.LinearInterpolation);
-    clampToEdge(gl.table);
-    gl.tableVersion = v.TableVersion;
-    gl.tableLinear = v.LinearInterpolation;
-  }
-
-  if (gl.occupancyVersion != v.OccupancyVersion)
-  {
-    gl.occupancy->SetInternalFormat(GL_R8);
-    gl.occupancy->SetFormat(GL_RED);
-    gl.occupancy->SetDataType(GL_UNSIGNED_BYTE);
-    std::vector<unsigned char> bytes(v.Occupancy,
-      v.Occupancy + static_cast<std::size_t>(v.BlockDims[0]) * v.BlockDims[1] * v.BlockDims[2]);
-    for (unsigned char& b : bytes)
-    {
-      b = b ? 255 : 0;
-    }
-    gl.occupancy->Create3DFromRaw(
-      v.BlockDims[0], v.BlockDims[1], v.BlockDims[2], 1, VTK_UNSIGNED_CHAR, bytes.data());
-    setLinear(gl.occupancy, false);
-    clampToEdge(gl.occupancy);
-    gl.occupancyVersion = v.OccupancyVersion;
-  }
-  if (!gl.fusionQuad)
-  {
-    gl.fusionQuad.reset(new vtkOpenGLQuadHelper(renWin, nullptr, shadowlessFusionFS, ""));
-    if (!gl.fusionQuad->Program || !gl.fusionQuad->Program->GetCompiled())
-    {
-      this->SetLastError("vtkOpenGLAmbientFieldVolumeMapper: the fusion shader did not compile");
-      gl.fusionQuad.reset();
-      gl.depth->Deactivate();
-      return;
-    }
-  }
-  else
-  {
-    renWin->GetShaderCache()->ReadyShaderProgram(gl.fusionQuad->Program);
-  }
-  vtkShaderProgram* prog = gl.fusionQuad->Program;
-
-  // NDC -> unrotated dataset coordinates.
-  const double aspect = static_cast<double>(width) / height;
-  vtkMatrix4x4* w2n = ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(aspect, -1, 1);
-  const glm::dmat4 ndcToData = glm::inverse(shadowless::matrixFromRowMajor(w2n->GetData()) * shadowless::matrixFromRowMajor(v.DataToWorld));
-  glm::mat4 m(ndcToData);
-  prog->SetUniformMatrix4x4("in_ndcToData", glm::value_ptr(m));
-  const float vpo[2] = { static_cast<float>(x0), static_cast<float>(y0) };
-  const float vps[2] = { static_cast<float>(width), static_cast<float>(height) };
-  prog->SetUniform2f("in_viewportOrigin", vpo);
-  prog->SetUniform2f("in_viewportSize", vps);
-  prog->SetUniform3f("in_boxMin", v.BoxMin);
-  prog->SetUniform3f("in_boxMax", v.BoxMax);
-  prog->SetUniform3f("in_dataOrigin", v.Origin);
-  prog->SetUniform3f("in_dataSpacing", v.Spacing);
-  const double dims[3] = { double(v.Dims[0]), double(v.Dims[1]), double(v.Dims[2]) };
-  prog->SetUniform3f("in_dataDims", dims);
-  prog->SetUniform3f("in_fieldOrigin", v.FieldOrigin);
-  prog->SetUniform3f("in_fieldSpacing", v.FieldSpacing);
-  const double fdims[3] = { double(v.FieldDims[0]), double(v.FieldDims[1]), double(v.FieldDims[2]) };
-  prog->SetUniform3f("in_fieldDimsF", fdims);
-  prog->SetUniformf("in_r0", static_cast<float>(v.ScalarRange[0]));
-  prog->SetUniformf("in_invRange", static_cast<float>(1.0 / (v.ScalarRange[1] - v.ScalarRange[0])));
-  prog->SetUniformf("in_sampleDistance", static_cast<float>(v.SampleDistance));
-  prog->SetUniformf("in_dim1", static_cast<float>(this->Dim1));
-  prog->SetUniformf("in_dim2", static_cast<float>(this->Dim2));
-  prog->SetUniformf("in_threshold", static_cast<float>(this->EarlyTerminationThreshold));
-  prog->SetUniformf("in_zeroThreshold", shadowless::DefaultZeroThreshold);
-  prog->SetUniformf("in_invNorm", static_cast<float>(1.0 / shadowless::limits::AmbientNormalisation));
-  prog->SetUniformi("in_mode", this->ShadingMode);
-  prog->SetUniformi("in_interpolation", this->AmbientInterpolation);
-  prog->SetUniformi("in_useField", v.UsesField ? 1 : 0);
-  prog->SetUniformi("in_useDepth", 1);
-  prog->SetUniformi("in_numClipPlanes", v.NumberOfClipPlanes);
-  if (v.NumberOfClipPlanes > 0)
-  {
-    float planes[24];
-    for (int i = 0; i < v.NumberOfClipPlanes; ++i)
-    {
-      for (int c = 0; c < 4; ++c)
-      {
-        planes[4 * i + c] = static_cast<float>(v.ClipPlanes[i][c]);
-      }
-    }
-    prog->SetUniform4fv("in_clipPlanes", v.NumberOfClipPlanes, planes);
-  }
-  const double bdims[3] = { double(v.BlockDims[0]), double(v.BlockDims[1]), double(v.BlockDims[2]) };
-  prog->SetUniform3f("in_blockDimsF", bdims);
-  prog->SetUniformf("in_blockSize", static_cast<float>(v.BlockSize));
-
-  gl.scalars->Activate();
-  gl.table->Activate();
-  gl.occupancy->Activate();
-  prog->SetUniformi("in_occupancy", gl.occupancy->GetTextureUnit());
-  prog->SetUniformi("in_scalars", gl.scalars->GetTextureUnit());
-  prog->SetUniformi("in_table", gl.table->GetTextureUnit());
-  prog->SetUniformi("in_depth", gl.depth->GetTextureUnit());
+void vtkOpenGLAmbientFieldVolumeMapper::FillFusionScene(
+  vtkRenderer* ren, const PreparedView& v, const int viewport[4], shadowless::FusionPassScene& s)
+{
+  s.volume.data = v.Scalars;
+  s.volume.type = shadowless::ScalarType::Float32;
+  s.volume.dims = { v.Dims[0], v.Dims[1], v.Dims[2] };
+  s.volume.spacing = glm::dvec3(v.Spacing[0], v.Spacing[1], v.Spacing[2]);
+  s.volume.origin = glm::dvec3(v.Origin[0], v.Origin[1], v.Origin[2]);
+  s.linear = v.LinearInterpolation;
+  s.tableWidth = v.TableWidth;
+  s.colour = v.Color;
+  s.stepOpacity = v.StepOpacity;
+  s.rangeMin = v.ScalarRange[0];
+  s.rangeMax = v.ScalarRange[1];
   if (v.UsesField)
   {
-    gl.field->Activate();
-    prog->SetUniformi("in_field", gl.field->GetTextureUnit());
+    s.field = v.Field;
+    s.fieldGrid.dims = { v.FieldDims[0], v.FieldDims[1], v.FieldDims[2] };
+    s.fieldGrid.spacing = glm::dvec3(v.FieldSpacing[0], v.FieldSpacing[1], v.FieldSpacing[2]);
+    s.fieldGrid.origin = glm::dvec3(v.FieldOrigin[0], v.FieldOrigin[1], v.FieldOrigin[2]);
+    s.fieldPrecision =
+      this->FieldPrecision == FLOAT16 ? shadowless::FieldPrecision::Float16 : shadowless::FieldPrecision::Float32;
   }
-  else
+  s.blockDims = { v.BlockDims[0], v.BlockDims[1], v.BlockDims[2] };
+  s.blockSize = v.BlockSize;
+  s.occupied = v.Occupancy;
+  // NDC -> unrotated dataset coordinates; the depth is copyDepth's.
+  vtkMatrix4x4* w2n = ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
+    static_cast<double>(viewport[2]) / viewport[3], -1, 1);
+  s.ndcToData = glm::inverse(
+    shadowless::matrixFromRowMajor(w2n->GetData()) * shadowless::matrixFromRowMajor(v.DataToWorld));
+  s.viewportOrigin = { viewport[0], viewport[1] };
+  s.viewportSize = { viewport[2], viewport[3] };
+  s.sampleDistance = v.SampleDistance;
+  s.dim1 = this->Dim1;
+  s.dim2 = this->Dim2;
+  s.earlyTermination = this->EarlyTerminationThreshold;
+  s.mode = static_cast<shadowless::ShadingMode>(this->ShadingMode);
+  s.interpolation = static_cast<shadowless::AmbientInterpolation>(this->AmbientInterpolation);
+  for (int i = 0; i < v.NumberOfClipPlanes; ++i)
   {
-    // A sampler must still point at a 3D texture unit: reuse the scalars'.
-    prog->SetUniformi("in_field", gl.scalars->GetTextureUnit());
+    s.clipPlanes.emplace_back(v.ClipPlanes[i][0], v.ClipPlanes[i][1], v.ClipPlanes[i][2], v.ClipPlanes[i][3]);
   }
+  s.scalarsVersion = v.ScalarsVersion;
+  s.tableVersion = v.TableVersion;
+  s.fieldVersion = v.FieldVersion;
+  s.occupancyVersion = v.OccupancyVersion;
+}
+
+bool vtkOpenGLAmbientFieldVolumeMapper::DrawFusionQuad(
+  vtkRenderer* ren, vtkOpenGLRenderWindow* renWin, const PreparedView& v, const int viewport[4])
+{
+  GLState& gl = *this->GL;
+  const std::array<int, 3> fieldDims{ v.FieldDims[0], v.FieldDims[1], v.FieldDims[2] };
+  const std::string oversized = shadowless::oversizedTextureError(
+    { v.Dims[0], v.Dims[1], v.Dims[2] }, v.UsesField ? &fieldDims : nullptr, gl.maxTextureSize());
+  if (!oversized.empty())
+  {
+    this->SetLastError("vtkOpenGLAmbientFieldVolumeMapper: " + oversized);
+    return false;
+  }
+  shadowless::FusionPassInputs pass;
+  try
+  {
+    shadowless::FusionPassScene scene;
+    this->FillFusionScene(ren, v, viewport, scene);
+    pass = shadowless::buildFusionPass(scene);
+  }
+  catch (const std::exception& e)
+  {
+    this->SetLastError(std::string("vtkOpenGLAmbientFieldVolumeMapper: ") + e.what());
+    return false;
+  }
+  gl.uploadTextures(pass);
+  vtkShaderProgram* prog = gl.readyFusionProgram(renWin);
+  if (!prog)
+  {
+    this->SetLastError("vtkOpenGLAmbientFieldVolumeMapper: the fusion shader did not compile");
+    return false;
+  }
+  setUniforms(prog, pass);
+  ScopedTextureBinding bound;
+  gl.bindTextures(prog, pass, bound);
   gl.fusionQuad->Render();
-  if (v.UsesField)
-  {
-    gl.field->Deactivate();
-  }
-  gl.occupancy->Deactivate();
-  gl.table->Deactivate();
-  gl.scalars->Deactivate();
-  gl.depth->Deactivate();
   vtkOpenGLCheckErrorMacro("after the fusion pass");
-  this->LastRenderSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return true;
+}
+
+bool vtkOpenGLAmbientFieldVolumeMapper::DrawCPUImage(
+  vtkRenderer* ren, vtkVolume* vol, vtkOpenGLRenderWindow* renWin, const int viewport[4])
+{
+  const int width = viewport[2], height = viewport[3];
+  const std::vector<float> depth = this->GL->readDepth(renWin, width, height);
+  std::vector<float> rgba(4 * static_cast<std::size_t>(width) * height);
+  if (!this->RenderCPU(ren, vol, rgba.data(), width, height, depth.data()))
+  {
+    return false;
+  }
+  this->GL->drawImage(renWin, rgba.data(), width, height);
+  return true;
 }
 
 void vtkOpenGLAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)

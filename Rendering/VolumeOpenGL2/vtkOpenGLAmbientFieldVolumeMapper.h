@@ -2,12 +2,14 @@
  * @class   vtkOpenGLAmbientFieldVolumeMapper
  * @brief   OpenGL implementation of vtkAmbientFieldVolumeMapper
  *
- * Uploads the scalars (R32F), the ambient field (R32F or R16F) and the transfer-function
- * table (RGBA32F: colour and step-corrected opacity) as textures, copies the depth
- * buffer of the opaque geometry already drawn, and runs the fusion ray loop of
- * glsl/shadowlessFusionFS.glsl over a full-viewport quad, blending premultiplied colour
- * over the framebuffer. With RenderBackend CPU it draws the core's CPU reference image
- * instead. Textures are re-uploaded only when their source changes.
+ * Copies the depth buffer of the opaque geometry already drawn and runs the fusion ray
+ * loop of glsl/shadowlessFusionFS.glsl over a full-viewport quad, blending premultiplied
+ * colour over the framebuffer. The shader's uniforms and textures (the scalars as R32F,
+ * the ambient field as R32F or R16F, the transfer-function table as RGBA32F, the
+ * occupancy grid as R8) are described by the core's shadowless::buildFusionPass, which
+ * the VTK-free GL host applies too; this class only hands them to vtkShaderProgram and
+ * vtkTextureObject, re-uploading a texture only when its source changes. With
+ * RenderBackend CPU it draws the core's CPU reference image instead.
  */
 #ifndef vtkOpenGLAmbientFieldVolumeMapper_h
 #define vtkOpenGLAmbientFieldVolumeMapper_h
@@ -16,8 +18,14 @@
 #include "vtkAmbientFieldVolumeMapper.h"
 
 #include <memory> // for std::unique_ptr
+#include <string> // for std::string
 
+class vtkOpenGLRenderWindow;
 class vtkWindow;
+namespace shadowless
+{
+struct FusionPassScene;
+}
 
 class SHADOWLESSRENDERINGVOLUMEOPENGL2_EXPORT vtkOpenGLAmbientFieldVolumeMapper
   : public vtkAmbientFieldVolumeMapper
@@ -37,6 +45,13 @@ public:
    */
   vtkGetMacro(LastRenderSeconds, double);
 
+  /**
+   * The fusion fragment shader as this mapper hands it to VTK's shader cache:
+   * glsl/shadowlessFusionFS.glsl with the core's constants (shadowless::fusionShaderSource).
+   * The GL host compiles the same text after VTK's substitutions (glhost.mapper_agreement).
+   */
+  static std::string GetFusionShaderTemplate();
+
 protected:
   vtkOpenGLAmbientFieldVolumeMapper();
   ~vtkOpenGLAmbientFieldVolumeMapper() override;
@@ -49,6 +64,12 @@ private:
 
   struct GLState;
   std::unique_ptr<GLState> GL;
+
+  // Render()'s steps; viewport is x, y, width, height in window pixels. Each returns
+  // whether it drew (false with the error reported).
+  void FillFusionScene(vtkRenderer* ren, const PreparedView& v, const int viewport[4], shadowless::FusionPassScene& s);
+  bool DrawFusionQuad(vtkRenderer* ren, vtkOpenGLRenderWindow* renWin, const PreparedView& v, const int viewport[4]);
+  bool DrawCPUImage(vtkRenderer* ren, vtkVolume* vol, vtkOpenGLRenderWindow* renWin, const int viewport[4]);
 };
 
 #endif

@@ -5,8 +5,8 @@
 renders each case of CASES with shadowless.vtkAmbientFieldVolumeMapper in an off-screen
 VTK window (an X display or the headless EGL window), and saves per case the 8-bit image
 (height, width, 4, top row first), the camera's world -> NDC matrix (row-major, the
-matrix the mapper unprojects with) and, once, the fusion shader source VTK compiled from
-the mapper's .glsl. test_glhost_mapper.py runs it in a child process (under xvfb-run
+matrix the mapper unprojects with) and, once, the fusion shader source VTK compiles from
+the text the mapper hands it (GetFusionShaderTemplate: the .glsl with the core's constants). test_glhost_mapper.py runs it in a child process (under xvfb-run
 when VTK has no window here) and renders the same cases through the GL host.
 """
 
@@ -44,7 +44,7 @@ def volume():
     return (0.5 * (1.0 - np.tanh((r - 0.38 * N) / 1.5))).astype(np.float32)
 
 
-def render_mapper(out_path, fusion_glsl):
+def render_mapper(out_path):
     import shadowless
     from shadowless import scene
     from vtkmodules.vtkRenderingCore import vtkVolume
@@ -74,7 +74,8 @@ def render_mapper(out_path, fusion_glsl):
         result[f"{name}_world_to_ndc"] = np.array(
             [w2n.GetElement(r, c) for r in range(4) for c in range(4)], dtype=np.float64)
         if "fragment" not in result:
-            prog = window.GetShaderCache().ReadyShaderProgram(QUAD_VS, fusion_glsl, "")
+            fusion_fs = shadowless.vtkOpenGLAmbientFieldVolumeMapper.GetFusionShaderTemplate()
+            prog = window.GetShaderCache().ReadyShaderProgram(QUAD_VS, fusion_fs, "")
             result["fragment"] = np.array(prog.GetFragmentShader().GetSource())
             result["vertex"] = np.array(prog.GetVertexShader().GetSource())
         renderer.RemoveAllViewProps()
@@ -84,8 +85,6 @@ def render_mapper(out_path, fusion_glsl):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        raise SystemExit("usage: mapper_scene.py OUT.npz FUSION_GLSL")
-    with open(sys.argv[2], encoding="utf-8") as f:
-        glsl = f.read()
-    render_mapper(sys.argv[1], glsl)
+    if len(sys.argv) != 2:
+        raise SystemExit("usage: mapper_scene.py OUT.npz")
+    render_mapper(sys.argv[1])

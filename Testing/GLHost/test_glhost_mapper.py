@@ -27,8 +27,6 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import mapper_scene as ms  # noqa: E402
 
-ROOT = HERE.parent.parent
-FUSION_GLSL = ROOT / "Rendering" / "VolumeOpenGL2" / "glsl" / "shadowlessFusionFS.glsl"
 CRITERION = 1.0  # mean |diff| in 8-bit levels (1/255)
 
 
@@ -43,7 +41,7 @@ def _vtk_has_window_without_x():
 def mapper_images(tmp_path_factory):
     assert "DISPLAY" not in os.environ, "run the GL host tests with DISPLAY unset"
     out = tmp_path_factory.mktemp("mapper") / "mapper.npz"
-    cmd = [sys.executable, str(HERE / "mapper_scene.py"), str(out), str(FUSION_GLSL)]
+    cmd = [sys.executable, str(HERE / "mapper_scene.py"), str(out)]
     if not _vtk_has_window_without_x():
         xvfb = shutil.which("xvfb-run")
         assert xvfb, "the VTK mapper needs a window: no headless EGL VTK window here and no xvfb-run"
