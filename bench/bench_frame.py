@@ -643,7 +643,7 @@ def main():
     from shadowless import scene
 
     window = scene.offscreen_window(args.size, args.size)
-    info["window"] = window.GetClassName()
+    info["window"] = window[0].GetClassName()  # offscreen_window gives (window, renderer)
     for v in args.volumes:
         run_volume(v, args, rows, info, window)
     info["total_seconds"] = time.perf_counter() - t0
