@@ -16,11 +16,14 @@ set(shadowless_core_tests
   TestDeterminism
   TestExtremes
   TestOccupancy
+  TestFusionPass
 )
+# The fusion pass's description is checked against the shader's own text.
+set(TestFusionPass_ARGS "${PROJECT_SOURCE_DIR}/Rendering/VolumeOpenGL2/glsl/shadowlessFusionFS.glsl")
 foreach (t IN LISTS shadowless_core_tests)
   add_executable(${t} ${t}.cxx)
   target_link_libraries(${t} PRIVATE shadowless_reference shadowless_core)
   target_compile_options(${t} PRIVATE -Wall -Wextra)
-  add_test(NAME core.${t} COMMAND ${t})
+  add_test(NAME core.${t} COMMAND ${t} ${${t}_ARGS})
   set_tests_properties(core.${t} PROPERTIES LABELS "core" TIMEOUT 300)
 endforeach ()
