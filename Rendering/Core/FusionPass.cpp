@@ -64,6 +64,12 @@ void validate(const FusionPassScene& s)
       std::to_string(MaxClipPlanes));
 }
 
+/// Whether the shader reads the ambient field: the shading asks for it and there is one.
+bool readsField(const FusionPassScene& s)
+{
+  return s.field && shadingReadsField(s.mode, s.dim1);
+}
+
 /// Appends uniforms, converting to the float and int values GL receives.
 class UniformList
 {
@@ -141,8 +147,9 @@ void addSampleUniforms(const FusionPassScene& s, UniformList& u)
   u.vec3("in_blockDimsF", s.blockDims);
   u.real("in_blockSize", s.blockSize);
   // Without a field the grid is a unit cell at the origin (never read: in_useField is 0).
-  const FieldGrid grid = s.field ? s.fieldGrid : FieldGrid{ { 1, 1, 1 }, glm::dvec3(1.0), glm::dvec3(0.0) };
-  u.integer("in_useField", s.field ? 1 : 0);
+  const bool useField = readsField(s);
+  const FieldGrid grid = useField ? s.fieldGrid : FieldGrid{ { 1, 1, 1 }, glm::dvec3(1.0), glm::dvec3(0.0) };
+  u.integer("in_useField", useField ? 1 : 0);
   u.vec3("in_fieldOrigin", grid.origin);
   u.vec3("in_fieldSpacing", grid.spacing);
   u.vec3("in_fieldDimsF", grid.dims);
@@ -189,7 +196,7 @@ void addTextures(const FusionPassScene& s, FusionPassInputs& in)
   const TexelFormat fieldFormat = s.fieldPrecision == FieldPrecision::Float16 ? TexelFormat::R16F : TexelFormat::R32F;
   std::vector<FusionTexture>& t = in.textures;
   t.push_back(texture("in_scalars", 0, 3, s.volume.dims, TexelFormat::R32F, s.linear, s.volume.data, s.scalarsVersion));
-  if (s.field)
+  if (readsField(s))
   {
     t.push_back(texture("in_field", 1, 3, s.fieldGrid.dims, fieldFormat, false, s.field, s.fieldVersion));
   }

@@ -134,8 +134,7 @@ bool checkRenderInputs(const VolumeView& volume, const AmbientField* field, cons
     throw std::invalid_argument(msg.str());
   }
   // The shading reads the field exactly when the mapper's PrepareInput says so.
-  const bool usesField =
-    (params.mode == ShadingMode::Fusion || params.mode == ShadingMode::AmbientOnly) && params.dim1 > 0.0;
+  const bool usesField = shadingReadsField(params.mode, params.dim1);
   if (usesField && !field)
   {
     throw std::invalid_argument(std::string("shading mode '") + shadingModeName(params.mode) +

@@ -285,6 +285,10 @@ void builtValues()
   check(pass.texture("in_depth")->format == TexelFormat::Depth && !pass.texture("in_depth")->data,
     "no depth given: the host fills the depth texture");
 
+  d.scene.mode = ShadingMode::TransmittedOnly;
+  check(buildFusionPass(d.scene).uniform("in_useField")->intValue == 0,
+    "a field the shading does not read (shadingReadsField): in_useField 0");
+  d.scene.mode = ShadingMode::AmbientOnly;
   d.scene.field = nullptr;
   const FusionPassInputs none = buildFusionPass(d.scene);
   const FusionTexture& empty = *none.texture("in_field");

@@ -46,7 +46,8 @@ struct FusionPassScene
   double rangeMin = 0.0;
   double rangeMax = 1.0;
 
-  /// The ambient field as float32 (x fastest) on fieldGrid; nullptr when the shading reads none.
+  /// The ambient field as float32 (x fastest) on fieldGrid; nullptr when there is none
+  /// (the shader reads it only where shadingReadsField(mode, dim1) holds).
   const float* field = nullptr;
   FieldGrid fieldGrid;
   FieldPrecision fieldPrecision = FieldPrecision::Float32;

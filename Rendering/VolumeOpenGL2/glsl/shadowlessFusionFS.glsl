@@ -269,14 +269,14 @@ float ambientAt(vec3 p)
 uniform int in_mode;             // SHADING_FUSION, _AMBIENT_ONLY, _TRANSMITTED_ONLY or _PLAIN_DVR
 uniform float in_dim1;           // weight of the ambient light
 uniform float in_dim2;           // weight of the transmitted light
-uniform int in_useField;         // 0: no field bound (no ambient term)
+uniform int in_useField;         // 1: the ambient term reads in_field (the host's shadingReadsField, field bound)
 
 struct Fusion
 {
   float dim1;      // the weights after the shading mode
   float dim2;
   bool plain;      // emission-absorption only
-  bool useAmbient; // whether ambientAt is read
+  bool useAmbient; // whether ambientAt is read (in_useField)
 };
 
 Fusion fusionWeights()
@@ -285,7 +285,7 @@ Fusion fusionWeights()
   w.dim1 = in_mode == SHADING_TRANSMITTED_ONLY ? 0.0 : in_dim1;
   w.dim2 = in_mode == SHADING_AMBIENT_ONLY ? 0.0 : in_dim2;
   w.plain = in_mode == SHADING_PLAIN_DVR;
-  w.useAmbient = !w.plain && w.dim1 > 0.0 && in_useField == 1;
+  w.useAmbient = in_useField == 1;
   return w;
 }
 
