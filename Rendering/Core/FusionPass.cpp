@@ -1,5 +1,6 @@
 #include "shadowless/FusionPass.h"
 
+#include "shadowless/Enums.h"
 #include "shadowless/Interpolation.h"
 #include "shadowless/Limits.h"
 
@@ -161,21 +162,6 @@ void addSampleUniforms(const FusionPassScene& s, UniformList& u)
   u.real("in_dim2", s.dim2);
 }
 
-FusionTexture texture(const char* sampler, int unit, int dimensions, const std::array<int, 3>& size,
-  TexelFormat format, bool linear, const void* data, unsigned long version)
-{
-  FusionTexture t;
-  t.sampler = sampler;
-  t.unit = unit;
-  t.dimensions = dimensions;
-  t.size = size;
-  t.format = format;
-  t.linear = linear;
-  t.data = data;
-  t.version = version;
-  return t;
-}
-
 /// The five textures, on units 0 to 4 in the order the GL host uploads them.
 void addTextures(const FusionPassScene& s, FusionPassInputs& in)
 {
@@ -195,21 +181,21 @@ void addTextures(const FusionPassScene& s, FusionPassInputs& in)
   }
   const TexelFormat fieldFormat = s.fieldPrecision == FieldPrecision::Float16 ? TexelFormat::R16F : TexelFormat::R32F;
   std::vector<FusionTexture>& t = in.textures;
-  t.push_back(texture("in_scalars", 0, 3, s.volume.dims, TexelFormat::R32F, s.linear, s.volume.data, s.scalarsVersion));
+  // sampler, unit, dimensions, size, format, linear, data, version
+  t.push_back({ "in_scalars", 0, 3, s.volume.dims, TexelFormat::R32F, s.linear, s.volume.data, s.scalarsVersion });
   if (readsField(s))
   {
-    t.push_back(texture("in_field", 1, 3, s.fieldGrid.dims, fieldFormat, false, s.field, s.fieldVersion));
+    t.push_back({ "in_field", 1, 3, s.fieldGrid.dims, fieldFormat, false, s.field, s.fieldVersion });
   }
   else
   {
-    t.push_back(texture("in_field", 1, 3, { 1, 1, 1 }, TexelFormat::R32F, false, &NoFieldTexel, NoFieldVersion));
+    t.push_back({ "in_field", 1, 3, { 1, 1, 1 }, TexelFormat::R32F, false, &NoFieldTexel, NoFieldVersion });
   }
-  t.push_back(texture("in_table", 2, 2, { s.tableWidth, 1, 1 }, TexelFormat::RGBA32F, s.linear, in.tableTexels.data(),
-    s.tableVersion));
-  t.push_back(texture("in_occupancy", 3, 3, s.blockDims, TexelFormat::R8, false, in.occupancyTexels.data(),
-    s.occupancyVersion));
-  t.push_back(texture("in_depth", 4, 2, { s.viewportSize[0], s.viewportSize[1], 1 }, TexelFormat::Depth, false,
-    s.depth, 0));
+  t.push_back(
+    { "in_table", 2, 2, { s.tableWidth, 1, 1 }, TexelFormat::RGBA32F, s.linear, in.tableTexels.data(), s.tableVersion });
+  t.push_back(
+    { "in_occupancy", 3, 3, s.blockDims, TexelFormat::R8, false, in.occupancyTexels.data(), s.occupancyVersion });
+  t.push_back({ "in_depth", 4, 2, { s.viewportSize[0], s.viewportSize[1], 1 }, TexelFormat::Depth, false, s.depth, 0 });
 }
 } // namespace
 
@@ -307,16 +293,21 @@ std::string oversizedTextureError(
 
 const std::vector<FusionShaderConstant>& fusionShaderConstants()
 {
-  static const std::vector<FusionShaderConstant> constants = {
-    { "SHADING_FUSION", static_cast<int>(ShadingMode::Fusion) },
-    { "SHADING_AMBIENT_ONLY", static_cast<int>(ShadingMode::AmbientOnly) },
-    { "SHADING_TRANSMITTED_ONLY", static_cast<int>(ShadingMode::TransmittedOnly) },
-    { "SHADING_PLAIN_DVR", static_cast<int>(ShadingMode::PlainDVR) },
-    { "AMBIENT_INVERSE_DISTANCE", static_cast<int>(AmbientInterpolation::InverseDistance) },
-    { "AMBIENT_MASKED_TRILINEAR", static_cast<int>(AmbientInterpolation::MaskedTrilinear) },
-    { "AMBIENT_TRILINEAR", static_cast<int>(AmbientInterpolation::Trilinear) },
-    { "MAX_CLIP_PLANES", MaxClipPlanes },
-  };
+  static const std::vector<FusionShaderConstant> constants = []()
+  {
+    std::vector<FusionShaderConstant> out;
+    // The mapper's constant names, prefixed: SHADING_PLAIN_DVR, AMBIENT_TRILINEAR, ...
+    for (const EnumEntry& e : shadingModeSpec().entries)
+    {
+      out.push_back({ std::string("SHADING_") + e.vtkName, e.value });
+    }
+    for (const EnumEntry& e : ambientInterpolationSpec().entries)
+    {
+      out.push_back({ std::string("AMBIENT_") + e.vtkName, e.value });
+    }
+    out.push_back({ "MAX_CLIP_PLANES", MaxClipPlanes });
+    return out;
+  }();
   return constants;
 }
 

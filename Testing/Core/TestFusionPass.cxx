@@ -2,15 +2,16 @@
 // feeds: every uniform glsl/shadowlessFusionFS.glsl declares is produced by the builder
 // with its GLSL type and array size, and every uniform and texture the builder produces
 // is declared; every named constant the shader uses is passed by the core, which passes
-// its enums whole (SHADING_* for every ShadingMode, AMBIENT_* for every
-// AmbientInterpolation) with their values; the values the builder computes; bad scenes
-// refused by name.
+// its enum tables whole (SHADING_* for every ShadingMode, AMBIENT_* for every
+// AmbientInterpolation, Enums.h) with their values; the values the builder computes; bad
+// scenes refused by name.
 //
 //   TestFusionPass <path of shadowlessFusionFS.glsl>
 
 #include "Phantoms.h"
 #include "TestHarness.h"
 
+#include "shadowless/Enums.h"
 #include "shadowless/FusionPass.h"
 
 #include <algorithm>
@@ -38,7 +39,7 @@ int constantValue(const std::string& name)
 {
   for (const FusionShaderConstant& c : fusionShaderConstants())
   {
-    if (name == c.name)
+    if (c.name == name)
     {
       return c.value;
     }
@@ -201,21 +202,24 @@ void everyDeclaredUniformIsBuilt()
 
 void constantsAreTheCoresEnums()
 {
-  const std::map<std::string, int> expected = {
-    { "SHADING_FUSION", static_cast<int>(ShadingMode::Fusion) },
-    { "SHADING_AMBIENT_ONLY", static_cast<int>(ShadingMode::AmbientOnly) },
-    { "SHADING_TRANSMITTED_ONLY", static_cast<int>(ShadingMode::TransmittedOnly) },
-    { "SHADING_PLAIN_DVR", static_cast<int>(ShadingMode::PlainDVR) },
-    { "AMBIENT_INVERSE_DISTANCE", static_cast<int>(AmbientInterpolation::InverseDistance) },
-    { "AMBIENT_MASKED_TRILINEAR", static_cast<int>(AmbientInterpolation::MaskedTrilinear) },
-    { "AMBIENT_TRILINEAR", static_cast<int>(AmbientInterpolation::Trilinear) },
-    { "MAX_CLIP_PLANES", MaxClipPlanes },
-  };
-  check(fusionShaderConstants().size() == expected.size(), "the core passes 8 constants");
+  // The enum tables whole, under the mapper's names, plus the clipping-plane count.
+  std::map<std::string, int> expected = { { "MAX_CLIP_PLANES", MaxClipPlanes } };
+  for (const auto& prefixed : { std::make_pair("SHADING_", &shadingModeSpec()),
+         std::make_pair("AMBIENT_", &ambientInterpolationSpec()) })
+  {
+    for (const EnumEntry& e : prefixed.second->entries)
+    {
+      expected[prefixed.first + std::string(e.vtkName)] = e.value;
+    }
+  }
+  check(expected.count("SHADING_PLAIN_DVR") && expected["SHADING_PLAIN_DVR"] == static_cast<int>(ShadingMode::PlainDVR) &&
+      expected["AMBIENT_TRILINEAR"] == static_cast<int>(AmbientInterpolation::Trilinear),
+    "the names carry the core enums' values (PLAIN_DVR, TRILINEAR)");
+  check(fusionShaderConstants().size() == expected.size(), fmt("the core passes %zu constants", expected.size()));
   for (const FusionShaderConstant& c : fusionShaderConstants())
   {
     const auto it = expected.find(c.name);
-    check(it != expected.end() && it->second == c.value, fmt("%s = %d, the enum's value", c.name, c.value));
+    check(it != expected.end() && it->second == c.value, fmt("%s = %d, the table's value", c.name.c_str(), c.value));
   }
   // Every named constant the code uses is one of them (the code has no other capitals).
   const std::set<std::string> used = capitalIdentifiers();

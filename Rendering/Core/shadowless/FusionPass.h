@@ -8,7 +8,7 @@
 // vtkTextureObject there, glUniform* and glTexImage* here). So every uniform's value is
 // computed in one place: adding a uniform touches the shader and buildFusionPass() only.
 // The shader's compile-time constants (the shading modes and ambient interpolations by
-// name) come from the core's enums through fusionShaderConstants().
+// name) come from the core's enum tables through fusionShaderConstants().
 // Testing/Core/TestFusionPass checks both against the shader's declarations.
 #pragma once
 
@@ -178,11 +178,12 @@ std::string oversizedTextureError(
 /// A compile-time constant of the shader: a #define with a core enum's value.
 struct FusionShaderConstant
 {
-  const char* name;
+  std::string name;
   int value;
 };
-/// The shader's constants: SHADING_* (ShadingMode), AMBIENT_* (AmbientInterpolation)
-/// and MAX_CLIP_PLANES.
+/// The shader's constants: every entry of shadingModeSpec() and ambientInterpolationSpec()
+/// (Enums.h) as SHADING_<the mapper's name> and AMBIENT_<the mapper's name> with its
+/// value (SHADING_PLAIN_DVR 3, AMBIENT_TRILINEAR 2), and MAX_CLIP_PLANES.
 const std::vector<FusionShaderConstant>& fusionShaderConstants();
 
 /// The line of the shader that fusionShaderSource() replaces with the constants.

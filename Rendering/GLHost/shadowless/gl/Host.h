@@ -1,9 +1,10 @@
 // Shadowless: a VTK-free OpenGL host for the fusion shader (issue 5, docs/headless.md).
 //
 // It compiles the very .glsl files the VTK mapper (vtkOpenGLAmbientFieldVolumeMapper)
-// uses, with VTK 9.2's substitutions, and sets every uniform as the mapper does, fed by
-// the core's volume, field and transfer table, so that the shader has one meaning
-// everywhere. The GL context is headless and chosen at run time: EGL (an NVIDIA or other
+// uses, with the core's constants and VTK 9.2's substitutions, and sets the uniforms and
+// textures the core's shadowless::buildFusionPass describes (the mapper applies the same
+// description), fed by the core's volume, field and transfer table, so that the shader
+// has one meaning everywhere. The GL context is headless and chosen at run time: EGL (an NVIDIA or other
 // hardware device first, then Mesa's software device, then the surfaceless platform) or
 // OSMesa. libEGL.so.1 and libOSMesa.so.8 are opened with dlopen, so nothing here links
 // GL, EGL or OSMesa; GL itself is loaded by a glad2 loader generated at build time.
@@ -74,7 +75,9 @@ struct FrameResult
 };
 
 /// The vertex and fragment shader sources exactly as compiled: the mapper's
-/// shadowlessFusionFS.glsl and vtkOpenGLQuadHelper's vertex shader after VTK 9.2's
+/// shadowlessFusionFS.glsl with the core's constants (shadowless::fusionShaderSource, as
+/// vtkOpenGLAmbientFieldVolumeMapper::GetFusionShaderTemplate) and vtkOpenGLQuadHelper's
+/// vertex shader after VTK 9.2's
 /// vtkOpenGLShaderCache substitutions (//VTK::System::Dec, gl_FragData[0] and
 /// //VTK::Output::Dec). Needs no GL.
 struct ShaderSources
