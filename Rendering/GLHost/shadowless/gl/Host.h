@@ -77,9 +77,8 @@ struct FrameResult
 /// The vertex and fragment shader sources exactly as compiled: the mapper's
 /// shadowlessFusionFS.glsl with the core's constants (shadowless::fusionShaderSource, as
 /// vtkOpenGLAmbientFieldVolumeMapper::GetFusionShaderTemplate) and vtkOpenGLQuadHelper's
-/// vertex shader after VTK 9.2's
-/// vtkOpenGLShaderCache substitutions (//VTK::System::Dec, gl_FragData[0] and
-/// //VTK::Output::Dec). Needs no GL.
+/// vertex shader, after VTK 9.2's vtkOpenGLShaderCache substitutions (//VTK::System::Dec,
+/// gl_FragData[0] and //VTK::Output::Dec). Needs no GL.
 struct ShaderSources
 {
   std::string vertex;
