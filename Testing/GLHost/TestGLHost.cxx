@@ -4,13 +4,15 @@
 //   missing    a missing libEGL / libOSMesa gives an error naming it and the packages;
 //              auto falls back from EGL to OSMesa
 //   badinput   bad inputs are refused with a clear message, and the host still renders
-//   shader     the compiled source is the mapper's .glsl with VTK's substitutions
+//   shader     the compiled source is the mapper's .glsl with the core's constants and
+//              VTK's substitutions
 // Run with DISPLAY unset (the ctest command does so): no X is needed.
 #include "shadowless/gl/Host.h"
 
 #include "Phantoms.h"
 
 #include "shadowless/AmbientField.h"
+#include "shadowless/FusionPass.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -327,6 +329,10 @@ int testShader()
     "gl_FragData[0] became fragOutput0, declared once");
   check(contains(src.fragment, "uniform sampler3D in_occupancy;") && contains(src.fragment, "float ambientAt(vec3 p)"),
     "the text is the mapper's shadowlessFusionFS.glsl");
+  check(!contains(src.fragment, shadowless::FusionConstantsMarker) &&
+      contains(src.fragment, "#version 150\n") && contains(src.fragment, "\n#define AMBIENT_TRILINEAR 2\n") &&
+      src.fragment.find("#define SHADING_FUSION") > src.fragment.find("#version 150"),
+    "the core's constants replace the marker, after the #version line");
   return failures;
 }
 } // namespace
