@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ball, run_cli
+from conftest import assert_bad_input as _bad, ball, run_cli
 
 from shadowless import core  # noqa: E402  (a missing build must fail, not skip)
 vtk_np = pytest.importorskip("vtkmodules.util.numpy_support", reason="vtkmodules not importable")
@@ -205,10 +205,11 @@ def test_read_volume_errors(tmp_path):
     w.Write()
     with pytest.raises(ValueError, match="no point scalars"):
         io.read_volume(nos)
-    # a truncated file: VTK only warns ("File operation failed"); read_volume raises
+    # a truncated file: VTK only warns ("File operation failed"); read_volume checks the
+    # header's promise itself
     full = _nrrd(tmp_path / "full.nrrd", ct_ball()).read_bytes()
     (tmp_path / "cut.nrrd").write_bytes(full[: len(full) // 2])
-    with pytest.raises(ValueError, match="cut.nrrd.*fail"):
+    with pytest.raises(ValueError, match=r"cut.nrrd.*\(21504 bytes\).*truncated"):
         io.read_volume(tmp_path / "cut.nrrd")
     (tmp_path / "garbage.nrrd").write_text("hello")
     with pytest.raises(ValueError, match="garbage.nrrd.*NRRD"):
@@ -386,16 +387,6 @@ def test_help_and_version():
 
 
 # ---- bad input -----------------------------------------------------------------------
-
-
-def _bad(r, *needles):
-    assert r.returncode == 2, f"rc={r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
-    assert "Traceback" not in r.stderr
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("shadowless: error: "), lines[0]
-    for n in needles:
-        assert str(n) in lines[0], (n, lines[0])
 
 
 def test_missing_input(tmp_path):
