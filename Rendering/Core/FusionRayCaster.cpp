@@ -501,8 +501,8 @@ struct FusionCaster
     return samples;
   }
 };
+} // namespace
 
-/// Throws std::invalid_argument naming the first input renderFusion cannot render.
 void checkRenderInputs(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
   const RenderParams& params)
 {
@@ -525,7 +525,6 @@ void checkRenderInputs(const VolumeView& volume, const TransferTable& table, con
     throw std::invalid_argument(msg.str());
   }
 }
-} // namespace
 
 Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
   const Camera& camera, const RenderParams& params, RenderStats* stats)

@@ -111,38 +111,6 @@ std::vector<float> scalarsAsFloat(const VolumeView& v)
   return out;
 }
 
-/// Refuses bad inputs before any work, naming the value and the limit; returns whether
-/// the shading reads the field.
-bool checkRenderInputs(const VolumeView& volume, const AmbientField* field, const TransferTable& table,
-  const RenderParams& params, int timedFrames)
-{
-  volume.validate();
-  params.validate();
-  if (timedFrames < 0 || timedFrames > 10000)
-  {
-    throw std::invalid_argument("timedFrames is " + std::to_string(timedFrames) + "; it must be in [0, 10000]");
-  }
-  if (table.width() < 2)
-  {
-    throw std::invalid_argument("transfer table is empty");
-  }
-  const std::size_t pixels = static_cast<std::size_t>(params.width) * params.height;
-  if (!params.depth.empty() && params.depth.size() != pixels)
-  {
-    std::ostringstream msg;
-    msg << "depth image has " << params.depth.size() << " values; the image has " << pixels << " pixels";
-    throw std::invalid_argument(msg.str());
-  }
-  // The shading reads the field exactly when the mapper's PrepareInput says so.
-  const bool usesField = shadingReadsField(params.mode, params.dim1);
-  if (usesField && !field)
-  {
-    throw std::invalid_argument(std::string("shading mode '") + shadingModeName(params.mode) +
-      "' with dim1 > 0 needs an ambient field");
-  }
-  return usesField;
-}
-
 /// A frame's CPU-side inputs, all from the core (one implementation with the mapper),
 /// and the fusion-pass scene that points into them.
 struct HostScene
@@ -612,7 +580,13 @@ FrameResult Host::renderFusion(const VolumeView& volume, const AmbientField* fie
   const Camera& camera, const RenderParams& params, int timedFrames)
 {
   Impl& p = *this->P;
-  const bool usesField = checkRenderInputs(volume, field, table, params, timedFrames);
+  checkRenderInputs(volume, table, field, params); // the core's, as the CPU ray caster's
+  if (timedFrames < 0 || timedFrames > 10000)
+  {
+    throw std::invalid_argument("timedFrames is " + std::to_string(timedFrames) + "; it must be in [0, 10000]");
+  }
+  // The shading reads the field exactly when the mapper's PrepareInput says so.
+  const bool usesField = shadingReadsField(params.mode, params.dim1);
   const std::string oversized =
     oversizedTextureError(volume.dims, usesField ? &field->grid().dims : nullptr, p.info.max3DTextureSize);
   if (!oversized.empty())

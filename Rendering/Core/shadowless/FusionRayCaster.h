@@ -133,6 +133,14 @@ double resolveSampleDistance(const VolumeView& volume, double requested);
 glm::dmat4 ndcToDataMatrix(const Box& box, const Camera& camera, const RenderParams& params);
 
 /**
+ * Throws std::invalid_argument naming the first input a fusion render cannot take: the
+ * volume, the parameters, a missing field where shadingReadsField, an empty table, a
+ * depth image of the wrong size. The CPU ray caster and the GL host check with it.
+ */
+void checkRenderInputs(
+  const VolumeView& volume, const TransferTable& table, const AmbientField* field, const RenderParams& params);
+
+/**
  * Render. field may be null where shadingReadsField(params.mode, params.dim1) is false.
  * Throws std::invalid_argument on bad inputs.
  */
