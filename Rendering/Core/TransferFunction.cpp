@@ -275,12 +275,7 @@ TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, i
   {
     std::swap(r0, r1);
   }
-  if (r1 == r0)
-  {
-    // A constant volume: VTK widens the range by 1e-6; a relative widening keeps the
-    // arithmetic well conditioned for any magnitude.
-    r1 = r0 + std::max(1e-6, std::abs(r0) * 1e-6);
-  }
+  r1 = widenConstantRange(r0, r1);
   if (width <= 0)
   {
     const int ideal = std::max(idealWidth(effectiveNodes(tf.opacity), r0, r1), idealWidth(effectiveNodes(tf.color), r0, r1));

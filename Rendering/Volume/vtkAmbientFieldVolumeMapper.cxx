@@ -23,6 +23,7 @@
 
 #include "shadowless/AmbientField.h"
 #include "shadowless/Enums.h"
+#include "shadowless/FusionPass.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Limits.h"
 #include "shadowless/Occupancy.h"
@@ -362,11 +363,7 @@ int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r
 shadowless::TransferTable sampleTransferFunctions(vtkVolumeProperty* prop, vtkPiecewiseFunction* opacity,
   vtkColorTransferFunction* color, vtkPiecewiseFunction* gray, const double range[2])
 {
-  double r0 = range[0], r1 = range[1];
-  if (r1 <= r0)
-  {
-    r1 = r0 + std::max(1e-6, std::abs(r0) * 1e-6);
-  }
+  const double r0 = range[0], r1 = shadowless::widenConstantRange(range[0], range[1]);
   const int w = tableWidth(opacity, color, r0, r1);
   std::vector<float> a(w), rgb(3 * static_cast<std::size_t>(w));
   opacity->GetTable(r0, r1, w, a.data());
@@ -628,14 +625,11 @@ bool vtkAmbientFieldVolumeMapper::UpdateTables(vtkVolume* vol, vtkDataArray* sca
 void vtkAmbientFieldVolumeMapper::DescribeView(vtkVolume* vol, bool usesField, PreparedView& out)
 {
   const Internals& in = *this->Internal;
-  const shadowless::Box box = in.view.pointBox();
   for (int a = 0; a < 3; ++a)
   {
     out.Dims[a] = in.view.dims[a];
     out.Origin[a] = in.view.origin[a];
     out.Spacing[a] = in.view.spacing[a];
-    out.BoxMin[a] = box.min[a];
-    out.BoxMax[a] = box.max[a];
   }
   out.Scalars = in.scalars.data();
   out.ScalarsVersion = in.scalarsVersion;
@@ -692,6 +686,9 @@ void vtkAmbientFieldVolumeMapper::DirectionMatrix(vtkVolume* vol, vtkImageData* 
 void vtkAmbientFieldVolumeMapper::ClipPlanesInData(PreparedView& out)
 {
   // Clipping planes, world -> dataset: plane_d = DataToWorld^T plane_w.
+  // PreparedView (public header, no core include) holds the planes in a fixed array.
+  static_assert(sizeof(out.ClipPlanes) / sizeof(out.ClipPlanes[0]) == shadowless::MaxClipPlanes,
+    "PreparedView::ClipPlanes holds MaxClipPlanes planes");
   out.NumberOfClipPlanes = 0;
   vtkPlaneCollection* planes = this->GetClippingPlanes();
   if (!planes)
@@ -702,9 +699,10 @@ void vtkAmbientFieldVolumeMapper::ClipPlanesInData(PreparedView& out)
   planes->InitTraversal(it);
   while (vtkPlane* plane = planes->GetNextPlane(it))
   {
-    if (out.NumberOfClipPlanes == 6)
+    if (out.NumberOfClipPlanes == shadowless::MaxClipPlanes)
     {
-      this->SetLastError("vtkAmbientFieldVolumeMapper: more than 6 clipping planes; the rest are ignored");
+      this->SetLastError("vtkAmbientFieldVolumeMapper: more than " + std::to_string(shadowless::MaxClipPlanes) +
+        " clipping planes; the rest are ignored");
       break;
     }
     double n[3], o[3];

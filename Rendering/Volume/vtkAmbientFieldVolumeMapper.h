@@ -384,7 +384,6 @@ protected:
     double DataToWorld[16];      ///< row-major: unrotated dataset coordinates -> world
     const float* Scalars;        ///< raw values as float, x fastest
     unsigned long ScalarsVersion; ///< changes whenever Scalars change
-    double BoxMin[3], BoxMax[3];  ///< the ray domain (first to last point)
     double ScalarRange[2];        ///< the TF tables' range
     int TableWidth;
     const float* StepOpacity;     ///< W entries, corrected for SampleDistance
@@ -397,7 +396,7 @@ protected:
     const float* Field;           ///< float32 values; nullptr when !UsesField
     unsigned long FieldVersion;   ///< changes whenever the field changes
     double SampleDistance;        ///< resolved (automatic mode applied)
-    int NumberOfClipPlanes;       ///< up to 6
+    int NumberOfClipPlanes;       ///< up to shadowless::MaxClipPlanes (6)
     double ClipPlanes[6][4];      ///< dataset coordinates: keep a x + b y + c z + d >= 0
     int BlockSize;                ///< empty-space skipping: points per block edge
     int BlockDims[3];

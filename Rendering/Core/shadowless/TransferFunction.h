@@ -60,6 +60,21 @@ struct TransferFunction
 int transferTableWidth(int idealSamples);
 
 /**
+ * The range a table spans for data range [r0, r1] (r0 <= r1): unchanged unless constant,
+ * which VTK widens by 1e-6; the widening is relative as well so that the arithmetic stays
+ * well conditioned for any magnitude. Returns the new r1.
+ */
+inline double widenConstantRange(double r0, double r1)
+{
+  if (r1 > r0)
+  {
+    return r1;
+  }
+  const double a = r0 < 0.0 ? -r0 : r0;
+  return r0 + (a * 1e-6 > 1e-6 ? a * 1e-6 : 1e-6);
+}
+
+/**
  * The continuous table coordinate of a normalised scalar s under GL texel-centre
  * addressing (GL_LINEAR, GL_CLAMP_TO_EDGE) in a table of `width` entries: s W - 0.5,
  * clamped to [0, W - 1]; a linear lookup blends entries floor(c) and floor(c) + 1.
