@@ -226,6 +226,12 @@ def build_parser(core):
     scales = list(core.field_scales())
     default_scale = specs[FIELD_SCALE_SPEC]["default"]
 
+    def enum_option(group, flag, help, extra=(), default=None):
+        # Choices and default (the table's first entry) from core.enum_specs().
+        names = _choices(core, flag)
+        group.add_argument(flag, choices=names + list(extra),
+                           default=names[0] if default is None else default, help=help)
+
     def spec_option(group, flag, **kw):
         spec = specs[SPEC_OPTIONS[flag]]
         default = int(spec["default"]) if spec["integer"] else spec["default"]
@@ -290,12 +296,7 @@ def build_parser(core):
         )
         fld = p.add_argument_group("ambient light field")
         spec_option(fld, "--lights")
-        fld.add_argument(
-            "--light-set",
-            choices=_choices(core, "--light-set"),
-            default=_choices(core, "--light-set")[0],
-            help="light directions (default %(default)s)",
-        )
+        enum_option(fld, "--light-set", "light directions (default %(default)s)")
         spec_option(fld, "--radius-scale")
         fld.add_argument(
             "--field-scale",
@@ -304,12 +305,7 @@ def build_parser(core):
             metavar="{" + ",".join(_fmt(s) for s in scales) + "}",
             help=f"field resolution relative to the Eq 7 grid (default {_fmt(default_scale)})",
         )
-        fld.add_argument(
-            "--precision",
-            choices=_choices(core, "--precision"),
-            default=_choices(core, "--precision")[0],
-            help="field storage (default %(default)s)",
-        )
+        enum_option(fld, "--precision", "field storage (default %(default)s)")
         spec_option(fld, "--f0")
         spec_option(fld, "--epsilon")
         spec_option(fld, "--spawn-epsilon")
@@ -345,12 +341,12 @@ def build_parser(core):
     common(pr)
     pr.add_argument("-o", "--output", required=True, metavar="IMAGE.png", help="8-bit PNG output")
     rnd = pr.add_argument_group("rendering")
-    rnd.add_argument(
+    enum_option(
+        rnd,
         "--backend",
-        choices=_choices(core, "--backend") + list(GL_HOST_BACKENDS),
-        default=_choices(core, "--backend")[0],
-        help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (needs an X "
-        "display); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
+        extra=GL_HOST_BACKENDS,
+        help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (X when DISPLAY "
+        "is set, else headless EGL); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
         "through the VTK-free headless GL host, on an EGL (NVIDIA or Mesa) or OSMesa context, "
         "no display needed (default %(default)s)",
     )
@@ -363,15 +359,10 @@ def build_parser(core):
     )
     spec_option(rnd, "--dim1")
     spec_option(rnd, "--dim2")
-    rnd.add_argument(
-        "--mode",
-        choices=_choices(core, "--mode"),
-        default=_choices(core, "--mode")[0],
-        help="shading; ambient and transmitted are the Fig 11 ablations (default %(default)s)",
-    )
-    rnd.add_argument(
+    enum_option(rnd, "--mode", "shading; ambient and transmitted are the Fig 11 ablations (default %(default)s)")
+    enum_option(
+        rnd,
         "--interpolation",
-        choices=_choices(core, "--interpolation"),
         default=core.render_defaults()["interpolation"],
         help="ambient-field interpolation; idw is Eq 13, masked-trilinear its continuous "
         "variant (default %(default)s)",
