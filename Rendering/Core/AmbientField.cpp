@@ -78,7 +78,9 @@ void AmbientFieldParams::validate() const
   }
   if (!(this->memoryLimitBytes > 0.0))
   {
-    throw std::invalid_argument("memory limit must be positive");
+    std::ostringstream msg;
+    msg << "memory limit is " << this->memoryLimitBytes << " bytes; it must be greater than 0";
+    throw std::invalid_argument(msg.str());
   }
 }
 
@@ -299,20 +301,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   {
     throw std::invalid_argument("transfer table is empty");
   }
-  const double need = estimatePrecomputeBytes(volume, params);
-  if (need > params.memoryLimitBytes)
-  {
-    const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
-    std::ostringstream msg;
-    msg.precision(3);
-    msg << "volume " << volume.dims[0] << "x" << volume.dims[1] << "x" << volume.dims[2] << " "
-        << scalarTypeName(volume.type) << " needs " << need / (1024.0 * 1024.0 * 1024.0)
-        << " GiB for the ambient field (" << g.dims[0] << "x" << g.dims[1] << "x" << g.dims[2]
-        << " at divisor " << params.resolutionDivisor << "); the limit is "
-        << params.memoryLimitBytes / (1024.0 * 1024.0 * 1024.0)
-        << " GiB: lower FieldResolutionScale (0.5 or 0.25)";
-    throw std::invalid_argument(msg.str());
-  }
+  const double need = checkPrecomputeMemory(volume, params);
   const int threads = detail::resolveThreads(params.threads);
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
   ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads);

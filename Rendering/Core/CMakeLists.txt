@@ -2,6 +2,7 @@
 add_library(shadowless_core SHARED
   Limits.cpp
   Enums.cpp
+  MemoryLimit.cpp
   Volume.cpp
   TransferFunction.cpp
   LightRig.cpp

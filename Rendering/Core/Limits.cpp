@@ -5,6 +5,18 @@
 
 namespace shadowless
 {
+namespace
+{
+std::string memoryLimitDoc()
+{
+  std::ostringstream doc;
+  doc << "Memory one precompute may take, in GiB; 0 chooses min("
+      << limits::MemoryLimitGiBAutomaticMax << " GiB, "
+      << 100.0 * limits::MemoryLimitAvailableFraction << "% of the available memory).";
+  return doc.str();
+}
+} // namespace
+
 const std::vector<ParameterSpec>& parameterSpecs()
 {
   using namespace limits;
@@ -34,6 +46,9 @@ const std::vector<ParameterSpec>& parameterSpecs()
     { "EarlyTerminationThreshold", EarlyTerminationThresholdMin, EarlyTerminationThresholdMax,
       EarlyTerminationThresholdDefault, false, false,
       "Accumulated opacity at which a ray stops." },
+    // Not a field input: it decides whether a precompute may run, not what it computes.
+    { "MemoryLimitGiB", MemoryLimitGiBMin, MemoryLimitGiBMax, MemoryLimitGiBDefault, false, false,
+      memoryLimitDoc() },
   };
   return specs;
 }

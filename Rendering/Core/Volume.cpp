@@ -65,13 +65,16 @@ void VolumeView::validate() const
   {
     throw std::invalid_argument("volume has no scalar data (null pointer)");
   }
-  const double maxPoints = static_cast<double>(std::numeric_limits<std::int32_t>::max()) * 16.0;
-  const double points = static_cast<double>(this->dims[0]) * this->dims[1] * this->dims[2];
+  // 2^35 points (128 GiB as float32, e.g. 4096 x 4096 x 2048): a bound on sizes, not on
+  // memory (that is the precompute's MemoryLimitGiB); counted exactly, no rounding.
+  const std::uint64_t maxPoints = std::uint64_t(1) << 35;
+  const std::uint64_t points = static_cast<std::uint64_t>(this->dims[0]) *
+    static_cast<std::uint64_t>(this->dims[1]) * static_cast<std::uint64_t>(this->dims[2]);
   if (points > maxPoints)
   {
     std::ostringstream msg;
     msg << "volume " << dims[0] << "x" << dims[1] << "x" << dims[2] << " has " << points
-        << " points; the limit is " << maxPoints;
+        << " points; the limit is " << maxPoints << " (2^35)";
     throw std::invalid_argument(msg.str());
   }
 }

@@ -16,6 +16,7 @@ set(shadowless_core_tests
   TestDeterminism
   TestExtremes
   TestOccupancy
+  TestMemoryLimit
 )
 foreach (t IN LISTS shadowless_core_tests)
   add_executable(${t} ${t}.cxx)

@@ -243,7 +243,7 @@ void limitsAndCancellation()
   Phantom ball = ballPhantom(16, 5.0);
   AmbientFieldParams p = fieldParams(12);
   p.memoryLimitBytes = 1024.0;
-  expectInvalid([&] { computeAmbientField(ball.view, rampTable(0.5), p); }, "lower FieldResolutionScale",
+  expectInvalid([&] { computeAmbientField(ball.view, rampTable(0.5), p); }, "raise MemoryLimitGiB",
     "over the memory limit: an error naming the need, the limit and the remedy");
   p = fieldParams(12);
   std::vector<double> seen;

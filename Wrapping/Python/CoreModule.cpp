@@ -537,10 +537,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   {
     valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
   }
-  if (!(std::isfinite(memoryLimitGiB) && memoryLimitGiB > 0.0))
-  {
-    valueError(fn + ": memory_limit_gib must be a finite number > 0, got " + num(memoryLimitGiB));
-  }
+  checkParameterArg(fn, "memory_limit_gib", "MemoryLimitGiB", memoryLimitGiB);
   if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
   {
     throw py::type_error(fn + ": progress must be None or a callable(fraction), got " + reprOf(progress));
@@ -558,7 +555,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   params.precision = choiceArg(fn, "precision", precision, Precisions);
   params.threads = threads;
   params.energyAudit = audit;
-  params.memoryLimitBytes = memoryLimitGiB * 1024.0 * 1024.0 * 1024.0;
+  params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB); // 0: automatic
   prefixed(fn, [&] { params.validate(); });
 
   // The core calls progress from this thread; the GIL is released around the
@@ -639,6 +636,62 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   p["threads"] = threads;
   p["audit"] = audit;
   return h;
+}
+
+// ---- check_field_memory ---------------------------------------------------------------
+
+/// The memory check of compute_field for a volume that need not exist: its shape, spacing
+/// and dtype only (the core reads no scalar before the check).
+py::dict checkFieldMemory(py::object shape, py::object spacing, py::object dtype, int lights,
+  double fieldScale, double f0, double memoryLimitGiB)
+{
+  const std::string fn = "check_field_memory";
+  const auto zyx = numbers(shape, 3, fn + ": shape must be 3 integers (z, y, x)");
+  VolumeView view;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double n = zyx[2 - a];
+    if (!(n >= 1.0 && n <= INT_MAX && n == std::floor(n)))
+    {
+      valueError(fn + ": shape " + reprOf(shape) + " must be 3 integers in [1, " +
+        std::to_string(INT_MAX) + "]");
+    }
+    view.dims[a] = static_cast<int>(n);
+  }
+  const std::string typeName = strOf(py::module_::import("numpy").attr("dtype")(dtype));
+  std::string allowed;
+  bool known = false;
+  for (ScalarType t : { ScalarType::UInt8, ScalarType::Int16, ScalarType::UInt16, ScalarType::Int32,
+         ScalarType::Float32, ScalarType::Float64 })
+  {
+    known = known || typeName == scalarTypeName(t);
+    view.type = typeName == scalarTypeName(t) ? t : view.type;
+    allowed += (allowed.empty() ? "" : ", ") + std::string(scalarTypeName(t));
+  }
+  if (!known)
+  {
+    valueError(fn + ": dtype " + typeName + " is not supported; allowed: " + allowed);
+  }
+  view.spacing = vec3Arg(fn, "spacing", spacing);
+  static const char never_read = 0;
+  view.data = &never_read; // validate() asks for data; nothing reads it
+  checkParameterArg(fn, "lights", "NumberOfLights", lights);
+  checkParameterArg(fn, "f0", "F0", f0);
+  checkParameterArg(fn, "memory_limit_gib", "MemoryLimitGiB", memoryLimitGiB);
+  AmbientFieldParams params;
+  params.numberOfLights = lights;
+  params.f0 = f0;
+  params.resolutionDivisor = divisorArg(fn, fieldScale);
+  params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB);
+  double need = 0.0;
+  prefixed(fn, [&] {
+    view.validate();
+    need = checkPrecomputeMemory(view, params);
+  });
+  py::dict d;
+  d["need_bytes"] = need;
+  d["limit_bytes"] = params.memoryLimitBytes;
+  return d;
 }
 
 // ---- render -----------------------------------------------------------------------------
@@ -1100,7 +1153,9 @@ precision: field storage, 'float32' or 'float16'.
 threads: 0 for all cores. audit: fill Field.audit (energy bookkeeping).
 progress: None or callable(fraction) returning None/True to go on, False to cancel (raises
   Cancelled); Ctrl-C cancels too (raises KeyboardInterrupt).
-memory_limit_gib: refuse (ValueError) a precompute that would need more memory.
+memory_limit_gib: refuse (ValueError) a precompute that would need more memory; 0 is the
+  automatic limit (automatic_memory_limit_gib()). check_field_memory() makes the same check
+  from a shape alone.
 
 A bad value raises ValueError naming the argument, the value and the limit; a wrong type,
 or any argument but the volume given by position, raises TypeError.)doc";
@@ -1410,4 +1465,23 @@ PYBIND11_MODULE(core, m)
       return l;
     },
     "The allowed field_scale values (1, 0.5, 0.25), from the divisor limits.");
+  m.def("check_field_memory", &checkFieldMemory, py::arg("shape"), py::kw_only(),
+    py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0), py::arg("dtype") = "float32",
+    py::arg("lights") = limits::NumberOfLightsDefault,
+    py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault,
+    py::arg("f0") = limits::F0Default, py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault,
+    R"doc(The memory check compute_field makes first, for a volume of this shape (z, y, x),
+spacing and dtype that need not exist. Returns {'need_bytes', 'limit_bytes'} when it fits;
+raises ValueError with compute_field's message (the need, the limit, how to fit) when not.
+memory_limit_gib 0 is the automatic limit (see automatic_memory_limit_gib()).)doc");
+  m.def("automatic_memory_limit_gib",
+    []() { return automaticMemoryLimitBytes() / (1024.0 * 1024.0 * 1024.0); },
+    "The limit memory_limit_gib=0 stands for, as it is now (MemoryLimitGiB in parameter_specs()).");
+  m.def("available_memory_gib",
+    []()
+    {
+      const double b = availableMemoryBytes();
+      return b < 0.0 ? b : b / (1024.0 * 1024.0 * 1024.0);
+    },
+    "Memory this process can still allocate (MemAvailable, within its cgroup's limit); -1 when unknown.");
 }

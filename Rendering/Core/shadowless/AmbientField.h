@@ -84,7 +84,9 @@ struct AmbientFieldParams
   FieldPrecision precision = FieldPrecision::Float32;
   int threads = 0; ///< 0: all hardware threads
   bool energyAudit = false;
-  double memoryLimitBytes = limits::MemoryLimitGiBDefault * 1024.0 * 1024.0 * 1024.0;
+  /// The precompute's estimate must fit under it; by default the automatic limit as it
+  /// stands when the params are made (Limits.h, memoryLimitBytes()).
+  double memoryLimitBytes = shadowless::memoryLimitBytes(limits::MemoryLimitGiBDefault);
   ProgressCallback progress;
 
   /// Throws std::invalid_argument naming the parameter, the value and its range.
@@ -150,6 +152,12 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
 
 /// Bytes a precompute would need at its peak, for the memory check and the bench.
 double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params);
+
+/// estimatePrecomputeBytes(), after checking it against params.memoryLimitBytes: throws
+/// std::invalid_argument when it is over, naming the volume, the need, the limit and how to fit: the
+/// FieldResolutionScale that would, or the MemoryLimitGiB to set. Reads the view's
+/// dims, spacing and type only, never its data (computeAmbientField calls it first).
+double checkPrecomputeMemory(const VolumeView& volume, const AmbientFieldParams& params);
 
 // ---- pieces shared by the sweep and the reference implementations -------------------
 

@@ -74,8 +74,16 @@ constexpr double EarlyTerminationThresholdDefault = 1.0 - 1.0 / 255.0;
 // surface sees half the lights, so it gets Ahat close to 1.
 constexpr double AmbientNormalisation = 0.5;
 
-// Upper bound on the memory one precompute may take, unless the caller raises it.
-constexpr double MemoryLimitGiBDefault = 8.0;
+// Upper bound on the memory one precompute may take (estimatePrecomputeBytes), in GiB.
+// 0 (the default) means automatic: min(MemoryLimitGiBAutomaticMax, MemoryLimitAvailableFraction
+// x the memory available when the precompute starts), automaticMemoryLimitBytes(). Half
+// of what is available leaves room for the volume itself, its copies in the mapper and
+// the GPU driver, which the estimate does not count.
+constexpr double MemoryLimitGiBMin = 0.0;
+constexpr double MemoryLimitGiBMax = 16384.0;
+constexpr double MemoryLimitGiBDefault = 0.0;
+constexpr double MemoryLimitGiBAutomaticMax = 8.0;
+constexpr double MemoryLimitAvailableFraction = 0.5;
 
 // Volume spacing the Python API and the file readers accept (checkSpacing, Volume.h), in
 // dataset units (mm for CT). The GL path works in float32 and the ray caster clamps some
@@ -93,6 +101,19 @@ constexpr double SpacingRatioMax = 1000.0;
 constexpr int ImageSizeMax = 16384;
 constexpr int TransferTableWidthMax = 16384;
 } // namespace limits
+
+/// Bytes this process can still allocate: the smaller of /proc/meminfo's MemAvailable
+/// and the room left under its cgroup's memory limits (a container's own limit); the
+/// physical memory where MemAvailable is unknown; -1 when nothing is known.
+double availableMemoryBytes();
+
+/// What MemoryLimitGiB 0 stands for, in bytes: min(MemoryLimitGiBAutomaticMax GiB,
+/// MemoryLimitAvailableFraction x availableMemoryBytes()), the cap alone where the
+/// available memory is unknown. Read anew at every call (memory comes and goes).
+double automaticMemoryLimitBytes();
+
+/// A MemoryLimitGiB value in bytes: gib x 2^30, or automaticMemoryLimitBytes() for 0.
+double memoryLimitBytes(double gib);
 
 /// One user-facing parameter: its name as the VTK setter spells it, range, default.
 struct ParameterSpec
