@@ -1101,6 +1101,35 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   return true;
 }
 
+double* vtkAmbientFieldVolumeMapper::GetBounds()
+{
+  this->Superclass::GetBounds(); // the input's point bounds, into this->Bounds
+  vtkImageData* image = vtkImageData::SafeDownCast(this->GetDataSetInput());
+  if (!image || !vtkMath::AreBoundsInitialized(this->Bounds))
+  {
+    return this->Bounds;
+  }
+  int extent[6];
+  image->GetExtent(extent);
+  const double* spacing = image->GetSpacing();
+  const double* dir = image->GetDirectionMatrix()->GetData();
+  for (int a = 0; a < 3; ++a)
+  {
+    if (extent[2 * a] != extent[2 * a + 1])
+    {
+      continue;
+    }
+    // Half a spacing either side along the image's axis a, in world axes.
+    for (int r = 0; r < 3; ++r)
+    {
+      const double pad = 0.5 * std::abs(spacing[a] * dir[3 * r + a]);
+      this->Bounds[2 * r] -= pad;
+      this->Bounds[2 * r + 1] += pad;
+    }
+  }
+  return this->Bounds;
+}
+
 void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);

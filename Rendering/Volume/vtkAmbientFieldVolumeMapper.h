@@ -371,6 +371,17 @@ public:
    */
   const char* GetLastErrorText();
 
+  ///@{
+  /**
+   * The input's bounds, widened on every axis that has a single point to the slab one
+   * spacing thick that the ray caster renders there (VolumeView::pointBox). Without it a
+   * 1-point-thick volume has flat bounds: the renderer's clipping range squeezes onto
+   * that plane and its culler drops the volume, so nothing is drawn.
+   */
+  using Superclass::GetBounds;
+  double* GetBounds() VTK_SIZEHINT(6) override;
+  ///@}
+
 protected:
   vtkAmbientFieldVolumeMapper();
   ~vtkAmbientFieldVolumeMapper() override;
