@@ -424,6 +424,16 @@ int vtkAmbientFieldVolumeRepresentation::GetNumberOfThreads()
   return this->Mapper->GetNumberOfThreads();
 }
 
+void vtkAmbientFieldVolumeRepresentation::SetMemoryLimitGiB(double value)
+{
+  this->Mapper->SetMemoryLimitGiB(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetMemoryLimitGiB()
+{
+  return this->Mapper->GetMemoryLimitGiB();
+}
+
 //----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {

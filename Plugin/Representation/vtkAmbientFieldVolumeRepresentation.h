@@ -100,6 +100,8 @@ public:
   int GetRenderBackend();
   void SetNumberOfThreads(int value);
   int GetNumberOfThreads();
+  void SetMemoryLimitGiB(double value);
+  double GetMemoryLimitGiB();
   ///@}
 
   ///@{

@@ -153,6 +153,13 @@
         <IntRangeDomain name="range" min="0" max="256" />
         <Documentation>Threads for the precompute and the CPU backend; 0 uses every core.</Documentation>
       </IntVectorProperty>
+      <DoubleVectorProperty name="MemoryLimitGiB"
+                            command="SetMemoryLimitGiB"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="16384" />
+        <Documentation>Memory one field precompute may take, in GiB; 0 chooses min(8 GiB, half the memory available when it starts). A field that would need more is not computed and the error says how to fit (a lower Field Resolution Scale or a higher limit). Does not recompute the field.</Documentation>
+      </DoubleVectorProperty>
       <IntVectorProperty name="AsynchronousPrecompute"
                             command="SetAsynchronousPrecompute"
                             number_of_elements="1"
@@ -217,6 +224,7 @@
           <Property name="ShadingMode" />
           <Property name="RenderBackend" />
           <Property name="NumberOfThreads" />
+          <Property name="MemoryLimitGiB" />
           <Property name="AsynchronousPrecompute" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"

@@ -12,7 +12,7 @@ std::string memoryLimitDoc()
   std::ostringstream doc;
   doc << "Memory one precompute may take, in GiB; 0 chooses min("
       << limits::MemoryLimitGiBAutomaticMax << " GiB, "
-      << 100.0 * limits::MemoryLimitAvailableFraction << "% of the available memory).";
+      << limits::MemoryLimitAvailableFraction << " x the available memory).";
   return doc.str();
 }
 } // namespace

@@ -109,6 +109,15 @@ void vtkAmbientFieldVolumeMapper::SetFieldResolutionScale(double value)
   }
 }
 
+double vtkAmbientFieldVolumeMapper::GetMemoryLimitGiBMinValue()
+{
+  return lim::MemoryLimitGiBMin;
+}
+double vtkAmbientFieldVolumeMapper::GetMemoryLimitGiBMaxValue()
+{
+  return lim::MemoryLimitGiBMax;
+}
+
 #define SHADOWLESS_ENUM_SETTER(Name, Lo, Hi)                                                       \
   void vtkAmbientFieldVolumeMapper::Set##Name(int value)                                           \
   {                                                                                                \
@@ -293,6 +302,7 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , RenderBackend(GPU)
   , NumberOfThreads(0)
   , AsynchronousPrecompute(0)
+  , MemoryLimitGiB(lim::MemoryLimitGiBDefault)
   , LastPrecomputeSeconds(0.0)
   , FieldMemoryBytes(0)
   , PrecomputeCount(0)
@@ -338,6 +348,7 @@ shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
   p.resolutionDivisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
   p.precision = static_cast<shadowless::FieldPrecision>(m->GetFieldPrecision());
   p.threads = m->GetNumberOfThreads();
+  p.memoryLimitBytes = shadowless::memoryLimitBytes(m->GetMemoryLimitGiB()); // 0: automatic, now
   return p;
 }
 
@@ -919,6 +930,18 @@ void vtkAmbientFieldVolumeMapper::StoreComputedField()
 }
 
 //------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::SetMemoryLimitGiB(double value)
+{
+  const double v = std::min(std::max(value, lim::MemoryLimitGiBMin), lim::MemoryLimitGiBMax);
+  if (this->MemoryLimitGiB != v)
+  {
+    this->MemoryLimitGiB = v;
+    this->Internal->hasFailedKey = false; // a precompute refused under the old limit may fit now
+    this->Modified();
+  }
+}
+
+//------------------------------------------------------------------------------
 void vtkAmbientFieldVolumeMapper::SetPrecomputeInteractor(vtkRenderWindowInteractor* interactor)
 {
   this->Internal->interactor = interactor;
@@ -1152,6 +1175,8 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
      << (this->Internal->job ? " (a precompute is pending)" : "") << "\n";
   os << indent << "RenderBackend: " << (this->RenderBackend == GPU ? "GPU" : "CPU") << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")
+     << "\n";
   os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";
   os << indent << "FieldMemoryBytes: " << this->FieldMemoryBytes << "\n";
   os << indent << "PrecomputeCount: " << this->PrecomputeCount << "\n";

@@ -261,6 +261,22 @@ public:
 
   ///@{
   /**
+   * Memory one precompute may take, in GiB, 0 to 16384 (shadowless/Limits.h). 0 (default)
+   * chooses min(8 GiB, half the memory available when the precompute starts),
+   * shadowless::automaticMemoryLimitBytes(). A field whose estimated need is over the
+   * limit is not computed: the render draws nothing and GetLastErrorText() says how to
+   * fit (a lower FieldResolutionScale or a higher limit). Does not invalidate the field
+   * (it decides whether a precompute may run, not what it computes); a change retries a
+   * precompute that failed or was cancelled.
+   */
+  virtual void SetMemoryLimitGiB(double);
+  vtkGetMacro(MemoryLimitGiB, double);
+  static double GetMemoryLimitGiBMinValue();
+  static double GetMemoryLimitGiBMaxValue();
+  ///@}
+
+  ///@{
+  /**
    * Run the precompute on a worker thread (default off). It is asynchronous only when an
    * interactor is known (the render window's, noted by Render(), or one given with
    * SetPrecomputeInteractor()): its event loop's timers poll the worker and re-render.
@@ -441,6 +457,7 @@ protected:
   int RenderBackend;
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
+  double MemoryLimitGiB;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
   int PrecomputeCount;

@@ -50,6 +50,7 @@ SPEC_OPTIONS = {
     "--dim2": "Dim2",
     "--sample-distance": "SampleDistance",
     "--early-termination": "EarlyTerminationThreshold",
+    "--memory-limit-gib": "MemoryLimitGiB",
 }
 FIELD_SCALE_SPEC = "FieldResolutionScale"
 
@@ -321,6 +322,7 @@ def build_parser(core):
         run.add_argument(
             "--threads", type=_threads, default=0, metavar="N", help="threads (default 0: all cores)"
         )
+        spec_option(run, "--memory-limit-gib")
         run.add_argument("--stats", metavar="FILE.json", help="write timings and parameters as JSON")
         run.add_argument(
             "--no-progress", action="store_true", help="do not draw the progress bar on stderr"
@@ -518,6 +520,7 @@ def _field_kwargs(args):
         generations=args.generations,
         threads=args.threads,
         audit=args.audit,
+        memory_limit_gib=args.memory_limit_gib,
     )
 
 
@@ -628,6 +631,7 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     _set_enum(m, core, "--mode", args.mode)
     _set_enum(m, core, "--interpolation", args.interpolation)
     m.SetNumberOfThreads(args.threads)
+    m.SetMemoryLimitGiB(args.memory_limit_gib)
     m.SetRenderBackendToGPU()
     prop = scene.volume_property(opacity, color, unit_distance=args.unit_distance,
                                  linear=not args.nearest)
