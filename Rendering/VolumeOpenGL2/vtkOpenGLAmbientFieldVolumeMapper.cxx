@@ -13,6 +13,7 @@
 #include "vtkShaderProgram.h"
 #include "vtkTextureObject.h"
 #include "vtkVolume.h"
+#include "vtkWeakPointer.h"
 #include "vtk_glew.h"
 
 #include "shadowlessFusionFS.h"
@@ -51,8 +52,12 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
   bool tableLinear = true;
   int depthSize[2] = { 0, 0 };
   int depthFormat = -1;
-  vtkOpenGLRenderWindow* window = nullptr;
+  // Weak: a window can die without releasing this mapper (its volume was given another
+  // mapper first); its GL objects die with it, and a new window may get its address.
+  vtkWeakPointer<vtkOpenGLRenderWindow> window;
 
+  /// Each object releases through the resource callback of the window it was made in
+  /// (VTK's, whatever w is); once that window is gone, there is nothing left to free.
   void release(vtkWindow* w)
   {
     for (vtkTextureObject* t : { scalars.Get(), field.Get(), table.Get(), depth.Get(), image.Get(), occupancy.Get() })
@@ -115,9 +120,10 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   GLState& gl = *this->GL;
-  if (gl.window && gl.window != renWin)
+  if (gl.window != renWin)
   {
     gl.release(gl.window);
+    renWin->MakeCurrent(); // releasing made the other window's context current
   }
   gl.window = renWin;
   this->WatchPrecompute(ren); // the interactor an asynchronous precompute polls with
