@@ -273,6 +273,13 @@ struct vtkAmbientFieldVolumeMapper::Internals
   FieldKey failedKey;
   bool hasFailedKey = false;
   std::string failedError;
+  /// Remembers that the precompute for `k` was aborted or failed with `error`.
+  void fail(const FieldKey& k, std::string error)
+  {
+    failedKey = k;
+    hasFailedKey = true;
+    failedError = std::move(error);
+  }
   vtkWeakPointer<vtkRenderWindowInteractor> interactor;
   bool interactorGiven = false; // SetPrecomputeInteractor() was called: Render() keeps out
   vtkWeakPointer<vtkRenderWindowInteractor> timerInteractor;
@@ -334,6 +341,9 @@ void vtkAmbientFieldVolumeMapper::SetLastError(const std::string& text)
 
 namespace
 {
+const char* const AbortedText = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
+                                "(it is not restarted until something the field depends on changes)";
+
 shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
 {
   shadowless::AmbientFieldParams p;
@@ -834,6 +844,7 @@ void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
     return; // already computing this field
   }
   this->CancelPrecompute(); // an older change's field: the latest wins
+  this->AbortExecute = 0;   // an abort counts from the start of this precompute
   auto job = std::make_unique<Internals::Job>();
   job->key = key;
   job->scalars = in.scalars;
@@ -888,8 +899,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
   catch (const shadowless::Cancelled&)
   {
     this->AbortExecute = 0;
-    error = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
-            "(it is not restarted until something the field depends on changes)";
+    error = AbortedText;
   }
   catch (const std::exception& e)
   {
@@ -898,9 +908,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
   if (!error.empty())
   {
     in.hasField = false;
-    in.failedKey = key;
-    in.hasFailedKey = true;
-    in.failedError = error;
+    in.fail(key, error);
     this->SetLastError(error);
     return false;
   }
@@ -987,14 +995,16 @@ bool vtkAmbientFieldVolumeMapper::WaitForPrecompute()
   }
   catch (const shadowless::Cancelled&)
   {
-    this->SetLastError("vtkAmbientFieldVolumeMapper: the field precompute was cancelled");
+    // Only an abort cancels a job that is then taken (OnPrecomputeTimer); CancelPrecompute()
+    // drops its job. An abort stays one for this state, as in the synchronous path.
+    this->AbortExecute = 0;
+    in.fail(job->key, AbortedText);
+    this->SetLastError(in.failedError);
     return false;
   }
   catch (const std::exception& e)
   {
-    in.failedKey = job->key;
-    in.hasFailedKey = true;
-    in.failedError = std::string("vtkAmbientFieldVolumeMapper: ") + e.what();
+    in.fail(job->key, std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
     this->SetLastError(in.failedError);
     return false;
   }
@@ -1043,6 +1053,10 @@ void vtkAmbientFieldVolumeMapper::OnPrecomputeTimer(vtkObject*, unsigned long, v
     return;
   }
   this->UpdateProgress(in.job->progress.load()); // on the event loop's thread
+  if (this->AbortExecute)
+  {
+    in.job->cancel = true; // an observer aborted it: the worker stops at its next slice
+  }
   if (this->PollPrecompute() || !in.job)
   {
     vtkRenderWindowInteractor* iren = in.timerInteractor;
