@@ -71,6 +71,7 @@ vtk_add_test_cxx(shadowlessRenderingCxxTests tests
   TestAmbientFieldTransmittedOnly,TestAmbientFieldAblations.cxx
   TestAmbientFieldCPUBackend.cxx
   TestAmbientFieldMultisample.cxx,NO_VALID
+  TestAmbientFieldLifetime.cxx,NO_VALID
   # A vertically flipped copy of TestAmbientFieldPhantom.png: proves the comparison fails.
   TestAmbientFieldPhantomWrongBaseline,TestAmbientFieldPhantom.cxx)
 list(REMOVE_DUPLICATES tests)
@@ -83,7 +84,8 @@ target_compile_options(shadowlessRenderingCxxTests PRIVATE -Wall -Wextra)
 set(_shadowless_cxx_test_prefix "${_vtk_build_test}Cxx-")
 foreach (_t IN ITEMS TestAmbientFieldPhantom TestAmbientFieldCTBone TestAmbientFieldCTSkin
     TestAmbientFieldGeometry TestAmbientFieldAmbientOnly TestAmbientFieldTransmittedOnly
-    TestAmbientFieldCPUBackend TestAmbientFieldMultisample TestAmbientFieldPhantomWrongBaseline
+    TestAmbientFieldCPUBackend TestAmbientFieldMultisample TestAmbientFieldLifetime
+    TestAmbientFieldPhantomWrongBaseline
     ${_shadowless_headless_tests})
   string(REGEX REPLACE "\\.cxx.*" "" _t "${_t}")
   set_property(TEST "${_shadowless_cxx_test_prefix}${_t}" PROPERTY TIMEOUT 120)
