@@ -304,6 +304,7 @@ def test_defaults_equal_parameter_specs(core):
     assert field["spawn_epsilon"] == spec["SpawnEpsilon"]
     assert field["generations"] == spec["ReflectionGenerations"]
     assert field["field_scale"] == spec["FieldResolutionScale"]
+    assert field["memory_limit_gib"] == spec["MemoryLimitGiB"]
     render = _signature_defaults(core.render)
     assert render["dim1"] == spec["Dim1"]
     assert render["dim2"] == spec["Dim2"]
