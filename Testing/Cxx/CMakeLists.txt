@@ -18,7 +18,7 @@
 # What the test sources use beyond the modules' own dependencies.
 find_package(VTK 9.2 REQUIRED COMPONENTS
   CommonCore CommonDataModel FiltersSources ImagingCore IOImage InteractionStyle
-  RenderingCore RenderingOpenGL2 RenderingVolume TestingRendering)
+  RenderingCore RenderingOpenGL2 RenderingUI RenderingVolume TestingRendering)
 
 set(_vtk_build_test Shadowless::RenderingVolumeOpenGL2)
 # Shadowless::RenderingHeadless, when built: with no DISPLAY its autoinit makes the tests'
@@ -38,6 +38,7 @@ set_property(GLOBAL PROPERTY "_vtk_module_${_vtk_build_test}_test_depends"
   VTK::InteractionStyle
   VTK::RenderingCore
   VTK::RenderingOpenGL2
+  VTK::RenderingUI
   VTK::RenderingVolume
   VTK::TestingRendering)
 set(_vtk_build_test_labels "vtk")
@@ -72,6 +73,7 @@ vtk_add_test_cxx(shadowlessRenderingCxxTests tests
   TestAmbientFieldCPUBackend.cxx
   TestAmbientFieldMultisample.cxx,NO_VALID
   TestAmbientFieldLifetime.cxx,NO_VALID
+  TestAmbientFieldAsyncStress.cxx,NO_VALID
   # A vertically flipped copy of TestAmbientFieldPhantom.png: proves the comparison fails.
   TestAmbientFieldPhantomWrongBaseline,TestAmbientFieldPhantom.cxx)
 list(REMOVE_DUPLICATES tests)
@@ -85,6 +87,7 @@ set(_shadowless_cxx_test_prefix "${_vtk_build_test}Cxx-")
 foreach (_t IN ITEMS TestAmbientFieldPhantom TestAmbientFieldCTBone TestAmbientFieldCTSkin
     TestAmbientFieldGeometry TestAmbientFieldAmbientOnly TestAmbientFieldTransmittedOnly
     TestAmbientFieldCPUBackend TestAmbientFieldMultisample TestAmbientFieldLifetime
+    TestAmbientFieldAsyncStress
     TestAmbientFieldPhantomWrongBaseline
     ${_shadowless_headless_tests})
   string(REGEX REPLACE "\\.cxx.*" "" _t "${_t}")
