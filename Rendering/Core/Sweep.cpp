@@ -64,8 +64,16 @@ struct Stencil
   float w00, w01, w10, w11; // bilinear weights (row, col)
 };
 
+// ThreadSanitizer instruments the ifunc resolver of target_clones, which the loader runs
+// before the sanitizer's runtime is up (GCC 12: a crash at load): one version under TSan.
+#if defined(__SANITIZE_THREAD__)
+#define SHADOWLESS_TARGET_CLONES
+#else
+#define SHADOWLESS_TARGET_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+
 // The hot loop: T_cur = T_up * e^(l t), V += T_up, for one row of one light.
-__attribute__((target_clones("avx2", "default"))) void rowPlain(const float* __restrict p0,
+SHADOWLESS_TARGET_CLONES void rowPlain(const float* __restrict p0,
   const float* __restrict p1, const Stencil& s, const float* __restrict logT, float t,
   float* __restrict out, float* __restrict acc, int n)
 {
