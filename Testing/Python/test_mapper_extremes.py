@@ -54,6 +54,8 @@ def covered(img):
 def assert_agree(gpu, cpu, what):
     d = np.abs(gpu[..., :3] - cpu[..., :3])
     mean, p99 = d.mean(), np.percentile(d, 99)
+    print(f"\n{what}: {covered(gpu)} of {gpu.shape[0] * gpu.shape[1]} pixels covered; "
+          f"|GPU - CPU| mean {mean:.3f}, p99 {p99:.0f}, max {d.max():.0f} (/255)")
     assert mean <= 2.0 and p99 <= 8.0, f"{what}: |GPU - CPU| mean {mean:.2f}, p99 {p99:.1f} (/255)"
 
 
