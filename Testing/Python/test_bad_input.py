@@ -244,7 +244,7 @@ def test_render_options_out_of_range(kw, needle):
 def test_core_checks_name_the_function():
     # The core's own checks (the memory limit, the TF table) come with the function's name.
     with pytest.raises(ValueError, match=r"^compute_field: volume 16x16x16 float32 needs .* GiB "
-                                         r"for the ambient field .* the limit is 1e-06 GiB"):
+                                         r"for its ambient field .* the memory limit is 1e-06 GiB"):
         core.compute_field(ball(16, inside=100.0), opacity=OPACITY, memory_limit_gib=1e-6)
     with pytest.raises(ValueError, match=r"^render: background is 2; it must be in \[0, 1\]$"):
         core.render(ball(8), opacity=OPACITY, mode="dvr", width=4, height=4, background=(0, 2, 0))
