@@ -2,6 +2,7 @@
 // would not fit is refused before anything is allocated or a scalar is read, with a
 // message that names the need, the limit and a remedy that really fits; the automatic
 // limit is min(8 GiB, half the available memory).
+#include "../ResidentMemory.h"
 #include "Phantoms.h"
 #include "TestHarness.h"
 
@@ -9,7 +10,6 @@
 #include "shadowless/Limits.h"
 
 #include <cstdlib>
-#include <fstream>
 #include <string>
 
 using namespace shadowless;
@@ -18,24 +18,6 @@ using namespace shadowless_test;
 namespace
 {
 constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
-
-/// VmRSS of this process in bytes (/proc/self/status), 0 where unknown.
-double residentBytes()
-{
-  std::ifstream in("/proc/self/status");
-  std::string key;
-  while (in >> key)
-  {
-    if (key == "VmRSS:")
-    {
-      double kib = 0.0;
-      in >> kib;
-      return kib * 1024.0;
-    }
-    in.ignore(1 << 20, '\n');
-  }
-  return 0.0;
-}
 
 /// A view of the given size over one float: only the checks that run before any scalar
 /// is read may see it (a read past the first would be out of bounds; ASan would say so).
@@ -75,9 +57,9 @@ void hugeVolumeIsRefusedBeforeAllocating()
   const float one = 0.5f;
   const VolumeView v = hugeView(4096, 4096, 2048, &one);
   AmbientFieldParams p; // the automatic limit, at most 8 GiB
-  const double before = residentBytes();
+  const double before = ResidentMiB();
   const std::string msg = messageOf([&] { computeAmbientField(v, rampTable(0.5), p); });
-  const double grown = residentBytes() - before;
+  const double grown = ResidentMiB() - before;
   std::printf("        %s\n", msg.c_str());
   check(msg.find("4096x4096x2048 float32 needs") != std::string::npos &&
       msg.find("the memory limit is") != std::string::npos,
@@ -85,8 +67,7 @@ void hugeVolumeIsRefusedBeforeAllocating()
   check(msg.find("raise MemoryLimitGiB to at least") != std::string::npos &&
       msg.find("lower FieldResolutionScale to 0.25") != std::string::npos,
     "the message says how to fit: no scale fits under 8 GiB, so it names the limit to set");
-  check(grown < 64.0 * 1024 * 1024,
-    fmt("nothing was allocated for it: resident memory grew %.1f MiB", grown / (1024.0 * 1024)));
+  check(grown < 64.0, fmt("nothing was allocated for it: resident memory grew %.1f MiB", grown));
 }
 
 void tooManyPointsIsRefusedExactly()

@@ -4,13 +4,13 @@
 // the process's resident memory must stay bounded (a leaked context or texture set per
 // window would grow it by megabytes). Figures are printed for docs/reliability.md.
 // SHADOWLESS_LONG_TESTS=1 makes it 1000 windows.
+#include "../ResidentMemory.h"
 #include "AmbientFieldTestUtilities.h"
 
 #include "vtkObjectFactory.h"
 #include "vtkOpenGLAmbientFieldVolumeMapper.h"
 
 #include <cstdlib>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -30,24 +30,6 @@ public:
   std::vector<vtkWindow*> Released;
 };
 vtkStandardNewMacro(CountingMapper);
-
-/// VmRSS of this process in MiB (/proc/self/status), 0 where unknown.
-double ResidentMiB()
-{
-  std::ifstream in("/proc/self/status");
-  std::string key;
-  while (in >> key)
-  {
-    if (key == "VmRSS:")
-    {
-      double kib = 0.0;
-      in >> kib;
-      return kib / 1024.0;
-    }
-    in.ignore(1 << 20, '\n');
-  }
-  return 0.0;
-}
 } // namespace
 
 int TestAmbientFieldLifetime(int, char*[])

@@ -40,6 +40,15 @@ def core():
     return c
 
 
+def resident_mib():
+    """VmRSS of this process in MiB (/proc/self/status); skips the test where there is none."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    pytest.skip("no VmRSS in /proc/self/status")
+
+
 def run_cli(*args, timeout=180, env=None):
     """Run `python -m shadowless.cli ARGS` with this interpreter; a CompletedProcess whose
     stdout and stderr are str with '\r' kept (no universal-newline translation)."""

@@ -33,6 +33,7 @@ try:  # EGL without DISPLAY, else the X display (scripts/test.sh falls back to X
 except _scene.NoDisplayError as _e:
     pytest.fail(f"these tests render through VTK/OpenGL: {_e}", pytrace=False)
 
+from conftest import resident_mib
 from mapper_scenes import Scene, grab, image_data, new_mapper, shell_phantom, volume_property
 from test_mapper_async import Loop, set_opacity
 
@@ -40,14 +41,6 @@ LONG = os.environ.get("SHADOWLESS_LONG_TESTS") == "1"
 OPACITY = ((0, 0.0), (250, 0.0), (500, 0.3), (1000, 0.9))
 # OpenGL errors and VTK's state-cache checks go to stderr through vtkLogger.
 GL_TROUBLE = ("Error in cache state", "OpenGL errors detected", "ERR|")
-
-
-def resident_mib():
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    pytest.skip("no VmRSS in /proc/self/status")
 
 
 def thread_count():

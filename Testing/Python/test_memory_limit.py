@@ -13,7 +13,7 @@ import os
 import numpy as np
 import pytest
 
-from conftest import OPACITY, ball, run_cli
+from conftest import OPACITY, ball, resident_mib, run_cli
 
 from shadowless import scene as _scene  # noqa: E402
 
@@ -25,14 +25,6 @@ except _scene.NoDisplayError as _e:
 from mapper_scenes import Scene, grab, image_data, new_mapper, shell_phantom
 
 GIB = 2.0 ** 30
-
-
-def resident_mib():
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    pytest.skip("no VmRSS in /proc/self/status")
 
 
 def test_a_huge_volume_is_refused_without_allocating(core):
