@@ -176,11 +176,11 @@ void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned lon
       break;
     case vtkCommand::ProgressEvent:
       this->UpdateProgress(this->Mapper->GetProgress());
-      // ParaView's abort request reaches this algorithm; pass it to the precompute.
+      // ParaView's abort request reaches this algorithm; pass it to the precompute (the
+      // mapper reads AbortExecute in either path, and keeps the abort for that state).
       if (this->GetAbortExecute())
       {
-        this->Mapper->SetAbortExecute(1); // synchronous
-        this->Mapper->CancelPrecompute(); // asynchronous
+        this->Mapper->SetAbortExecute(1);
         this->SetAbortExecute(0);
       }
       break;

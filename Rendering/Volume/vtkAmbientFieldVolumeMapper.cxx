@@ -1053,7 +1053,7 @@ void vtkAmbientFieldVolumeMapper::OnPrecomputeTimer(vtkObject*, unsigned long, v
     return;
   }
   this->UpdateProgress(in.job->progress.load()); // on the event loop's thread
-  if (this->AbortExecute)
+  if (this->AbortExecute && in.job) // the observer may have cancelled the job itself
   {
     in.job->cancel = true; // an observer aborted it: the worker stops at its next slice
   }

@@ -165,6 +165,41 @@ def test_a_window_that_dies_unreleased_is_forgotten(capfd):
 # ---- the asynchronous precompute under random cancellation --------------------------------
 
 
+@pytest.mark.parametrize("also_cancel", [False, True])
+def test_an_abort_cancels_an_asynchronous_precompute(also_cancel):
+    """SetAbortExecute(1) from a ProgressEvent observer (the polling timer reports progress)
+    cancels the worker, and the abort stays one for that state; an observer that also
+    calls CancelPrecompute() from inside the event must not crash the timer."""
+    m = new_mapper(NumberOfLights=256)
+    m.AsynchronousPrecomputeOn()
+    s = Scene(m, image_data(shell_phantom(40)), size=32)
+    loop = Loop(s)
+    fired = []
+
+    def abort(mapper, _event):
+        if not fired:
+            fired.append(mapper.GetProgress())
+            mapper.SetAbortExecute(1)
+            if also_cancel:
+                mapper.CancelPrecompute()
+
+    m.AddObserver("ProgressEvent", abort)
+    s.win.Render()
+    loop.run(m)
+    assert fired
+    if also_cancel:
+        # CancelPrecompute() drops the job without a failure: the timer's render restarts it.
+        assert m.GetPrecomputeCount() == 1 and m.GetLastErrorText() == ""
+        return
+    assert m.GetPrecomputeCount() == 0 and "cancelled" in m.GetLastErrorText()
+    s.win.Render()
+    assert not m.IsPrecomputePending(), "an aborted precompute restarted for the same state"
+    set_opacity(s.prop, ((0, 0.0), (250, 0.0), (500, 0.5), (1000, 0.9)))
+    s.win.Render()  # a change of the field's inputs computes again
+    loop.run(m)
+    assert m.GetPrecomputeCount() == 1 and m.GetLastErrorText() == ""
+
+
 class Stress:
     """A scene with an asynchronous mapper, a hand-driven loop and a seeded dice."""
 
