@@ -110,6 +110,15 @@ void vtkAmbientFieldVolumeMapper::SetFieldResolutionScale(double value)
   }
 }
 
+double vtkAmbientFieldVolumeMapper::GetMemoryLimitGiBMinValue()
+{
+  return lim::MemoryLimitGiBMin;
+}
+double vtkAmbientFieldVolumeMapper::GetMemoryLimitGiBMaxValue()
+{
+  return lim::MemoryLimitGiBMax;
+}
+
 #define SHADOWLESS_ENUM_SETTER(Name, Lo, Hi)                                                       \
   void vtkAmbientFieldVolumeMapper::Set##Name(int value)                                           \
   {                                                                                                \
@@ -265,6 +274,13 @@ struct vtkAmbientFieldVolumeMapper::Internals
   FieldKey failedKey;
   bool hasFailedKey = false;
   std::string failedError;
+  /// Remembers that the precompute for `k` was aborted or failed with `error`.
+  void fail(const FieldKey& k, std::string error)
+  {
+    failedKey = k;
+    hasFailedKey = true;
+    failedError = std::move(error);
+  }
   vtkWeakPointer<vtkRenderWindowInteractor> interactor;
   bool interactorGiven = false; // SetPrecomputeInteractor() was called: Render() keeps out
   vtkWeakPointer<vtkRenderWindowInteractor> timerInteractor;
@@ -294,6 +310,7 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , RenderBackend(GPU)
   , NumberOfThreads(0)
   , AsynchronousPrecompute(0)
+  , MemoryLimitGiB(lim::MemoryLimitGiBDefault)
   , LastPrecomputeSeconds(0.0)
   , FieldMemoryBytes(0)
   , PrecomputeCount(0)
@@ -325,6 +342,9 @@ void vtkAmbientFieldVolumeMapper::SetLastError(const std::string& text)
 
 namespace
 {
+const char* const AbortedText = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
+                                "(it is not restarted until something the field depends on changes)";
+
 shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
 {
   shadowless::AmbientFieldParams p;
@@ -339,6 +359,7 @@ shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
   p.resolutionDivisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
   p.precision = static_cast<shadowless::FieldPrecision>(m->GetFieldPrecision());
   p.threads = m->GetNumberOfThreads();
+  p.memoryLimitBytes = shadowless::memoryLimitBytes(m->GetMemoryLimitGiB()); // 0: automatic, now
   return p;
 }
 
@@ -820,6 +841,7 @@ void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
     return; // already computing this field
   }
   this->CancelPrecompute(); // an older change's field: the latest wins
+  this->AbortExecute = 0;   // an abort counts from the start of this precompute
   auto job = std::make_unique<Internals::Job>();
   job->key = key;
   job->scalars = in.scalars;
@@ -874,8 +896,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
   catch (const shadowless::Cancelled&)
   {
     this->AbortExecute = 0;
-    error = "vtkAmbientFieldVolumeMapper: the field precompute was cancelled "
-            "(it is not restarted until something the field depends on changes)";
+    error = AbortedText;
   }
   catch (const std::exception& e)
   {
@@ -884,9 +905,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
   if (!error.empty())
   {
     in.hasField = false;
-    in.failedKey = key;
-    in.hasFailedKey = true;
-    in.failedError = error;
+    in.fail(key, error);
     this->SetLastError(error);
     return false;
   }
@@ -913,6 +932,18 @@ void vtkAmbientFieldVolumeMapper::StoreComputedField()
   ++this->PrecomputeCount;
   this->LastPrecomputeSeconds = in.field.seconds;
   this->FieldMemoryBytes = static_cast<vtkIdType>(in.field.bytes());
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::SetMemoryLimitGiB(double value)
+{
+  const double v = std::min(std::max(value, lim::MemoryLimitGiBMin), lim::MemoryLimitGiBMax);
+  if (this->MemoryLimitGiB != v)
+  {
+    this->MemoryLimitGiB = v;
+    this->Internal->hasFailedKey = false; // a precompute refused under the old limit may fit now
+    this->Modified();
+  }
 }
 
 //------------------------------------------------------------------------------
@@ -961,14 +992,16 @@ bool vtkAmbientFieldVolumeMapper::WaitForPrecompute()
   }
   catch (const shadowless::Cancelled&)
   {
-    this->SetLastError("vtkAmbientFieldVolumeMapper: the field precompute was cancelled");
+    // Only an abort cancels a job that is then taken (OnPrecomputeTimer); CancelPrecompute()
+    // drops its job. An abort stays one for this state, as in the synchronous path.
+    this->AbortExecute = 0;
+    in.fail(job->key, AbortedText);
+    this->SetLastError(in.failedError);
     return false;
   }
   catch (const std::exception& e)
   {
-    in.failedKey = job->key;
-    in.hasFailedKey = true;
-    in.failedError = std::string("vtkAmbientFieldVolumeMapper: ") + e.what();
+    in.fail(job->key, std::string("vtkAmbientFieldVolumeMapper: ") + e.what());
     this->SetLastError(in.failedError);
     return false;
   }
@@ -1017,6 +1050,10 @@ void vtkAmbientFieldVolumeMapper::OnPrecomputeTimer(vtkObject*, unsigned long, v
     return;
   }
   this->UpdateProgress(in.job->progress.load()); // on the event loop's thread
+  if (this->AbortExecute && in.job) // the observer may have cancelled the job itself
+  {
+    in.job->cancel = true; // an observer aborted it: the worker stops at its next slice
+  }
   if (this->PollPrecompute() || !in.job)
   {
     vtkRenderWindowInteractor* iren = in.timerInteractor;
@@ -1098,6 +1135,35 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   return true;
 }
 
+double* vtkAmbientFieldVolumeMapper::GetBounds()
+{
+  this->Superclass::GetBounds(); // the input's point bounds, into this->Bounds
+  vtkImageData* image = vtkImageData::SafeDownCast(this->GetDataSetInput());
+  if (!image || !vtkMath::AreBoundsInitialized(this->Bounds))
+  {
+    return this->Bounds;
+  }
+  int extent[6];
+  image->GetExtent(extent);
+  const double* spacing = image->GetSpacing();
+  const double* dir = image->GetDirectionMatrix()->GetData();
+  for (int a = 0; a < 3; ++a)
+  {
+    if (extent[2 * a] != extent[2 * a + 1])
+    {
+      continue;
+    }
+    // Half a spacing either side along the image's axis a, in world axes.
+    for (int r = 0; r < 3; ++r)
+    {
+      const double pad = 0.5 * std::abs(spacing[a] * dir[3 * r + a]);
+      this->Bounds[2 * r] -= pad;
+      this->Bounds[2 * r + 1] += pad;
+    }
+  }
+  return this->Bounds;
+}
+
 void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
@@ -1120,6 +1186,8 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
      << (this->Internal->job ? " (a precompute is pending)" : "") << "\n";
   os << indent << "RenderBackend: " << (this->RenderBackend == GPU ? "GPU" : "CPU") << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")
+     << "\n";
   os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";
   os << indent << "FieldMemoryBytes: " << this->FieldMemoryBytes << "\n";
   os << indent << "PrecomputeCount: " << this->PrecomputeCount << "\n";

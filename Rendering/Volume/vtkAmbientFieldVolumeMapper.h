@@ -261,6 +261,22 @@ public:
 
   ///@{
   /**
+   * Memory one precompute may take, in GiB, 0 to 16384 (shadowless/Limits.h). 0 (default)
+   * chooses min(8 GiB, half the memory available when the precompute starts),
+   * shadowless::automaticMemoryLimitBytes(). A field whose estimated need is over the
+   * limit is not computed: the render draws nothing and GetLastErrorText() says how to
+   * fit (a lower FieldResolutionScale or a higher limit). Does not invalidate the field
+   * (it decides whether a precompute may run, not what it computes); a change retries a
+   * precompute that failed or was cancelled.
+   */
+  virtual void SetMemoryLimitGiB(double);
+  vtkGetMacro(MemoryLimitGiB, double);
+  static double GetMemoryLimitGiBMinValue();
+  static double GetMemoryLimitGiBMaxValue();
+  ///@}
+
+  ///@{
+  /**
    * Run the precompute on a worker thread (default off). It is asynchronous only when an
    * interactor is known (the render window's, noted by Render(), or one given with
    * SetPrecomputeInteractor()): its event loop's timers poll the worker and re-render.
@@ -371,6 +387,17 @@ public:
    */
   const char* GetLastErrorText();
 
+  ///@{
+  /**
+   * The input's bounds, widened on every axis that has a single point to the slab one
+   * spacing thick that the ray caster renders there (VolumeView::pointBox). Without it a
+   * 1-point-thick volume has flat bounds: the renderer's clipping range squeezes onto
+   * that plane and its culler drops the volume, so nothing is drawn.
+   */
+  using Superclass::GetBounds;
+  double* GetBounds() VTK_SIZEHINT(6) override;
+  ///@}
+
 protected:
   vtkAmbientFieldVolumeMapper();
   ~vtkAmbientFieldVolumeMapper() override;
@@ -429,6 +456,7 @@ protected:
   int RenderBackend;
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
+  double MemoryLimitGiB;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
   int PrecomputeCount;

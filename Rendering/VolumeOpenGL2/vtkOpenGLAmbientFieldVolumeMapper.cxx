@@ -13,6 +13,7 @@
 #include "vtkShaderProgram.h"
 #include "vtkTextureObject.h"
 #include "vtkVolume.h"
+#include "vtkWeakPointer.h"
 #include "vtk_glew.h"
 
 #include "shadowlessFusionFS.h"
@@ -170,8 +171,12 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
   int depthSize[2] = { 0, 0 };
   int depthFormat = -1;
   int max3DTextureSize = 0; ///< the window's GL_MAX_3D_TEXTURE_SIZE, once asked
-  vtkOpenGLRenderWindow* window = nullptr;
+  // Weak: a window can die without releasing this mapper (its volume was given another
+  // mapper first); its GL objects die with it, and a new window may get its address.
+  vtkWeakPointer<vtkOpenGLRenderWindow> window;
 
+  /// Each object releases through the resource callback of the window it was made in
+  /// (VTK's, whatever w is); once that window is gone, there is nothing left to free.
   void release(vtkWindow* w)
   {
     for (auto& slot : this->textures)
@@ -199,9 +204,10 @@ struct vtkOpenGLAmbientFieldVolumeMapper::GLState
   /// Releases what belongs to another window and gives every texture this one.
   void useWindow(vtkOpenGLRenderWindow* renWin)
   {
-    if (this->window && this->window != renWin)
+    if (this->window != renWin)
     {
       this->release(this->window);
+      renWin->MakeCurrent(); // releasing made the other window's context current
     }
     this->window = renWin;
     this->depth->SetContext(renWin);
