@@ -31,6 +31,7 @@ struct AsyncScene
   vtkNew<vtkGenericRenderWindowInteractor> Interactor;
   bool AbortNext = false;
   int Aborts = 0;
+  std::vector<std::string> Errors; ///< the mapper's error events (the aborts' are expected)
 
   AsyncScene(vtkImageData* image, vtkVolumeProperty* prop, int lights)
     : Mapper(MakeMapper(lights))
@@ -58,6 +59,13 @@ struct AsyncScene
         }
       });
     this->Mapper->AddObserver(vtkCommand::ProgressEvent, progress);
+    // An observer takes the mapper's errors (VTK then does not print them): each must be
+    // an abort's.
+    vtkNew<vtkCallbackCommand> errors;
+    errors->SetClientData(this);
+    errors->SetCallback([](vtkObject*, unsigned long, void* self, void* text)
+      { static_cast<AsyncScene*>(self)->Errors.emplace_back(static_cast<const char*>(text)); });
+    this->Mapper->AddObserver(vtkCommand::ErrorEvent, errors);
   }
 
   void Tick()
@@ -80,7 +88,7 @@ void SetPeakOpacity(vtkVolumeProperty* prop, double peak)
 /// One random action on the scene; returns its name ("+pending" when a precompute was
 /// pending as it began). May replace the scene (destruction mid-precompute).
 std::string Step(std::unique_ptr<AsyncScene>& s, std::mt19937& rng, vtkImageData* image,
-  vtkVolumeProperty* prop)
+  vtkVolumeProperty* prop, std::vector<std::string>& errors)
 {
   static const char* const actions[] = { "edit", "edit", "edit", "tick", "tick", "render",
     "abort", "cancel", "wait", "destroy" };
@@ -112,6 +120,7 @@ std::string Step(std::unique_ptr<AsyncScene>& s, std::mt19937& rng, vtkImageData
   else
   {
     const int lights = std::uniform_int_distribution<int>(1, 4)(rng) * 64;
+    errors.insert(errors.end(), s->Errors.begin(), s->Errors.end());
     s.reset(); // whatever its worker is doing
     s.reset(new AsyncScene(image, prop, lights));
   }
@@ -132,11 +141,12 @@ int TestAmbientFieldAsyncStress(int, char*[])
     return EXIT_FAILURE;
   }
   std::map<std::string, int> counts;
+  std::vector<std::string> errors;
   int aborts = 0;
   for (int i = 0; i < steps; ++i)
   {
     const int before = s->Aborts;
-    ++counts[Step(s, rng, image, prop)];
+    ++counts[Step(s, rng, image, prop, errors)];
     aborts += std::max(0, s->Aborts - before);
   }
   // The last state: an edit nothing cancels, polled until its field arrives.
@@ -156,6 +166,7 @@ int TestAmbientFieldAsyncStress(int, char*[])
   }
   const RGBImage last = Grab(s->View->Window);
   const std::string error = s->Mapper->GetLastErrorText();
+  errors.insert(errors.end(), s->Errors.begin(), s->Errors.end());
   auto sync = MakeMapper(s->Mapper->GetNumberOfLights());
   sync->SetInputData(image);
   Scene reference(sync, prop, 32, 32);
@@ -174,6 +185,14 @@ int TestAmbientFieldAsyncStress(int, char*[])
   }
   std::printf("; %d aborts fired; last image vs synchronous: max |difference| %d/255\n", aborts, maxDiff);
   int failures = 0;
+  for (const std::string& e : errors)
+  {
+    if (e.find("the field precompute was cancelled") == std::string::npos)
+    {
+      std::fprintf(stderr, "an error other than an abort's: %s\n", e.c_str());
+      ++failures;
+    }
+  }
   for (const char* needed : { "edit+pending", "cancel+pending", "destroy+pending" })
   {
     if (counts[needed] == 0)
