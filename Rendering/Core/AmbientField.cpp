@@ -163,14 +163,7 @@ double sampleScalar(const VolumeView& volume, const glm::dvec3& p)
 
 double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
 {
-  int a = 0;
-  for (int k = 1; k < 3; ++k)
-  {
-    if (std::abs(omega[k]) > std::abs(omega[a]))
-    {
-      a = k;
-    }
-  }
+  const int a = dominantAxis(omega);
   return grid.spacing[a] / std::abs(omega[a]);
 }
 

@@ -15,6 +15,11 @@
 // Bilinear weights sum to one both for each reader and for each source cell, so flux
 // is conserved exactly inside the grid; the audit counts what enters and leaves at the
 // borders and closes to rounding.
+//
+// The code follows those steps: groupLights (the stencil of each light), a GroupSweep
+// per group (its layout, buffers, interface index), sweepGroupThread (sweepRow for each
+// row of a slice, then finishStep: spawn gathering, the audit, progress), then
+// traceGroupReflections, and finally addFromXZY un-transposes the x-dominant sums.
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -22,6 +27,7 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -97,11 +103,14 @@ void rowGeneral(const float* __restrict p0, const float* __restrict p1, const St
   }
 }
 
+// How the slices of one group lie in memory: slice axis a, then rows, then contiguous
+// columns. z- and y-dominant lights read the native layout; x-dominant lights read a
+// transposed copy indexed [x][z][y] so that their rows are contiguous too.
 struct SliceLayout
 {
-  int axis;      // slice axis a
-  int rowAxis;   // dataset axis of rows
-  int colAxis;   // dataset axis of columns (contiguous)
+  int axis;    // slice axis a
+  int rowAxis; // dataset axis of rows
+  int colAxis; // dataset axis of columns (contiguous)
   int slices, rows, cols;
   std::size_t sliceStride, rowStride;
   bool transposed;
@@ -110,40 +119,501 @@ struct SliceLayout
 SliceLayout layoutFor(int axis, const FieldGrid& g)
 {
   const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
-  SliceLayout L;
-  L.axis = axis;
   if (axis == 2)
   {
-    L = { 2, 1, 0, nz, ny, nx, static_cast<std::size_t>(nx) * ny, static_cast<std::size_t>(nx), false };
+    return { 2, 1, 0, nz, ny, nx, static_cast<std::size_t>(nx) * ny, static_cast<std::size_t>(nx), false };
   }
-  else if (axis == 1)
+  if (axis == 1)
   {
-    L = { 1, 2, 0, ny, nz, nx, static_cast<std::size_t>(nx), static_cast<std::size_t>(nx) * ny, false };
+    return { 1, 2, 0, ny, nz, nx, static_cast<std::size_t>(nx), static_cast<std::size_t>(nx) * ny, false };
   }
-  else
-  {
-    // Transposed copy, index [x][z][y].
-    L = { 0, 2, 1, nx, nz, ny, static_cast<std::size_t>(nz) * ny, static_cast<std::size_t>(ny), true };
-  }
-  return L;
+  return { 0, 2, 1, nx, nz, ny, static_cast<std::size_t>(nz) * ny, static_cast<std::size_t>(ny), true };
 }
 
 struct GroupLight
 {
-  int index;  // in the rig
+  int index; // in the rig
   glm::dvec3 omega;
-  float t;
+  float t; // slab thickness along the beam (slabStep)
   Stencil stencil;
   double fluxArea; // h_r h_c |omega_a|: flux per unit intensity through one slice cell
-  // cover: rho^2(col) = q0 + q1 col + q2 col^2 per row (computed per row)
 };
 
-struct RowGeometry
+// The upstream point x + t omega of every cell, in the previous slice, as a fixed 2x2
+// bilinear stencil (row, column offsets and weights).
+GroupLight makeGroupLight(int index, const glm::dvec3& w, int a, const FieldGrid& grid)
 {
-  // Cell centre of (slice, row, col=0) relative to the rig centre, and column step.
-  glm::dvec3 base;
-  glm::dvec3 colStep;
+  const SliceLayout L = layoutFor(a, grid);
+  const double t = slabStep(grid, w);
+  const double dr = t * w[L.rowAxis] / grid.spacing[L.rowAxis];
+  const double dc = t * w[L.colAxis] / grid.spacing[L.colAxis];
+  const double fr0 = std::floor(dr), fc0 = std::floor(dc);
+  const double fr = dr - fr0, fc = dc - fc0;
+  GroupLight gl;
+  gl.index = index;
+  gl.omega = w;
+  gl.t = static_cast<float>(t);
+  gl.stencil = { static_cast<int>(fr0), static_cast<int>(fc0), static_cast<float>((1 - fr) * (1 - fc)),
+    static_cast<float>((1 - fr) * fc), static_cast<float>(fr * (1 - fc)), static_cast<float>(fr * fc) };
+  gl.fluxArea = grid.spacing[L.rowAxis] * grid.spacing[L.colAxis] * std::abs(w[a]);
+  return gl;
+}
+
+// Lights that sweep the slices in the same order: groups[a][1] holds the lights whose
+// dominant axis is a with omega_a > 0 (swept from the last slice), groups[a][0] the rest.
+using LightGroups = std::array<std::array<std::vector<GroupLight>, 2>, 3>;
+
+LightGroups groupLights(const LightRig& rig, const FieldGrid& grid)
+{
+  LightGroups groups;
+  for (int j = 0; j < rig.count(); ++j)
+  {
+    const glm::dvec3 w = rig.light(j).omega;
+    const int a = dominantAxis(w);
+    groups[a][w[a] > 0 ? 1 : 0].push_back(makeGroupLight(j, w, a, grid));
+  }
+  return groups;
+}
+
+// Native [z][y][x] to the x-dominant layout [x][z][y].
+std::vector<float> transposeToXZY(const std::vector<float>& native, const FieldGrid& grid, int threads)
+{
+  const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
+  std::vector<float> out(grid.cellCount());
+  parallelFor(threads, static_cast<std::size_t>(nx), 4,
+    [&](std::size_t b, std::size_t e)
+    {
+      for (std::size_t i = b; i < e; ++i)
+        for (int k = 0; k < nz; ++k)
+          for (int j = 0; j < ny; ++j)
+          {
+            out[(i * nz + k) * ny + j] = native[(static_cast<std::size_t>(k) * ny + j) * nx + i];
+          }
+    });
+  return out;
+}
+
+// Adds an [x][z][y] accumulator into the native one.
+void addFromXZY(const std::vector<float>& xzy, std::vector<float>& native, const FieldGrid& grid, int threads)
+{
+  const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
+  parallelFor(threads, static_cast<std::size_t>(nz), 4,
+    [&](std::size_t b, std::size_t e)
+    {
+      for (std::size_t k = b; k < e; ++k)
+        for (int j = 0; j < ny; ++j)
+          for (int i = 0; i < nx; ++i)
+          {
+            native[(k * ny + j) * nx + i] += xzy[(static_cast<std::size_t>(i) * nz + k) * ny + j];
+          }
+    });
+}
+
+// Whether a point q (relative to the rig centre) lies in the beam cylinder of a light
+// along omega whose disc has squared radius rL2 (A3).
+inline bool inBeam(const glm::dvec3& q, const glm::dvec3& omega, double rL2)
+{
+  const double along = glm::dot(q, omega);
+  return (glm::dot(q, q) - along * along) <= rL2;
+}
+
+constexpr int NotCancelled = std::numeric_limits<int>::max();
+
+// What every group of one sweep shares: the inputs, the rules derived from them, and
+// the progress and cancellation state.
+struct SweepState
+{
+  const ClassifiedMedium& medium;
+  const FieldGrid& grid;
+  const LightRig& rig;
+  const AmbientFieldParams& params;
+  const InterfaceField* interfaces; // set when reflected rays are traced
+  std::vector<std::int64_t>* fluence;
+  EnergyAudit& audit;
+  int threads;
+  bool reflect, rim, doAudit;
+  double rL2;            // squared disc radius
+  double spawnThreshold; // SpawnEpsilon h^2: the least reflected flux that spawns a ray
+  std::size_t totalWork = 0, doneWork = 0; // light-slices
+  // Cancellation is requested by thread 0 for a given slice step and honoured by every
+  // thread after that step's last barrier: a thread that reads the flag late (after an
+  // earlier barrier) must not leave one step before the others, or they would wait at a
+  // barrier forever.
+  std::atomic<int> cancelStep{ NotCancelled };
 };
+
+// Interface cells of a layout, per (slice, row): the only cells that reflect.
+struct InterfaceRows
+{
+  std::vector<std::uint32_t> rowStart, cols;
+};
+
+struct GroupSweep;
+InterfaceRows indexInterfaces(const GroupSweep& g);
+
+// One group in flight: its layout, its lights' transmittance buffers and their spawns.
+struct GroupSweep
+{
+  SweepState& s;
+  const std::vector<GroupLight>& lights;
+  SliceLayout L;
+  int sign;
+  const float* logT; // the medium in this layout
+  float* acc;        // the accumulator in this layout
+  std::size_t pitch, bufSize;
+  // Two transmittance buffers per light, ones everywhere (the halo stays 1: light
+  // enters unoccluded from outside the grid).
+  std::vector<float> buffers;
+  int team; // threads sweeping the group (no more than rows)
+  InterfaceRows iface;
+  std::vector<std::vector<std::vector<ReflectedRay>>> sliceSpawns; // [light][thread], one step
+  std::vector<std::vector<ReflectedRay>> groupSpawns;               // [light], all steps
+
+  GroupSweep(SweepState& state, const std::vector<GroupLight>& groupLights, const SliceLayout& layout, int sgn,
+    const float* medium, float* accumulator)
+    : s(state)
+    , lights(groupLights)
+    , L(layout)
+    , sign(sgn)
+    , logT(medium)
+    , acc(accumulator)
+    , pitch(static_cast<std::size_t>(layout.cols) + 2 * Halo)
+    , bufSize(pitch * (static_cast<std::size_t>(layout.rows) + 2 * Halo))
+    , buffers(2 * bufSize * groupLights.size(), 1.0f)
+    , team(std::max(1, std::min(state.threads, layout.rows)))
+  {
+    if (state.reflect)
+    {
+      this->sliceSpawns.assign(groupLights.size(), std::vector<std::vector<ReflectedRay>>(this->team));
+      this->groupSpawns.resize(groupLights.size());
+      this->iface = indexInterfaces(*this);
+    }
+  }
+  float* buffer(int l, int parity) { return this->buffers.data() + (2 * l + parity) * this->bufSize; }
+  int sliceOfStep(int step) const { return this->sign ? this->L.slices - 1 - step : step; }
+  // Cell centre relative to the rig centre.
+  glm::dvec3 cellPos(int slice, int row, int col) const
+  {
+    glm::dvec3 idx;
+    idx[this->L.axis] = slice;
+    idx[this->L.rowAxis] = row;
+    idx[this->L.colAxis] = col;
+    return this->s.grid.origin + (idx + 0.5) * this->s.grid.spacing - this->s.rig.center();
+  }
+  std::size_t nativeIndex(int slice, int row, int col) const
+  {
+    int ijk[3];
+    ijk[this->L.axis] = slice;
+    ijk[this->L.rowAxis] = row;
+    ijk[this->L.colAxis] = col;
+    return (static_cast<std::size_t>(ijk[2]) * this->s.grid.dims[1] + ijk[1]) * this->s.grid.dims[0] + ijk[0];
+  }
+};
+
+InterfaceRows indexInterfaces(const GroupSweep& g)
+{
+  InterfaceRows iface;
+  const int R = g.L.rows, C = g.L.cols;
+  iface.rowStart.assign(static_cast<std::size_t>(g.L.slices) * R + 1, 0);
+  for (int sl = 0; sl < g.L.slices; ++sl)
+    for (int r = 0; r < R; ++r)
+    {
+      for (int c = 0; c < C; ++c)
+      {
+        const std::size_t cell = g.nativeIndex(sl, r, c);
+        if (g.s.medium.mask[cell] && g.s.interfaces->g[cell] > 0.0f)
+        {
+          iface.cols.push_back(static_cast<std::uint32_t>(c));
+        }
+      }
+      iface.rowStart[static_cast<std::size_t>(sl) * R + r + 1] = static_cast<std::uint32_t>(iface.cols.size());
+    }
+  return iface;
+}
+
+// Where a row of one light reads the previous slice and writes the current one.
+struct RowBuffers
+{
+  const float* p0; // previous slice, stencil row orow
+  const float* p1; // previous slice, stencil row orow + 1
+  float* out;      // current slice
+};
+
+RowBuffers rowBuffers(GroupSweep& g, int l, int parity, std::size_t r)
+{
+  const Stencil& s = g.lights[l].stencil;
+  const float* prev = g.buffer(l, parity);
+  float* cur = g.buffer(l, parity ^ 1);
+  const float* p0 = prev + (r + Halo + s.orow) * g.pitch + Halo + s.ocol;
+  return { p0, p0 + g.pitch, cur + (r + Halo) * g.pitch + Halo };
+}
+
+// Per-thread scratch rows for the rim and reflection paths.
+struct RowScratch
+{
+  std::vector<float> up;             // T_up of the row
+  std::vector<std::uint8_t> covered; // 1 where the cell lies in the light's beam
+};
+
+void markCovered(const GroupSweep& g, const GroupLight& gl, int slice, int r, std::uint8_t* covered)
+{
+  const glm::dvec3 q0 = g.cellPos(slice, r, 0);
+  glm::dvec3 e(0.0);
+  e[g.L.colAxis] = g.s.grid.spacing[g.L.colAxis];
+  for (int c = 0; c < g.L.cols; ++c)
+  {
+    covered[c] = inBeam(q0 + double(c) * e, gl.omega, g.s.rL2) ? 1 : 0;
+  }
+}
+
+// Spawn the reflected rays of one row of light l (Eq 9): only interface cells (mask and
+// g > 0) can reflect, so only those are visited.
+void spawnFromRow(GroupSweep& g, int thread, int l, int slice, std::size_t r, const RowBuffers& b, const float* upRow)
+{
+  const GroupLight& gl = g.lights[l];
+  const Stencil& s = gl.stencil;
+  const glm::dvec3 d = -gl.omega;
+  const InterfaceField& f = *g.s.interfaces;
+  auto& spawns = g.sliceSpawns[l][thread];
+  const std::size_t rowId = static_cast<std::size_t>(slice) * g.L.rows + r;
+  for (std::uint32_t q = g.iface.rowStart[rowId]; q < g.iface.rowStart[rowId + 1]; ++q)
+  {
+    const int c = static_cast<int>(g.iface.cols[q]);
+    const std::size_t cell = g.nativeIndex(slice, static_cast<int>(r), c);
+    const float up = upRow ? upRow[c] : s.w00 * b.p0[c] + s.w01 * b.p0[c + 1] + s.w10 * b.p1[c] + s.w11 * b.p1[c + 1];
+    const double dPhi = gl.fluxArea * (static_cast<double>(up) - b.out[c]);
+    const double phiR = cellReflectance(f, cell, d, g.s.params.f0) * dPhi;
+    if (phiR >= g.s.spawnThreshold)
+    {
+      const glm::dvec3 n(f.nx[cell], f.ny[cell], f.nz[cell]);
+      ReflectedRay ray;
+      ray.origin = g.cellPos(slice, static_cast<int>(r), c) + g.s.rig.center();
+      ray.direction = glm::normalize(d - 2.0 * glm::dot(d, n) * n);
+      ray.flux = phiR;
+      ray.generation = 1;
+      spawns.push_back(ray);
+    }
+  }
+}
+
+// One row of every light of the group (rows outside, lights inside: the accumulator and
+// medium rows stay in L1 while every light updates them).
+void sweepRow(GroupSweep& g, int thread, int slice, int parity, std::size_t r, RowScratch& scratch)
+{
+  const std::size_t offset = slice * g.L.sliceStride + r * g.L.rowStride;
+  const float* lt = g.logT + offset;
+  float* ac = g.acc + offset;
+  const int C = g.L.cols;
+  for (int l = 0; l < static_cast<int>(g.lights.size()); ++l)
+  {
+    const GroupLight& gl = g.lights[l];
+    const RowBuffers b = rowBuffers(g, l, parity, r);
+    if (g.s.rim)
+    {
+      markCovered(g, gl, slice, static_cast<int>(r), scratch.covered.data());
+      rowGeneral(b.p0, b.p1, gl.stencil, lt, gl.t, b.out, ac, scratch.up.data(), scratch.covered.data(), C);
+    }
+    else
+    {
+      rowPlain(b.p0, b.p1, gl.stencil, lt, gl.t, b.out, ac, C);
+    }
+    if (g.s.reflect)
+    {
+      spawnFromRow(g, thread, l, slice, r, b, g.s.rim ? scratch.up.data() : nullptr);
+    }
+  }
+}
+
+// Energy audit of light l at one step (algorithm.md 2.2.2): emission (stencil reads that
+// fall in the halo, inside the beam), rim clipping, absorption and sub-threshold
+// reflection T_up - T, and exits (flux whose readers fall outside the grid).
+void auditCells(GroupSweep& g, int l, int step, int slice, int parity)
+{
+  static const int dro[4] = { 0, 0, 1, 1 }, dco[4] = { 0, 1, 0, 1 };
+  SweepState& s = g.s;
+  const GroupLight& gl = g.lights[l];
+  const Stencil& st = gl.stencil;
+  const float* prev = g.buffer(l, parity);
+  const float* cur = g.buffer(l, parity ^ 1);
+  const double A = gl.fluxArea;
+  const double w[4] = { st.w00, st.w01, st.w10, st.w11 };
+  const int R = g.L.rows, C = g.L.cols;
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c)
+    {
+      double halo = 0.0, inner = 0.0;
+      for (int k = 0; k < 4; ++k)
+      {
+        const int rr = r + st.orow + dro[k], cc = c + st.ocol + dco[k];
+        if (step == 0 || rr < 0 || rr >= R || cc < 0 || cc >= C)
+        {
+          halo += w[k];
+        }
+        else
+        {
+          inner += w[k] * prev[(rr + Halo) * g.pitch + Halo + cc];
+        }
+      }
+      if (s.rim && !inBeam(g.cellPos(slice, r, c), gl.omega, s.rL2))
+      {
+        s.audit.clipped += A * inner;
+        continue;
+      }
+      s.audit.emitted += A * halo;
+      const double lost = halo + inner - cur[(r + Halo) * g.pitch + Halo + c];
+      double f = 0.0;
+      if (s.reflect)
+      {
+        const std::size_t cell = g.nativeIndex(slice, r, c);
+        if (s.medium.mask[cell])
+        {
+          f = cellReflectance(*s.interfaces, cell, -gl.omega, s.params.f0);
+        }
+        const double phiR = f * A * lost;
+        if (phiR < s.spawnThreshold)
+        {
+          s.audit.terminated += phiR;
+        }
+      }
+      s.audit.absorbed += (1.0 - f) * A * lost;
+    }
+}
+
+void auditExits(GroupSweep& g, int l, int step, int parity)
+{
+  static const int dro[4] = { 0, 0, 1, 1 }, dco[4] = { 0, 1, 0, 1 };
+  const Stencil& st = g.lights[l].stencil;
+  const double A = g.lights[l].fluxArea;
+  const double w[4] = { st.w00, st.w01, st.w10, st.w11 };
+  const int R = g.L.rows, C = g.L.cols;
+  if (step > 0)
+  {
+    // Flux of the previous slice whose readers fall outside the grid.
+    const float* prev = g.buffer(l, parity);
+    for (int r = 0; r < R; ++r)
+      for (int c = 0; c < C; ++c)
+      {
+        const double v = prev[(r + Halo) * g.pitch + Halo + c];
+        for (int k = 0; k < 4; ++k)
+        {
+          const int rr = r - st.orow - dro[k], cc = c - st.ocol - dco[k];
+          if (rr < 0 || rr >= R || cc < 0 || cc >= C)
+          {
+            g.s.audit.exited += A * w[k] * v;
+          }
+        }
+      }
+  }
+  if (step == g.L.slices - 1)
+  {
+    // What leaves through the last slice.
+    const float* cur = g.buffer(l, parity ^ 1);
+    for (int r = 0; r < R; ++r)
+      for (int c = 0; c < C; ++c)
+      {
+        g.s.audit.exited += A * cur[(r + Halo) * g.pitch + Halo + c];
+      }
+  }
+}
+
+// Moves one step's per-thread spawns of light l to the group's list, in thread order.
+void gatherSpawns(GroupSweep& g, int l)
+{
+  for (auto& v : g.sliceSpawns[l])
+  {
+    g.groupSpawns[l].insert(g.groupSpawns[l].end(), v.begin(), v.end());
+    v.clear();
+  }
+}
+
+// Thread 0, after a step: records progress and requests cancellation when the callback
+// returns false.
+void reportProgress(SweepState& s, std::size_t lights, int step)
+{
+  if (!s.params.progress)
+  {
+    return;
+  }
+  s.doneWork += lights;
+  if (!s.params.progress(static_cast<double>(s.doneWork) / s.totalWork))
+  {
+    s.cancelStep = step;
+  }
+}
+
+// Thread 0, between the two barriers of a step: the serial part (spawn gathering in a
+// fixed order, the audit, progress).
+void finishStep(GroupSweep& g, int step, int slice, int parity)
+{
+  for (int l = 0; l < static_cast<int>(g.lights.size()); ++l)
+  {
+    if (g.s.reflect)
+    {
+      gatherSpawns(g, l);
+    }
+    if (g.s.doAudit)
+    {
+      auditCells(g, l, step, slice, parity);
+      auditExits(g, l, step, parity);
+    }
+  }
+  reportProgress(g.s, g.lights.size(), step);
+}
+
+// One thread of the group's team: its rows of every slice, step by step. Without the
+// audit and reflections a step needs one barrier; with them, thread 0 finishes the step
+// alone between two.
+void sweepGroupThread(GroupSweep& g, Barrier& barrier, int thread)
+{
+  const bool serialPhase = g.s.doAudit || g.s.reflect;
+  const auto rows = partition(static_cast<std::size_t>(g.L.rows), thread, g.team);
+  RowScratch scratch;
+  scratch.up.resize(g.L.cols);
+  scratch.covered.resize(g.s.rim ? g.L.cols : 0);
+  for (int step = 0; step < g.L.slices; ++step)
+  {
+    const int slice = g.sliceOfStep(step);
+    const int parity = step & 1;
+    for (std::size_t r = rows.first; r < rows.second; ++r)
+    {
+      sweepRow(g, thread, slice, parity, r, scratch);
+    }
+    if (thread == 0 && !serialPhase)
+    {
+      reportProgress(g.s, g.lights.size(), step); // before the barrier: every thread reads the flag after it
+    }
+    barrier.wait();
+    if (serialPhase)
+    {
+      if (thread == 0)
+      {
+        finishStep(g, step, slice, parity);
+      }
+      barrier.wait();
+    }
+    if (g.s.cancelStep.load() <= step)
+    {
+      return;
+    }
+  }
+}
+
+// Traces the group's reflected rays (Eqs 8 to 11) after its sweep, in light order.
+void traceGroupReflections(GroupSweep& g, double* reflectSeconds)
+{
+  std::vector<ReflectedRay> rays;
+  for (auto& v : g.groupSpawns)
+  {
+    rays.insert(rays.end(), v.begin(), v.end());
+    std::vector<ReflectedRay>().swap(v);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  traceReflectedRays(std::move(rays), g.s.medium, *g.s.interfaces, g.s.params, *g.s.fluence, g.s.audit, g.s.threads);
+  if (reflectSeconds)
+  {
+    *reflectSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+}
 } // namespace
 
 bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const AmbientFieldParams& params,
@@ -151,386 +621,51 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
   EnergyAudit& audit, int threads, double* reflectSeconds)
 {
   const FieldGrid& grid = medium.grid;
-  const int nx = grid.dims[0], ny = grid.dims[1];
-  const bool reflect = interfaces != nullptr && params.f0 > 0.0;
-  const bool rim = rig.discRadius() < rig.boundingRadius() * (1.0 - 1e-12);
-  const bool doAudit = params.energyAudit;
-  const double rL2 = rig.discRadius() * rig.discRadius();
   const double hMin = std::min({ grid.spacing.x, grid.spacing.y, grid.spacing.z });
-  const double spawnThreshold = params.spawnEpsilon * hMin * hMin;
-
-  // Group lights by (dominant axis, sign of omega along it).
-  std::vector<GroupLight> groups[3][2];
-  for (int j = 0; j < rig.count(); ++j)
-  {
-    const glm::dvec3 w = rig.light(j).omega;
-    int a = 0;
-    for (int k = 1; k < 3; ++k)
-    {
-      if (std::abs(w[k]) > std::abs(w[a]))
-      {
-        a = k;
-      }
-    }
-    const SliceLayout L = layoutFor(a, grid);
-    const double t = grid.spacing[a] / std::abs(w[a]);
-    const double dr = t * w[L.rowAxis] / grid.spacing[L.rowAxis];
-    const double dc = t * w[L.colAxis] / grid.spacing[L.colAxis];
-    GroupLight gl;
-    gl.index = j;
-    gl.omega = w;
-    gl.t = static_cast<float>(t);
-    const double fr0 = std::floor(dr), fc0 = std::floor(dc);
-    const double fr = dr - fr0, fc = dc - fc0;
-    gl.stencil = { static_cast<int>(fr0), static_cast<int>(fc0), static_cast<float>((1 - fr) * (1 - fc)),
-      static_cast<float>((1 - fr) * fc), static_cast<float>(fr * (1 - fc)), static_cast<float>(fr * fc) };
-    gl.fluxArea = grid.spacing[L.rowAxis] * grid.spacing[L.colAxis] * std::abs(w[a]);
-    groups[a][w[a] > 0 ? 1 : 0].push_back(gl);
-  }
-
-  // Transposed medium and accumulator for x-dominant lights.
-  const bool needT = !groups[0][0].empty() || !groups[0][1].empty();
-  std::vector<float> logT_t, acc_t;
-  if (needT)
-  {
-    const int nz = grid.dims[2];
-    logT_t.resize(grid.cellCount());
-    acc_t.assign(grid.cellCount(), 0.0f);
-    parallelFor(threads, static_cast<std::size_t>(nx), 4,
-      [&](std::size_t b, std::size_t e)
-      {
-        for (std::size_t i = b; i < e; ++i)
-          for (int k = 0; k < nz; ++k)
-            for (int j = 0; j < ny; ++j)
-            {
-              logT_t[(i * nz + k) * ny + j] = medium.logTransmittance[(static_cast<std::size_t>(k) * ny + j) * nx + i];
-            }
-      });
-  }
-
-  std::size_t totalWork = 0, doneWork = 0;
+  SweepState s{ medium, grid, rig, params, interfaces, fluence, audit, threads,
+    /* reflect */ interfaces != nullptr && params.f0 > 0.0,
+    /* rim */ rig.discRadius() < rig.boundingRadius() * (1.0 - 1e-12),
+    /* doAudit */ params.energyAudit,
+    /* rL2 */ rig.discRadius() * rig.discRadius(),
+    /* spawnThreshold */ params.spawnEpsilon * hMin * hMin };
+  const LightGroups groups = groupLights(rig, grid);
   for (int a = 0; a < 3; ++a)
-    for (int s = 0; s < 2; ++s)
-    {
-      totalWork += groups[a][s].size() * static_cast<std::size_t>(layoutFor(a, grid).slices);
-    }
-  // Cancellation is requested by thread 0 for a given slice step and honoured by every
-  // thread after that step's last barrier: a thread that reads the flag late (after an
-  // earlier barrier) must not leave one step before the others, or they would wait at a
-  // barrier forever.
-  constexpr int NotCancelled = std::numeric_limits<int>::max();
-  std::atomic<int> cancelStep{ NotCancelled };
-
-  for (int a = 2; a >= 0; --a)
-  {
     for (int sgn = 0; sgn < 2; ++sgn)
     {
-      auto& lights = groups[a][sgn];
-      if (lights.empty())
+      s.totalWork += groups[a][sgn].size() * static_cast<std::size_t>(layoutFor(a, grid).slices);
+    }
+  // The transposed medium and accumulator of the x-dominant lights.
+  const bool needXZY = !groups[0][0].empty() || !groups[0][1].empty();
+  std::vector<float> logTxzy, accXzy;
+  if (needXZY)
+  {
+    logTxzy = transposeToXZY(medium.logTransmittance, grid, threads);
+    accXzy.assign(grid.cellCount(), 0.0f);
+  }
+  for (int a = 2; a >= 0; --a)
+    for (int sgn = 0; sgn < 2; ++sgn)
+    {
+      if (groups[a][sgn].empty())
       {
         continue;
       }
       const SliceLayout L = layoutFor(a, grid);
-      const float* logT = L.transposed ? logT_t.data() : medium.logTransmittance.data();
-      float* acc = L.transposed ? acc_t.data() : incident.data();
-      const int R = L.rows, C = L.cols;
-      const std::size_t pitch = static_cast<std::size_t>(C) + 2 * Halo;
-      const std::size_t bufSize = pitch * (static_cast<std::size_t>(R) + 2 * Halo);
-      const int nl = static_cast<int>(lights.size());
-      // Two transmittance buffers per light, ones everywhere (the halo stays 1: light
-      // enters unoccluded from outside the grid).
-      std::vector<float> buffers(2 * bufSize * nl, 1.0f);
-      auto buf = [&](int l, int parity) { return buffers.data() + (2 * l + parity) * bufSize; };
-      const int teamThreads = std::max(1, std::min(threads, R));
-      // Per-light, per-thread spawned rays of the current slice; per-thread scratch rows.
-      std::vector<std::vector<std::vector<ReflectedRay>>> sliceSpawns(
-        reflect ? nl : 0, std::vector<std::vector<ReflectedRay>>(teamThreads));
-      std::vector<std::vector<ReflectedRay>> groupSpawns(reflect ? nl : 0);
-      const bool serialPhase = doAudit || reflect;
-      Barrier barrier(teamThreads);
-
-      // Cell centre of (slice, row, 0) relative to the rig centre; cell index in native layout.
-      auto cellPos = [&](int slice, int row, int col)
-      {
-        glm::dvec3 idx;
-        idx[L.axis] = slice;
-        idx[L.rowAxis] = row;
-        idx[L.colAxis] = col;
-        return grid.origin + (idx + 0.5) * grid.spacing - rig.center();
-      };
-      auto nativeIndex = [&](int slice, int row, int col)
-      {
-        int ijk[3];
-        ijk[L.axis] = slice;
-        ijk[L.rowAxis] = row;
-        ijk[L.colAxis] = col;
-        return (static_cast<std::size_t>(ijk[2]) * ny + ijk[1]) * nx + ijk[0];
-      };
-
-      // Interface cells of this layout, per (slice, row): the only cells that reflect.
-      struct InterfaceRows
-      {
-        std::vector<std::uint32_t> rowStart, cols;
-      } iface;
-      if (reflect)
-      {
-        iface.rowStart.assign(static_cast<std::size_t>(L.slices) * R + 1, 0);
-        for (int sl = 0; sl < L.slices; ++sl)
-          for (int r = 0; r < R; ++r)
-          {
-            for (int c = 0; c < C; ++c)
-            {
-              const std::size_t cell = nativeIndex(sl, r, c);
-              if (medium.mask[cell] && interfaces->g[cell] > 0.0f)
-              {
-                iface.cols.push_back(static_cast<std::uint32_t>(c));
-              }
-            }
-            iface.rowStart[static_cast<std::size_t>(sl) * R + r + 1] = static_cast<std::uint32_t>(iface.cols.size());
-          }
-      }
-
-      runTeam(teamThreads,
-        [&](int thread, int)
-        {
-          const auto rows = partition(static_cast<std::size_t>(R), thread, teamThreads);
-          std::vector<float> upRow(C), coverRow(0);
-          std::vector<std::uint8_t> covered(rim ? C : 0);
-          for (int step = 0; step < L.slices; ++step)
-          {
-            const int slice = sgn ? L.slices - 1 - step : step;
-            const int parity = step & 1;
-            const std::size_t sliceOff = slice * L.sliceStride;
-            // Rows outside, lights inside: the accumulator and medium rows stay in L1
-            // while every light of the group updates them.
-            for (std::size_t r = rows.first; r < rows.second; ++r)
-            {
-              const float* lt = logT + sliceOff + r * L.rowStride;
-              float* ac = acc + sliceOff + r * L.rowStride;
-              for (int l = 0; l < nl; ++l)
-              {
-                const GroupLight& gl = lights[l];
-                const float* prev = buf(l, parity);
-                float* cur = buf(l, parity ^ 1);
-                const Stencil& s = gl.stencil;
-                const glm::dvec3 d = -gl.omega;
-                const float* p0 = prev + (r + Halo + s.orow) * pitch + Halo + s.ocol;
-                const float* p1 = p0 + pitch;
-                float* out = cur + (r + Halo) * pitch + Halo;
-                if (!rim && !reflect)
-                {
-                  rowPlain(p0, p1, s, lt, gl.t, out, ac, C);
-                  continue;
-                }
-                if (rim)
-                {
-                  const glm::dvec3 q0 = cellPos(slice, static_cast<int>(r), 0);
-                  glm::dvec3 e(0.0);
-                  e[L.colAxis] = grid.spacing[L.colAxis];
-                  for (int c = 0; c < C; ++c)
-                  {
-                    const glm::dvec3 q = q0 + double(c) * e;
-                    const double along = glm::dot(q, gl.omega);
-                    covered[c] = (glm::dot(q, q) - along * along) <= rL2 ? 1 : 0;
-                  }
-                }
-                if (rim)
-                {
-                  rowGeneral(p0, p1, s, lt, gl.t, out, ac, upRow.data(), covered.data(), C);
-                }
-                else
-                {
-                  rowPlain(p0, p1, s, lt, gl.t, out, ac, C);
-                }
-                if (reflect)
-                {
-                  // Only interface cells (mask and g > 0) can reflect: visit just those.
-                  auto& spawns = sliceSpawns[l][thread];
-                  const std::size_t rowId = static_cast<std::size_t>(slice) * R + r;
-                  for (std::uint32_t q = iface.rowStart[rowId]; q < iface.rowStart[rowId + 1]; ++q)
-                  {
-                    const int c = static_cast<int>(iface.cols[q]);
-                    const std::size_t cell = nativeIndex(slice, static_cast<int>(r), c);
-                    const float up = rim ? upRow[c]
-                                         : s.w00 * p0[c] + s.w01 * p0[c + 1] + s.w10 * p1[c] + s.w11 * p1[c + 1];
-                    const double dPhi = gl.fluxArea * (static_cast<double>(up) - out[c]);
-                    const double phiR = cellReflectance(*interfaces, cell, d, params.f0) * dPhi;
-                    if (phiR >= spawnThreshold)
-                    {
-                      const glm::dvec3 n(interfaces->nx[cell], interfaces->ny[cell], interfaces->nz[cell]);
-                      ReflectedRay ray;
-                      ray.origin = cellPos(slice, static_cast<int>(r), c) + rig.center();
-                      ray.direction = glm::normalize(d - 2.0 * glm::dot(d, n) * n);
-                      ray.flux = phiR;
-                      ray.generation = 1;
-                      spawns.push_back(ray);
-                    }
-                  }
-                }
-              }
-            }
-            if (thread == 0 && params.progress && !serialPhase)
-            {
-              // Before the barrier: every thread reads the flag after it.
-              doneWork += nl;
-              if (!params.progress(static_cast<double>(doneWork) / totalWork))
-              {
-                cancelStep = step;
-              }
-            }
-            barrier.wait();
-            if (serialPhase)
-            {
-              if (thread == 0)
-              {
-                for (int l = 0; l < nl; ++l)
-                {
-                  const GroupLight& gl = lights[l];
-                  const float* prev = buf(l, parity);
-                  const float* cur = buf(l, parity ^ 1);
-                  const Stencil& s = gl.stencil;
-                  const glm::dvec3 d = -gl.omega;
-                  if (reflect)
-                  {
-                    for (auto& v : sliceSpawns[l])
-                    {
-                      groupSpawns[l].insert(groupSpawns[l].end(), v.begin(), v.end());
-                      v.clear();
-                    }
-                  }
-                  if (!doAudit)
-                  {
-                    continue;
-                  }
-                  const double A = gl.fluxArea;
-                  const int dro[4] = { 0, 0, 1, 1 }, dco[4] = { 0, 1, 0, 1 };
-                  const double w[4] = { s.w00, s.w01, s.w10, s.w11 };
-                  for (int r = 0; r < R; ++r)
-                    for (int c = 0; c < C; ++c)
-                    {
-                      double halo = 0.0, inner = 0.0;
-                      for (int k = 0; k < 4; ++k)
-                      {
-                        const int rr = r + s.orow + dro[k], cc = c + s.ocol + dco[k];
-                        const bool outside = step == 0 || rr < 0 || rr >= R || cc < 0 || cc >= C;
-                        if (outside)
-                        {
-                          halo += w[k];
-                        }
-                        else
-                        {
-                          inner += w[k] * prev[(rr + Halo) * pitch + Halo + cc];
-                        }
-                      }
-                      bool cov = true;
-                      if (rim)
-                      {
-                        const glm::dvec3 q = cellPos(slice, r, c);
-                        const double along = glm::dot(q, gl.omega);
-                        cov = (glm::dot(q, q) - along * along) <= rL2;
-                      }
-                      if (!cov)
-                      {
-                        audit.clipped += A * inner;
-                        continue;
-                      }
-                      audit.emitted += A * halo;
-                      const double up = halo + inner;
-                      const double lost = up - cur[(r + Halo) * pitch + Halo + c];
-                      double f = 0.0;
-                      if (reflect)
-                      {
-                        const std::size_t cell = nativeIndex(slice, r, c);
-                        if (medium.mask[cell])
-                        {
-                          f = cellReflectance(*interfaces, cell, d, params.f0);
-                        }
-                        const double phiR = f * A * lost;
-                        if (phiR < spawnThreshold)
-                        {
-                          audit.terminated += phiR;
-                        }
-                      }
-                      audit.absorbed += (1.0 - f) * A * lost;
-                    }
-                  if (step > 0)
-                  {
-                    // Flux of the previous slice whose readers fall outside the grid.
-                    for (int r = 0; r < R; ++r)
-                      for (int c = 0; c < C; ++c)
-                      {
-                        const double v = prev[(r + Halo) * pitch + Halo + c];
-                        for (int k = 0; k < 4; ++k)
-                        {
-                          const int rr = r - s.orow - dro[k], cc = c - s.ocol - dco[k];
-                          if (rr < 0 || rr >= R || cc < 0 || cc >= C)
-                          {
-                            audit.exited += A * w[k] * v;
-                          }
-                        }
-                      }
-                  }
-                  if (step == L.slices - 1)
-                  {
-                    for (int r = 0; r < R; ++r)
-                      for (int c = 0; c < C; ++c)
-                      {
-                        audit.exited += A * cur[(r + Halo) * pitch + Halo + c];
-                      }
-                  }
-                }
-                if (params.progress)
-                {
-                  doneWork += nl;
-                  if (!params.progress(static_cast<double>(doneWork) / totalWork))
-                  {
-                    cancelStep = step;
-                  }
-                }
-              }
-              barrier.wait();
-            }
-            if (cancelStep.load() <= step)
-            {
-              return;
-            }
-          }
-        });
-      if (cancelStep.load() != NotCancelled)
+      GroupSweep g{ s, groups[a][sgn], L, sgn, L.transposed ? logTxzy.data() : medium.logTransmittance.data(),
+        L.transposed ? accXzy.data() : incident.data() };
+      Barrier barrier(g.team);
+      runTeam(g.team, [&](int thread, int) { sweepGroupThread(g, barrier, thread); });
+      if (s.cancelStep.load() != NotCancelled)
       {
         return false;
       }
-      if (reflect)
+      if (s.reflect)
       {
-        std::vector<ReflectedRay> rays;
-        for (auto& v : groupSpawns)
-        {
-          rays.insert(rays.end(), v.begin(), v.end());
-          std::vector<ReflectedRay>().swap(v);
-        }
-        const auto t0 = std::chrono::steady_clock::now();
-        traceReflectedRays(std::move(rays), medium, *interfaces, params, *fluence, audit, threads);
-        if (reflectSeconds)
-        {
-          *reflectSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        }
+        traceGroupReflections(g, reflectSeconds);
       }
     }
-  }
-
-  if (needT)
+  if (needXZY)
   {
-    const int nz = grid.dims[2];
-    parallelFor(threads, static_cast<std::size_t>(nz), 4,
-      [&](std::size_t b, std::size_t e)
-      {
-        for (std::size_t k = b; k < e; ++k)
-          for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i)
-            {
-              incident[(k * ny + j) * nx + i] += acc_t[(static_cast<std::size_t>(i) * nz + k) * ny + j];
-            }
-      });
+    addFromXZY(accXzy, incident, grid, threads);
   }
   return true;
 }

@@ -5,6 +5,7 @@
 
 #include <glm/vec3.hpp>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,21 @@ enum class LightSet
 const char* lightSetName(LightSet set);
 /// "antipodal" or "fibonacci"; throws std::invalid_argument otherwise.
 LightSet lightSetFromName(const std::string& name);
+
+/// The axis of v's largest component in magnitude (0, 1 or 2; ties go to the lower
+/// axis): the axis along which the sweep orders a light's slices (algorithm.md 2.2.2).
+inline int dominantAxis(const glm::dvec3& v)
+{
+  int a = 0;
+  for (int k = 1; k < 3; ++k)
+  {
+    if (std::abs(v[k]) > std::abs(v[a]))
+    {
+      a = k;
+    }
+  }
+  return a;
+}
 
 /// Unit vectors omega_j from the centre towards each light, deterministic.
 std::vector<glm::dvec3> sphereDirections(int n, LightSet set);
