@@ -40,6 +40,7 @@ double EnergyAudit::relativeClosureError() const
 
 FieldGrid FieldGrid::forVolume(const VolumeView& volume, int divisor)
 {
+  volume.validateGrid();
   if (divisor != 1 && divisor != 2 && divisor != 4)
   {
     std::ostringstream msg;
@@ -161,9 +162,14 @@ double sampleScalar(const VolumeView& volume, const glm::dvec3& p)
   return dispatchScalars(volume, [&](const auto* d) { return detail::makeSampler(volume, d)(p); });
 }
 
+int sweepAxis(const FieldGrid& grid, const glm::dvec3& omega)
+{
+  return dominantAxis(omega / grid.spacing);
+}
+
 double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
 {
-  const int a = dominantAxis(omega);
+  const int a = sweepAxis(grid, omega);
   return grid.spacing[a] / std::abs(omega[a]);
 }
 

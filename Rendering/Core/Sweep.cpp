@@ -1,10 +1,11 @@
 // The per-light slice sweep of algorithm.md 2.2.2.
 //
-// Each light is a collimated beam along d = -omega. Its dominant axis a orders the
-// field's slices from the light side; the upstream point x + t omega (t = h_a/|omega_a|)
-// of every cell lies in the previous slice at the same in-plane offset for every cell,
-// so the bilinear lookup is a fixed 2x2 stencil with constant weights: a shifted
-// convolution that vectorises. Transmittance T then follows Eq 10 along the beam,
+// Each light is a collimated beam along d = -omega. Its sweep axis a (the dominant axis
+// of omega in cell units, sweepAxis) orders the field's slices from the light side; the
+// upstream point x + t omega (t = h_a/|omega_a|) of every cell lies in the previous slice
+// at the same in-plane offset for every cell, at most one cell away, so the bilinear
+// lookup is a fixed 2x2 stencil with constant weights: a shifted convolution that
+// vectorises. Transmittance T then follows Eq 10 along the beam,
 // T(x) = T_up(x) (1 - alpha_t(x)), and the field records the incident T_up (Eq 11).
 //
 // Lights sharing (axis, sign) sweep the slices in the same order and are processed
@@ -33,6 +34,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 
 namespace shadowless
 {
@@ -40,6 +42,12 @@ namespace detail
 {
 namespace
 {
+// Border cells around every slice buffer, all 1: what a stencil reads outside the grid
+// is light entering unoccluded from outside. Slicing along sweepAxis bounds the stencil
+// offset by one cell, so reads span rows (and columns) -2 ... n + 1 at most; the
+// alternative, slicing along omega's dominant axis, puts the upstream point of a slab
+// one cell thin up to h_in / h_thin cells away (past any fixed halo, and t then exceeds
+// the light's path through the slab), see docs/core.md, "Thin axes".
 constexpr int Halo = 2;
 
 // e^x for x <= 0 (x = -inf gives 0), Cephes-style, about 2 ulp; branch-free so that the
@@ -156,11 +164,17 @@ GroupLight makeGroupLight(int index, const glm::dvec3& w, int a, const FieldGrid
   gl.stencil = { static_cast<int>(fr0), static_cast<int>(fc0), static_cast<float>((1 - fr) * (1 - fc)),
     static_cast<float>((1 - fr) * fc), static_cast<float>(fr * (1 - fc)), static_cast<float>(fr * fc) };
   gl.fluxArea = grid.spacing[L.rowAxis] * grid.spacing[L.colAxis] * std::abs(w[a]);
+  // |dr|, |dc| <= 1 by the choice of a (rounding may give 1 + ulp: floor 1, still in).
+  auto inHalo = [](int o) { return o >= -Halo && o <= Halo - 1; };
+  if (!inHalo(gl.stencil.orow) || !inHalo(gl.stencil.ocol))
+  {
+    throw std::logic_error("sweep stencil offset outside the halo: the sweep axis is not the beam's fastest");
+  }
   return gl;
 }
 
 // Lights that sweep the slices in the same order: groups[a][1] holds the lights whose
-// dominant axis is a with omega_a > 0 (swept from the last slice), groups[a][0] the rest.
+// sweep axis is a with omega_a > 0 (swept from the last slice), groups[a][0] the rest.
 using LightGroups = std::array<std::array<std::vector<GroupLight>, 2>, 3>;
 
 LightGroups groupLights(const LightRig& rig, const FieldGrid& grid)
@@ -169,7 +183,7 @@ LightGroups groupLights(const LightRig& rig, const FieldGrid& grid)
   for (int j = 0; j < rig.count(); ++j)
   {
     const glm::dvec3 w = rig.light(j).omega;
-    const int a = dominantAxis(w);
+    const int a = sweepAxis(grid, w);
     groups[a][w[a] > 0 ? 1 : 0].push_back(makeGroupLight(j, w, a, grid));
   }
   return groups;

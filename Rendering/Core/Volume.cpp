@@ -1,5 +1,7 @@
 #include "shadowless/Volume.h"
 
+#include "shadowless/Limits.h"
+
 #include <glm/geometric.hpp>
 
 #include <cmath>
@@ -34,7 +36,7 @@ double Box::radius() const
   return 0.5 * glm::length(this->max - this->min);
 }
 
-void VolumeView::validate() const
+void VolumeView::validateGrid() const
 {
   static const char* axis[3] = { "x", "y", "z" };
   for (int a = 0; a < 3; ++a)
@@ -45,11 +47,11 @@ void VolumeView::validate() const
       msg << "volume dimension " << axis[a] << " is " << this->dims[a] << "; it must be at least 1";
       throw std::invalid_argument(msg.str());
     }
-    if (!(std::isfinite(this->spacing[a]) && this->spacing[a] > 0.0))
+    if (!(this->spacing[a] >= limits::SpacingMin && this->spacing[a] <= limits::SpacingMax))
     {
       std::ostringstream msg;
-      msg << "volume spacing " << axis[a] << " is " << this->spacing[a]
-          << "; it must be finite and greater than 0";
+      msg << "volume spacing " << axis[a] << " is " << this->spacing[a] << "; it must be finite and in ["
+          << limits::SpacingMin << ", " << limits::SpacingMax << "]";
       throw std::invalid_argument(msg.str());
     }
     if (!std::isfinite(this->origin[a]))
@@ -59,6 +61,11 @@ void VolumeView::validate() const
       throw std::invalid_argument(msg.str());
     }
   }
+}
+
+void VolumeView::validate() const
+{
+  this->validateGrid();
   if (this->data == nullptr)
   {
     throw std::invalid_argument("volume has no scalar data (null pointer)");

@@ -15,6 +15,7 @@ set(shadowless_core_tests
   TestFusionRayCaster
   TestDeterminism
   TestExtremes
+  TestThinAxes
   TestOccupancy
 )
 foreach (t IN LISTS shadowless_core_tests)

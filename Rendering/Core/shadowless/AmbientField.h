@@ -31,6 +31,11 @@ FieldPrecision precisionFromName(const std::string& name);
  * 512 x 512 x 48 CT with 0.57 mm pixels and 5 mm slices is 512 x 512 x 421 and its
  * cell centres coincide with the CT's in-plane points. The spacing per axis is
  * extent_a / V_a (isotropic to rounding).
+ *
+ * An axis whose extent is below h / 2 collapses to one cell of the volume's own
+ * thickness, a slab thinner than its cells are wide (a single CT slice, a 5x9x7 volume
+ * with 50 x 50 x 0.1 spacing): the grid's box stays the volume's cell box, and the
+ * sweep uses the slab's true thickness (see sweepAxis).
  */
 struct FieldGrid
 {
@@ -38,6 +43,8 @@ struct FieldGrid
   glm::dvec3 spacing{ 1.0 };
   glm::dvec3 origin{ 0.0 }; ///< min corner of the grid (not the first cell centre)
 
+  /// Throws std::invalid_argument for a bad grid (VolumeView::validateGrid), divisor or
+  /// axis of more than 2^20 cells.
   static FieldGrid forVolume(const VolumeView& volume, int divisor);
   std::size_t cellCount() const
   {
@@ -172,7 +179,15 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
 /// clamp-to-edge); NaN propagates.
 double sampleScalar(const VolumeView& volume, const glm::dvec3& p);
 
-/// The sweep's slab thickness along light j: t = h_a / |omega_a| for the dominant axis a.
+/// The axis the sweep orders a light's slices along: the dominant axis of omega in cell
+/// units, argmax_a |omega_a| / h_a, the axis whose cells the beam crosses fastest. Then
+/// the upstream point of a cell, one slab back, lies at most one cell away along the
+/// other axes (|t omega_b / h_b| <= 1), inside the sweep's two-cell halo, however thin
+/// one axis is (algorithm.md 2.2.2; docs/core.md, "Thin axes").
+int sweepAxis(const FieldGrid& grid, const glm::dvec3& omega);
+
+/// The sweep's slab thickness along a direction: the distance t = h_a / |omega_a| between
+/// two slices of the sweep axis a, the shortest distance to the next cell plane.
 double slabStep(const FieldGrid& grid, const glm::dvec3& omega);
 
 /// Schlick's approximation (Eq 9): F0 + (1 - F0)(1 - cos)^5.

@@ -69,6 +69,14 @@ constexpr double EarlyTerminationThresholdDefault = 1.0 - 1.0 / 255.0;
 // surface sees half the lights, so it gets Ahat close to 1.
 constexpr double AmbientNormalisation = 0.5;
 
+// Volume spacing, every axis, in dataset units. The sweep keeps slab lengths in float
+// and stands -1e30 per unit length in for a fully opaque cell, which must still
+// extinguish the thinnest slab (-1e30 x 1e-20 is far below float's e^-87); the products
+// of spacings the core forms (cell volumes and areas, squared box sizes) stay far inside
+// double's range.
+constexpr double SpacingMin = 1e-20;
+constexpr double SpacingMax = 1e20;
+
 // Upper bound on the memory one precompute may take, unless the caller raises it.
 constexpr double MemoryLimitGiBDefault = 8.0;
 } // namespace limits

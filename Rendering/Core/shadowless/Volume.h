@@ -54,6 +54,8 @@ struct VolumeView
   }
   /// Throws std::invalid_argument naming the field, the value and the limit.
   void validate() const;
+  /// The part of validate() about the grid alone: dims, spacing, origin.
+  void validateGrid() const;
   /// Value at a linear point index, as double.
   double value(std::size_t index) const;
   /// Range of the finite values; {0, 0} when there are none.
