@@ -33,6 +33,7 @@ double EnergyAudit::relativeClosureError() const
 
 FieldGrid FieldGrid::forVolume(const VolumeView& volume, int divisor)
 {
+  volume.validateGrid();
   if (divisor != 1 && divisor != 2 && divisor != 4)
   {
     std::ostringstream msg;
@@ -140,22 +141,14 @@ double sampleScalar(const VolumeView& volume, const glm::dvec3& p)
   return dispatchScalars(volume, [&](const auto* d) { return detail::makeSampler(volume, d)(p); });
 }
 
-int dominantAxis(const glm::dvec3& direction)
+int sweepAxis(const FieldGrid& grid, const glm::dvec3& omega)
 {
-  int a = 0;
-  for (int k = 1; k < 3; ++k)
-  {
-    if (std::abs(direction[k]) > std::abs(direction[a]))
-    {
-      a = k;
-    }
-  }
-  return a;
+  return dominantAxis(omega / grid.spacing);
 }
 
 double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
 {
-  const int a = dominantAxis(omega);
+  const int a = sweepAxis(grid, omega);
   return grid.spacing[a] / std::abs(omega[a]);
 }
 

@@ -100,6 +100,16 @@ constexpr double SpacingRatioMax = 1000.0;
 // size OpenGL 4.5 guarantees (GL_MAX_TEXTURE_SIZE >= 16384).
 constexpr int ImageSizeMax = 16384;
 constexpr int TransferTableWidthMax = 16384;
+
+// Grid spacing the core computes with (VolumeView::validateGrid, FieldGrid::forVolume),
+// every axis, in dataset units; wider than the API policy above. The sweep keeps slab lengths in float
+// and stands -1e30 per unit length in for a fully opaque cell, which must still
+// extinguish the thinnest slab (-1e30 x 1e-20 is far below float's e^-87); the products
+// of spacings the core forms (cell volumes and areas, squared box sizes) stay far inside
+// double's range.
+constexpr double GridSpacingMin = 1e-20;
+constexpr double GridSpacingMax = 1e20;
+
 } // namespace limits
 
 /// Bytes this process can still allocate: the smaller of /proc/meminfo's MemAvailable
