@@ -8,6 +8,7 @@
 #include "shadowless/FusionRayCaster.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 using namespace shadowless;
@@ -27,9 +28,11 @@ Camera topDown(const Box& b)
   return c;
 }
 
-const float* centrePixel(const Image& img)
+// A copy of the centre pixel's RGBA: the callers pass a temporary image.
+std::array<float, 4> centrePixel(const Image& img)
 {
-  return img.pixel(img.width / 2, img.height / 2);
+  const float* p = img.pixel(img.width / 2, img.height / 2);
+  return { p[0], p[1], p[2], p[3] };
 }
 
 void closedForms()
@@ -48,7 +51,7 @@ void closedForms()
 
   rp.mode = ShadingMode::PlainDVR;
   double dvr = 1.0 - std::pow(1.0 - as, n);
-  const float* p = centrePixel(renderFusion(slab.view, t, nullptr, cam, rp));
+  std::array<float, 4> p = centrePixel(renderFusion(slab.view, t, nullptr, cam, rp));
   check(std::abs(p[0] - dvr) < 1e-5 && std::abs(p[3] - dvr) < 1e-5,
     fmt("plain DVR: C = A = 1 - (1 - a)^n with n = %d samples, first one step inside (%.6f vs %.6f)", n, p[0], dvr));
 
