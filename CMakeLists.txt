@@ -20,6 +20,9 @@ option(SHADOWLESS_BUILD_VTK "Build the VTK volume mapper modules (needs VTK 9.2)
 option(SHADOWLESS_BUILD_HEADLESS "Build the headless EGL render window module (needs EGL/egl.h)" ON)
 option(SHADOWLESS_BUILD_GLHOST "Build the VTK-free headless GL host of the fusion shader (EGL/OSMesa at run time; needs glad2)" ON)
 
+# -DSHADOWLESS_SANITIZE=address,undefined: a sanitizer build (docs/reliability.md).
+include(cmake/Sanitizers.cmake)
+
 find_package(glm REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 
