@@ -101,6 +101,7 @@ endif ()
 
 if (SHADOWLESS_BUILD_TESTING)
   add_subdirectory(Testing/Core)
+  add_subdirectory(Testing/Fuzz) # fuzz.FuzzCore: random cases over the core API
   if (SHADOWLESS_BUILD_GLHOST)
     add_subdirectory(Testing/GLHost) # glhost.*: the headless GL host, with DISPLAY unset
   endif ()
