@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <sstream>
 #include <type_traits>
@@ -101,7 +100,7 @@ double patternValue(const std::string& pattern, const glm::dvec3& u, const doubl
 template <typename T>
 void valueRange(Rng& rng, double& lo, double& hi)
 {
-  if (std::is_integral_v<T>)
+  if constexpr (std::is_integral_v<T>)
   {
     const double tmin = static_cast<double>(std::numeric_limits<T>::lowest());
     const double tmax = static_cast<double>(std::numeric_limits<T>::max());
@@ -113,11 +112,13 @@ void valueRange(Rng& rng, double& lo, double& hi)
     }
     lo = std::floor(rng.uniform(tmin, tmax));
     hi = std::min(tmax, lo + std::floor(rng.logUniform(1.0, tmax - tmin + 1.0)));
-    return;
   }
-  const double m = rng.logUniform(1e-3, 1e6);
-  lo = -m * rng.uniform();
-  hi = m * rng.uniform();
+  else
+  {
+    const double m = rng.logUniform(1e-3, 1e6);
+    lo = -m * rng.uniform();
+    hi = m * rng.uniform();
+  }
 }
 
 template <typename T>
@@ -185,12 +186,13 @@ FuzzVolume makeVolume(Rng& rng, const Profile& profile)
   {
     v.view.dims[a] = rng.chance(0.2) ? 1 : rng.integer(1, 16);
   }
-  // Spacing ratios between axes up to 1000, over five decades of absolute scale.
+  // Spacing ratios between axes up to the API's limit (1000), over three decades of
+  // absolute scale (the opacity unit distance spans six more).
   const double base = rng.logUniform(1e-2, 10.0);
   const bool isotropic = rng.chance(0.3);
   for (int a = 0; a < 3; ++a)
   {
-    v.view.spacing[a] = isotropic ? base : base * std::pow(10.0, rng.uniform(0.0, 3.0));
+    v.view.spacing[a] = isotropic ? base : base * rng.logUniform(1.0, limits::SpacingRatioMax);
     v.view.origin[a] = rng.chance(0.5) ? 0.0 : rng.uniform(-1000.0, 1000.0);
   }
   capFieldCells(v.view, profile.maxFieldCells);

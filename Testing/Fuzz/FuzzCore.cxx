@@ -30,14 +30,23 @@
 using namespace shadowless;
 using namespace shadowless_fuzz;
 
+#if defined(__SANITIZE_ADDRESS__)
+// UBSan ends a report with exit(), which skips the death callback; abort() reaches the
+// SIGABRT handler, which prints the case's replay line. (The sanitizer tree builds ASan and
+// UBSan together; GCC defines no macro for UBSan alone.)
+extern "C" const char* __ubsan_default_options()
+{
+  return "abort_on_error=1:print_stacktrace=1";
+}
+#endif
+
 namespace
 {
 constexpr unsigned CaseTimeoutSeconds = 120;
 
-// Energy closure of the sweep's audit. TestFieldPhysics holds a 32^3 ball to 1e-5; the
-// fuzzer's grids run up to 8192 slices, over which the float rounding of the bilinear
-// weights and of T accumulates (docs/reliability.md, "Fuzzing").
-constexpr double ClosureTolerance = 1e-4;
+// Energy closure of the sweep's audit, as TestFieldPhysics requires of a 32^3 ball; the
+// worst of 10,000 CI cases (seed 1) is 8e-7 (docs/reliability.md, "Fuzzing").
+constexpr double ClosureTolerance = 1e-5;
 
 struct Options
 {
@@ -98,9 +107,28 @@ void reportDeath(const char* why)
   writeAll(" failures\n");
 }
 
+const char* signalName(int sig)
+{
+  switch (sig)
+  {
+    case SIGSEGV:
+      return "segmentation fault";
+    case SIGBUS:
+      return "bus error";
+    case SIGFPE:
+      return "floating-point exception";
+    case SIGILL:
+      return "illegal instruction";
+    case SIGABRT:
+      return "abort";
+    default:
+      return "a case ran past the time limit (hang?)";
+  }
+}
+
 void onSignal(int sig)
 {
-  reportDeath(sig == SIGALRM ? "a case ran past the time limit (hang?)" : strsignal(sig));
+  reportDeath(signalName(sig));
   std::signal(sig, SIG_DFL);
   std::raise(sig == SIGALRM ? SIGABRT : sig);
 }
@@ -108,15 +136,17 @@ void onSignal(int sig)
 void installCrashReporting()
 {
 #if defined(__SANITIZE_ADDRESS__)
-  // The sanitizers print their report, then call this before exiting.
+  // ASan handles the faults itself, prints its report and then calls this; UBSan reports
+  // end in abort() (__ubsan_default_options below), caught as SIGABRT.
   __sanitizer_set_death_callback([] { reportDeath("sanitizer error"); });
+  const int signals[] = { SIGABRT, SIGALRM };
 #else
-  for (int sig : { SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT })
+  const int signals[] = { SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGALRM };
+#endif
+  for (int sig : signals)
   {
     std::signal(sig, onSignal);
   }
-#endif
-  std::signal(SIGALRM, onSignal);
 }
 
 std::string replayCommand(const FuzzCase& c, const Options& o)
@@ -220,6 +250,18 @@ void checkRender(const FuzzCase& c, const TransferTable& table, const AmbientFie
   v.expect(one.rgba == two.rgba, "render: the image differs between 1 and 2 threads");
 }
 
+void checkClosure(const FuzzCase& c, const EnergyAudit& audit, Verdict& v)
+{
+  const double closure = audit.relativeClosureError();
+  if (closure > WorstClosure)
+  {
+    WorstClosure = closure;
+    WorstClosureCase = c.index;
+  }
+  v.expect(closure <= ClosureTolerance, "audit: energy closure error " + num(closure) + " above " +
+    num(ClosureTolerance) + " (emitted " + num(audit.emitted) + ", accounted " + num(audit.accounted()) + ")");
+}
+
 void checkCase(const FuzzCase& c, Verdict& v)
 {
   const TransferTable table(c.tf, c.tableRange[0], c.tableRange[1], c.tableWidth);
@@ -227,14 +269,7 @@ void checkCase(const FuzzCase& c, Verdict& v)
   p.threads = 1;
   const AmbientField one = computeAmbientField(c.volume.view, table, p);
   checkFieldValues(c, table, one, v);
-  const double closure = one.audit.relativeClosureError();
-  if (closure > WorstClosure)
-  {
-    WorstClosure = closure;
-    WorstClosureCase = c.index;
-  }
-  v.expect(closure <= ClosureTolerance, "audit: energy closure error " + num(closure) + " above " +
-    num(ClosureTolerance) + " (emitted " + num(one.audit.emitted) + ", accounted " + num(one.audit.accounted()) + ")");
+  checkClosure(c, one.audit, v);
   // The audit is serial bookkeeping beside the sweep (and most of a small case's time):
   // the second run leaves it off, which also checks that it does not change the field.
   p.threads = 2;
@@ -244,6 +279,7 @@ void checkCase(const FuzzCase& c, Verdict& v)
   if (p.f0 > 0.0)
   {
     p.f0 = 0.0;
+    p.threads = 1;
     checkReflectedShare(c, one, computeAmbientField(c.volume.view, table, p), v);
   }
   checkRender(c, table, one, v);
