@@ -118,166 +118,225 @@ void splat(const FieldGrid& grid, std::int64_t* fluence, const glm::dvec3& p, do
     }
   }
 }
+
+// What every reflected ray of one precompute shares: the grid, the step, the flux
+// thresholds and the 8^3-block occupancy used for empty-space skipping.
+struct RayMarch
+{
+  static constexpr int B = 8; // block edge in cells
+  const ClassifiedMedium& medium;
+  const InterfaceField& interfaces;
+  const AmbientFieldParams& params;
+  const FieldGrid& grid;
+  double dp, stopFlux, spawnFlux, cellVolume;
+  Box box;
+  glm::dvec3 invSpacing;
+  int nb[3];
+  std::vector<std::uint8_t> occupied;
+
+  RayMarch(const ClassifiedMedium& m, const InterfaceField& f, const AmbientFieldParams& p)
+    : medium(m)
+    , interfaces(f)
+    , params(p)
+    , grid(m.grid)
+  {
+    const double h = std::min({ grid.spacing.x, grid.spacing.y, grid.spacing.z });
+    this->dp = h;
+    this->stopFlux = params.epsilon * h * h;
+    this->spawnFlux = params.spawnEpsilon * h * h;
+    this->cellVolume = grid.spacing.x * grid.spacing.y * grid.spacing.z;
+    this->box = grid.box();
+    this->invSpacing = 1.0 / grid.spacing;
+    this->buildOccupancy();
+  }
+
+  // Blocks of 8^3 cells with no opacity are crossed in one jump (nothing interacts
+  // there), which is most of a CT under a bone or skin TF.
+  void buildOccupancy()
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      this->nb[a] = (grid.dims[a] + B - 1) / B;
+    }
+    this->occupied.assign(static_cast<std::size_t>(nb[0]) * nb[1] * nb[2], 0);
+    for (int k = 0; k < grid.dims[2]; ++k)
+      for (int j = 0; j < grid.dims[1]; ++j)
+        for (int i = 0; i < grid.dims[0]; ++i)
+        {
+          if (medium.mask[(static_cast<std::size_t>(k) * grid.dims[1] + j) * grid.dims[0] + i])
+          {
+            occupied[(static_cast<std::size_t>(k / B) * nb[1] + j / B) * nb[0] + i / B] = 1;
+          }
+        }
+  }
+
+  bool outside(const glm::dvec3& p) const
+  {
+    return p.x < box.min.x || p.y < box.min.y || p.z < box.min.z || p.x > box.max.x || p.y > box.max.y ||
+      p.z > box.max.z;
+  }
+
+  void cellOf(const glm::dvec3& p, int ijk[3]) const
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      int ii = static_cast<int>(std::floor((p[a] - grid.origin[a]) * invSpacing[a]));
+      ijk[a] = ii < 0 ? 0 : (ii >= grid.dims[a] ? grid.dims[a] - 1 : ii);
+    }
+  }
+
+  bool blockOccupied(const int ijk[3]) const
+  {
+    return occupied[(static_cast<std::size_t>(ijk[2] / B) * nb[1] + ijk[1] / B) * nb[0] + ijk[0] / B] != 0;
+  }
+
+  // Moves p to just past the exit face of the empty block holding cell ijk.
+  void skipBlock(glm::dvec3& p, const glm::dvec3& d, const int ijk[3]) const
+  {
+    double tExit = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a)
+    {
+      const int b0 = (ijk[a] / B) * B;
+      if (d[a] > 1e-12)
+      {
+        tExit = std::min(tExit, (grid.origin[a] + std::min(b0 + B, grid.dims[a]) * grid.spacing[a] - p[a]) / d[a]);
+      }
+      else if (d[a] < -1e-12)
+      {
+        tExit = std::min(tExit, (grid.origin[a] + b0 * grid.spacing[a] - p[a]) / d[a]);
+      }
+    }
+    p += std::max(tExit, 0.0) * d;
+  }
+
+  // One step in an absorbing cell (l = log transmittance per unit length < 0): splat the
+  // incident fluence (Eq 11), absorb, and reflect (Eq 9) into a child ray, the cap or
+  // the cut-off. Returns the flux that goes on.
+  double interact(const ReflectedRay& ray, const glm::dvec3& p, std::size_t cell, double l, double phi,
+    std::int64_t* target, bool atomic, ChunkResult& res) const
+  {
+    const glm::dvec3& d = ray.direction;
+    const double a = 1.0 - std::exp(l * dp);
+    if (atomic)
+    {
+      splat<true>(grid, target, p, phi * dp / cellVolume);
+    }
+    else
+    {
+      splat<false>(grid, target, p, phi * dp / cellVolume);
+    }
+    const double f = cellReflectance(interfaces, cell, d, params.f0);
+    const double reflected = a * f * phi;
+    res.audit.absorbed += a * (1.0 - f) * phi;
+    if (reflected >= spawnFlux && ray.generation < params.reflectionGenerations)
+    {
+      const glm::dvec3 n(interfaces.nx[cell], interfaces.ny[cell], interfaces.nz[cell]);
+      res.children.push_back({ p, glm::normalize(d - 2.0 * glm::dot(d, n) * n), reflected, ray.generation + 1 });
+    }
+    else if (reflected >= spawnFlux)
+    {
+      res.audit.capped += reflected;
+    }
+    else
+    {
+      res.audit.terminated += reflected;
+    }
+    return phi * (1.0 - a);
+  }
+
+  // Marches one ray with step h until it leaves the box (exited) or its flux falls below
+  // the cut-off (terminated), splatting and spawning on the way.
+  void trace(const ReflectedRay& ray, std::int64_t* target, bool atomic, ChunkResult& res) const
+  {
+    glm::dvec3 p = ray.origin;
+    const glm::dvec3 d = ray.direction;
+    double phi = ray.flux;
+    for (;;)
+    {
+      p += dp * d;
+      if (this->outside(p))
+      {
+        res.audit.exited += phi;
+        return;
+      }
+      int ijk[3];
+      this->cellOf(p, ijk);
+      if (!this->blockOccupied(ijk))
+      {
+        this->skipBlock(p, d, ijk);
+        continue;
+      }
+      const std::size_t cell = (static_cast<std::size_t>(ijk[2]) * grid.dims[1] + ijk[1]) * grid.dims[0] + ijk[0];
+      const double l = medium.logTransmittance[cell];
+      if (l < 0.0)
+      {
+        phi = this->interact(ray, p, cell, l, phi, target, atomic, res);
+      }
+      if (phi < stopFlux)
+      {
+        res.audit.terminated += phi;
+        return;
+      }
+    }
+  }
+};
+
+// Traces one generation of rays in chunks over a team. Each thread splats into its own
+// fixed-point grid (thread 0 into the result) when memory allows, else all share the
+// result with atomic adds; integer sums do not depend on the order, so the field is the
+// same either way.
+std::vector<ChunkResult> traceGeneration(const RayMarch& march, const std::vector<ReflectedRay>& rays,
+  std::vector<std::int64_t>& fluence, int threads)
+{
+  constexpr std::size_t ChunkSize = 256;
+  const std::size_t chunks = (rays.size() + ChunkSize - 1) / ChunkSize;
+  std::vector<ChunkResult> results(chunks);
+  const int team = static_cast<int>(std::min<std::size_t>(std::max(threads, 1), chunks));
+  const double privateBytes = static_cast<double>(team - 1) * fluence.size() * sizeof(std::int64_t);
+  const bool privateGrids = team > 1 && privateBytes <= 0.25 * march.params.memoryLimitBytes;
+  std::vector<std::vector<std::int64_t>> grids(privateGrids ? team - 1 : 0);
+  std::atomic<std::size_t> nextChunk{ 0 };
+  runTeam(team,
+    [&](int thread, int)
+    {
+      std::int64_t* target = fluence.data();
+      if (privateGrids && thread > 0)
+      {
+        grids[thread - 1].assign(fluence.size(), 0);
+        target = grids[thread - 1].data();
+      }
+      const bool atomic = team > 1 && !privateGrids;
+      for (std::size_t ch = nextChunk++; ch < chunks; ch = nextChunk++)
+      {
+        const std::size_t end = std::min(rays.size(), (ch + 1) * ChunkSize);
+        for (std::size_t r = ch * ChunkSize; r < end; ++r)
+        {
+          march.trace(rays[r], target, atomic, results[ch]);
+        }
+      }
+    });
+  for (const auto& g : grids)
+  {
+    for (std::size_t i = 0; i < g.size(); ++i)
+    {
+      fluence[i] += g[i];
+    }
+  }
+  return results;
+}
 } // namespace
 
 void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& medium,
   const InterfaceField& interfaces, const AmbientFieldParams& params,
   std::vector<std::int64_t>& fluence, EnergyAudit& audit, int threads)
 {
-  const FieldGrid& grid = medium.grid;
-  const double h = std::min({ grid.spacing.x, grid.spacing.y, grid.spacing.z });
-  const double dp = h;
-  const double stopFlux = params.epsilon * h * h;
-  const double spawnFlux = params.spawnEpsilon * h * h;
-  const double cellVolume = grid.spacing.x * grid.spacing.y * grid.spacing.z;
-  const Box box = grid.box();
-  const glm::dvec3 invSpacing = 1.0 / grid.spacing;
-  constexpr std::size_t ChunkSize = 256;
-
-  // Empty-space skipping: blocks of 8^3 cells with no opacity are crossed in one jump
-  // (nothing interacts there), which is most of a CT under a bone or skin TF.
-  constexpr int B = 8;
-  const int nb[3] = { (grid.dims[0] + B - 1) / B, (grid.dims[1] + B - 1) / B, (grid.dims[2] + B - 1) / B };
-  std::vector<std::uint8_t> occupied(static_cast<std::size_t>(nb[0]) * nb[1] * nb[2], 0);
-  for (int k = 0; k < grid.dims[2]; ++k)
-    for (int j = 0; j < grid.dims[1]; ++j)
-      for (int i = 0; i < grid.dims[0]; ++i)
-      {
-        if (medium.mask[(static_cast<std::size_t>(k) * grid.dims[1] + j) * grid.dims[0] + i])
-        {
-          occupied[(static_cast<std::size_t>(k / B) * nb[1] + j / B) * nb[0] + i / B] = 1;
-        }
-      }
-
+  const RayMarch march(medium, interfaces, params);
   while (!rays.empty())
   {
-    const std::size_t chunks = (rays.size() + ChunkSize - 1) / ChunkSize;
-    std::vector<ChunkResult> results(chunks);
-    // Each thread splats into its own fixed-point grid (thread 0 into the result) when
-    // memory allows, else all share the result with atomic adds; integer sums do not
-    // depend on the order, so the field is the same either way.
-    const int team = static_cast<int>(std::min<std::size_t>(std::max(threads, 1), chunks));
-    const double privateBytes = static_cast<double>(team - 1) * fluence.size() * sizeof(std::int64_t);
-    const bool privateGrids = team > 1 && privateBytes <= 0.25 * params.memoryLimitBytes;
-    std::vector<std::vector<std::int64_t>> grids(privateGrids ? team - 1 : 0);
-    std::atomic<std::size_t> nextChunk{ 0 };
-    runTeam(team,
-      [&](int thread, int)
-      {
-        std::int64_t* target = fluence.data();
-        if (privateGrids && thread > 0)
-        {
-          grids[thread - 1].assign(fluence.size(), 0);
-          target = grids[thread - 1].data();
-        }
-        const bool atomic = team > 1 && !privateGrids;
-        for (std::size_t ch = nextChunk++; ch < chunks; ch = nextChunk++)
-        {
-          ChunkResult& res = results[ch];
-          const std::size_t end = std::min(rays.size(), (ch + 1) * ChunkSize);
-          for (std::size_t r = ch * ChunkSize; r < end; ++r)
-          {
-            const ReflectedRay& ray = rays[r];
-            glm::dvec3 p = ray.origin;
-            const glm::dvec3 d = ray.direction;
-            double phi = ray.flux;
-            bool exited = false;
-            for (;;)
-            {
-              p += dp * d;
-              if (p.x < box.min.x || p.y < box.min.y || p.z < box.min.z || p.x > box.max.x ||
-                p.y > box.max.y || p.z > box.max.z)
-              {
-                exited = true;
-                break;
-              }
-              int ijk[3];
-              for (int a = 0; a < 3; ++a)
-              {
-                int ii = static_cast<int>(std::floor((p[a] - grid.origin[a]) * invSpacing[a]));
-                ijk[a] = ii < 0 ? 0 : (ii >= grid.dims[a] ? grid.dims[a] - 1 : ii);
-              }
-              const std::size_t block =
-                (static_cast<std::size_t>(ijk[2] / B) * nb[1] + ijk[1] / B) * nb[0] + ijk[0] / B;
-              if (!occupied[block])
-              {
-                // Jump to just past the block's exit face, then resume stepping.
-                double tExit = std::numeric_limits<double>::infinity();
-                for (int a = 0; a < 3; ++a)
-                {
-                  const int b0 = (ijk[a] / B) * B;
-                  if (d[a] > 1e-12)
-                  {
-                    tExit = std::min(tExit, (grid.origin[a] + std::min(b0 + B, grid.dims[a]) * grid.spacing[a] - p[a]) / d[a]);
-                  }
-                  else if (d[a] < -1e-12)
-                  {
-                    tExit = std::min(tExit, (grid.origin[a] + b0 * grid.spacing[a] - p[a]) / d[a]);
-                  }
-                }
-                p += std::max(tExit, 0.0) * d;
-                continue;
-              }
-              const std::size_t cell =
-                (static_cast<std::size_t>(ijk[2]) * grid.dims[1] + ijk[1]) * grid.dims[0] + ijk[0];
-              const double l = medium.logTransmittance[cell];
-              if (l < 0.0)
-              {
-                const double a = 1.0 - std::exp(l * dp);
-                // Fluence of the incident flux over this step (intensity units, Eq 11).
-                if (atomic)
-                {
-                  splat<true>(grid, target, p, phi * dp / cellVolume);
-                }
-                else
-                {
-                  splat<false>(grid, target, p, phi * dp / cellVolume);
-                }
-                const double f = cellReflectance(interfaces, cell, d, params.f0);
-                const double reflected = a * f * phi;
-                res.audit.absorbed += a * (1.0 - f) * phi;
-                phi *= 1.0 - a;
-                if (reflected >= spawnFlux && ray.generation < params.reflectionGenerations)
-                {
-                  const glm::dvec3 n(interfaces.nx[cell], interfaces.ny[cell], interfaces.nz[cell]);
-                  res.children.push_back({ p, glm::normalize(d - 2.0 * glm::dot(d, n) * n), reflected,
-                    ray.generation + 1 });
-                }
-                else if (reflected >= spawnFlux)
-                {
-                  res.audit.capped += reflected;
-                }
-                else
-                {
-                  res.audit.terminated += reflected;
-                }
-              }
-              if (phi < stopFlux)
-              {
-                break;
-              }
-            }
-            if (exited)
-            {
-              res.audit.exited += phi;
-            }
-            else
-            {
-              res.audit.terminated += phi;
-            }
-          }
-        }
-      });
-    for (const auto& g : grids)
-    {
-      for (std::size_t i = 0; i < g.size(); ++i)
-      {
-        fluence[i] += g[i];
-      }
-    }
+    const std::vector<ChunkResult> results = traceGeneration(march, rays, fluence, threads);
     audit.reflectedRays += rays.size();
     std::vector<ReflectedRay> next;
-    for (auto& res : results)
+    for (const auto& res : results)
     {
       audit.absorbed += res.audit.absorbed;
       audit.exited += res.audit.exited;
