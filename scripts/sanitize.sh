@@ -16,7 +16,8 @@
 #   SHADOWLESS_SANITIZE_VTK  1 (default): also the VTK modules and mapper tests; 0: not
 #   SHADOWLESS_FUZZ_CASES, SHADOWLESS_FUZZ_SEED, SHADOWLESS_FUZZ_SECONDS,
 #   SHADOWLESS_FUZZ_PROFILE  passed to FuzzCore (see Testing/Fuzz/FuzzCore.cxx)
-# Extra arguments go to every ctest call, e.g. ./scripts/sanitize.sh -j2
+# Extra arguments go to every ctest call (which runs -j$(nproc) unless they say otherwise),
+# e.g. ./scripts/sanitize.sh -j1
 set -euo pipefail
 # shellcheck source=scripts/common.sh
 . "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -56,30 +57,34 @@ stage() { # stage NAME CMD...: run CMD, time it, remember a failure
   ((rc == 0)) || failed+=("${name}")
 }
 
+# -O1 -g1 (line tables, which the reports need) compiles the pybind module in half the
+# time of -O2 -g; the core keeps its own -O3 (Rendering/Core/CMakeLists.txt).
 build() {
-  local vtk=OFF
+  local vtk=OFF flags="-O1 -g1 -DNDEBUG"
   if [[ "${WITH_VTK}" == 1 ]]; then
     vtk=ON
   fi
   cmake -S . -B "${ASAN_DIR}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="${flags}" -DCMAKE_C_FLAGS_RELWITHDEBINFO="${flags}" \
     -DPython3_EXECUTABLE="${SYSTEM_PYTHON}" -DSHADOWLESS_SANITIZE="${SANITIZE}" \
     -DSHADOWLESS_BUILD_VTK="${vtk}" -DSHADOWLESS_BUILD_HEADLESS="${vtk}" -DSHADOWLESS_BUILD_PLUGIN=OFF \
     -DSHADOWLESS_BUILD_GLHOST=OFF "${launcher[@]}" >/dev/null
   cmake --build "${ASAN_DIR}" -j"$(nproc)"
 }
 
+ctest_args=(--test-dir "${ASAN_DIR}" --output-on-failure --no-tests=error -j"$(nproc)")
 python_regex="^python\\.($(IFS='|'; echo "${SANITIZED_PYTESTS[*]}"))\$"
 mapper_regex="-($(IFS='|'; echo "${SANITIZED_MAPPER_TESTS[*]}"))\$"
 
 stage "build build-asan/ (${SANITIZE})" build
 if [[ -z "${failed[*]}" ]]; then
-  stage "core tests" ctest --test-dir "${ASAN_DIR}" --output-on-failure --no-tests=error -L '^core$' "$@"
+  stage "core tests" ctest "${ctest_args[@]}" -L '^core$' "$@"
   # Rendering tests: EGL without DISPLAY, else Xvfb (common.sh, run_display).
   stage "pytest ${SANITIZED_PYTESTS[*]}" \
-    run_display ctest --test-dir "${ASAN_DIR}" --output-on-failure --no-tests=error -R "${python_regex}" "$@"
+    run_display ctest "${ctest_args[@]}" -R "${python_regex}" "$@"
   if [[ "${WITH_VTK}" == 1 ]]; then
     stage "mapper tests ${SANITIZED_MAPPER_TESTS[*]}" \
-      run_display ctest --test-dir "${ASAN_DIR}" --output-on-failure --no-tests=error -R "${mapper_regex}" "$@"
+      run_display ctest "${ctest_args[@]}" -R "${mapper_regex}" "$@"
   fi
   stage "FuzzCore (${SHADOWLESS_FUZZ_CASES} cases, seed ${SHADOWLESS_FUZZ_SEED})" "${ASAN_DIR}/bin/FuzzCore"
 fi

@@ -355,12 +355,23 @@ double number(const char* text, const char* what)
   return v;
 }
 
+std::uint64_t seedNumber(const char* text, const char* what)
+{
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(text, &end, 10);
+  if (end == text || *end != '\0' || text[0] == '-')
+  {
+    usage((std::string(what) + " '" + text + "' is not a seed (a non-negative integer)").c_str());
+  }
+  return static_cast<std::uint64_t>(v);
+}
+
 Options parseOptions(int argc, char** argv)
 {
   Options o;
   auto env = [](const char* name) { return std::getenv(name); };
   if (const char* s = env("SHADOWLESS_FUZZ_SEED"))
-    o.seed = static_cast<std::uint64_t>(number(s, "SHADOWLESS_FUZZ_SEED"));
+    o.seed = seedNumber(s, "SHADOWLESS_FUZZ_SEED");
   if (const char* s = env("SHADOWLESS_FUZZ_CASES"))
     o.cases = static_cast<long>(number(s, "SHADOWLESS_FUZZ_CASES"));
   if (const char* s = env("SHADOWLESS_FUZZ_SECONDS"))
@@ -381,7 +392,7 @@ Options parseOptions(int argc, char** argv)
     }
     const char* value = argv[++i];
     if (a == "--seed")
-      o.seed = std::strtoull(value, nullptr, 10);
+      o.seed = seedNumber(value, "--seed");
     else if (a == "--cases")
       o.cases = static_cast<long>(number(value, "--cases"));
     else if (a == "--seconds")
