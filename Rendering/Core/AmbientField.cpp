@@ -289,21 +289,63 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   return m;
 }
 
-double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+namespace detail
 {
-  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+double privateFluenceBytes(const FieldGrid& grid, const AmbientFieldParams& params)
+{
+  const double bytes = (resolveThreads(params.threads) - 1.0) * grid.cellCount() * sizeof(std::int64_t);
+  return bytes <= 0.25 * params.memoryLimitBytes ? bytes : 0.0;
+}
+
+double fieldWorkingBytes(const FieldGrid& g, const AmbientFieldParams& params)
+{
   const double cells = static_cast<double>(g.cellCount());
   // Accumulator, medium (log transmittance + mask) and their transposed copies for the
   // x-dominant lights, the stored field, plus slice buffers.
   double bytes = cells * (4.0 + 5.0) * 2.0 + cells * 4.0;
   if (params.f0 > 0.0)
   {
-    bytes += cells * (16.0 + 8.0); // interfaces + fixed-point fluence
+    // Interfaces, fixed-point fluence, the tracer's per-thread fluence.
+    bytes += cells * (16.0 + 8.0) + privateFluenceBytes(g, params);
   }
   const double slice = static_cast<double>(std::max({ g.dims[0], g.dims[1], g.dims[2] }));
   bytes += 2.0 * params.numberOfLights * (slice + 4.0) * (slice + 4.0) * 4.0 / 3.0;
   return bytes;
 }
+} // namespace detail
+
+double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+{
+  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  double bytes = detail::fieldWorkingBytes(g, params);
+  if (params.f0 > 0.0)
+  {
+    bytes += detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
+  }
+  return bytes;
+}
+
+namespace
+{
+// The memory error: what is needed, for what, the limit, and how to fit.
+[[noreturn]] void throwOverMemoryLimit(const VolumeView& volume, const AmbientFieldParams& params, double need)
+{
+  constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
+  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  std::ostringstream msg;
+  msg.precision(3);
+  msg << "volume " << volume.dims[0] << "x" << volume.dims[1] << "x" << volume.dims[2] << " "
+      << scalarTypeName(volume.type) << " needs " << need / GiB << " GiB for the ambient field (" << g.dims[0] << "x"
+      << g.dims[1] << "x" << g.dims[2] << " at divisor " << params.resolutionDivisor << "); the limit is "
+      << params.memoryLimitBytes / GiB << " GiB: lower FieldResolutionScale (0.5 or 0.25)";
+  if (params.f0 > 0.0)
+  {
+    const double rays = detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
+    msg << " or set F0 to 0 (its reflected rays take " << rays / GiB << " GiB at least)";
+  }
+  throw std::invalid_argument(msg.str());
+}
+} // namespace
 
 AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& table,
   const AmbientFieldParams& params)
@@ -318,16 +360,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   const double need = estimatePrecomputeBytes(volume, params);
   if (need > params.memoryLimitBytes)
   {
-    const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
-    std::ostringstream msg;
-    msg.precision(3);
-    msg << "volume " << volume.dims[0] << "x" << volume.dims[1] << "x" << volume.dims[2] << " "
-        << scalarTypeName(volume.type) << " needs " << need / (1024.0 * 1024.0 * 1024.0)
-        << " GiB for the ambient field (" << g.dims[0] << "x" << g.dims[1] << "x" << g.dims[2]
-        << " at divisor " << params.resolutionDivisor << "); the limit is "
-        << params.memoryLimitBytes / (1024.0 * 1024.0 * 1024.0)
-        << " GiB: lower FieldResolutionScale (0.5 or 0.25)";
-    throw std::invalid_argument(msg.str());
+    throwOverMemoryLimit(volume, params, need);
   }
   const int threads = detail::resolveThreads(params.threads);
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);

@@ -19,8 +19,9 @@
 //
 // The code follows those steps: groupLights (the stencil of each light), a GroupSweep
 // per group (its layout, buffers, interface index), sweepGroupThread (sweepRow for each
-// row of a slice, then finishStep: spawn gathering, the audit, progress), then
-// traceGroupReflections, and finally addFromXZY un-transposes the x-dominant sums.
+// row of a thread's row blocks, then finishStep: spawn gathering under the ray budget,
+// the audit, progress), then traceGroupReflections, and finally addFromXZY
+// un-transposes the x-dominant sums.
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -278,10 +279,14 @@ struct GroupSweep
   // Two transmittance buffers per light, ones everywhere (the halo stays 1: light
   // enters unoccluded from outside the grid).
   std::vector<float> buffers;
-  int team; // threads sweeping the group (no more than rows)
+  // The rows of a slice fall in `blocks` fixed blocks, whole blocks to a thread, so that
+  // a block's spawns, and what the budget keeps of them, do not depend on the threads.
+  int blocks;
+  int team; // threads sweeping the group (no more than blocks)
   InterfaceRows iface;
-  std::vector<std::vector<std::vector<ReflectedRay>>> sliceSpawns; // [light][thread], one step
-  std::vector<std::vector<ReflectedRay>> groupSpawns;               // [light], all steps
+  std::size_t blockBudget = 0;        // spawnBlockBudget of the group's ray budget
+  std::vector<RayBudget> blockSpawns; // [block], one step, each under blockBudget
+  RayBudget groupSpawns;              // one part per light, all steps, under the budget
 
   GroupSweep(SweepState& state, const std::vector<GroupLight>& groupLights, const SliceLayout& layout, int sgn,
     const float* medium, float* accumulator)
@@ -294,15 +299,19 @@ struct GroupSweep
     , pitch(static_cast<std::size_t>(layout.cols) + 2 * Halo)
     , bufSize(pitch * (static_cast<std::size_t>(layout.rows) + 2 * Halo))
     , buffers(2 * bufSize * groupLights.size(), 1.0f)
-    , team(std::max(1, std::min(state.threads, layout.rows)))
+    , blocks(std::min(layout.rows, SpawnBlocks))
+    , team(std::max(1, std::min(state.threads, blocks)))
   {
     if (state.reflect)
     {
-      this->sliceSpawns.assign(groupLights.size(), std::vector<std::vector<ReflectedRay>>(this->team));
-      this->groupSpawns.resize(groupLights.size());
+      const std::size_t budget = reflectedRayBudget(state.grid, state.params);
+      this->groupSpawns = RayBudget(state.spawnThreshold, budget, static_cast<int>(groupLights.size()));
+      this->blockBudget = spawnBlockBudget(budget);
+      this->blockSpawns.assign(this->blocks, RayBudget(state.spawnThreshold, this->blockBudget));
       this->iface = indexInterfaces(*this);
     }
   }
+  std::size_t blockBegin(int block) const { return static_cast<std::size_t>(this->L.rows) * block / this->blocks; }
   float* buffer(int l, int parity) { return this->buffers.data() + (2 * l + parity) * this->bufSize; }
   int sliceOfStep(int step) const { return this->sign ? this->L.slices - 1 - step : step; }
   // Cell centre relative to the rig centre.
@@ -382,13 +391,13 @@ void markCovered(const GroupSweep& g, const GroupLight& gl, int slice, int r, st
 
 // Spawn the reflected rays of one row of light l (Eq 9): only interface cells (mask and
 // g > 0) can reflect, so only those are visited.
-void spawnFromRow(GroupSweep& g, int thread, int l, int slice, std::size_t r, const RowBuffers& b, const float* upRow)
+void spawnFromRow(GroupSweep& g, int block, int l, int slice, std::size_t r, const RowBuffers& b, const float* upRow)
 {
   const GroupLight& gl = g.lights[l];
   const Stencil& s = gl.stencil;
   const glm::dvec3 d = -gl.omega;
   const InterfaceField& f = *g.s.interfaces;
-  auto& spawns = g.sliceSpawns[l][thread];
+  RayBudget& spawns = g.blockSpawns[block];
   const std::size_t rowId = static_cast<std::size_t>(slice) * g.L.rows + r;
   for (std::uint32_t q = g.iface.rowStart[rowId]; q < g.iface.rowStart[rowId + 1]; ++q)
   {
@@ -405,14 +414,15 @@ void spawnFromRow(GroupSweep& g, int thread, int l, int slice, std::size_t r, co
       ray.direction = glm::normalize(d - 2.0 * glm::dot(d, n) * n);
       ray.flux = phiR;
       ray.generation = 1;
-      spawns.push_back(ray);
+      ray.light = l;
+      spawns.add(ray);
     }
   }
 }
 
 // One row of every light of the group (rows outside, lights inside: the accumulator and
 // medium rows stay in L1 while every light updates them).
-void sweepRow(GroupSweep& g, int thread, int slice, int parity, std::size_t r, RowScratch& scratch)
+void sweepRow(GroupSweep& g, int block, int slice, int parity, std::size_t r, RowScratch& scratch)
 {
   const std::size_t offset = slice * g.L.sliceStride + r * g.L.rowStride;
   const float* lt = g.logT + offset;
@@ -433,7 +443,7 @@ void sweepRow(GroupSweep& g, int thread, int slice, int parity, std::size_t r, R
     }
     if (g.s.reflect)
     {
-      spawnFromRow(g, thread, l, slice, r, b, g.s.rim ? scratch.up.data() : nullptr);
+      spawnFromRow(g, block, l, slice, r, b, g.s.rim ? scratch.up.data() : nullptr);
     }
   }
 }
@@ -530,13 +540,15 @@ void auditExits(GroupSweep& g, int l, int step, int parity)
   }
 }
 
-// Moves one step's per-thread spawns of light l to the group's list, in thread order.
-void gatherSpawns(GroupSweep& g, int l)
+// Moves one step's spawns to the group's lists, block after block (so each light's rays
+// stay in row order), and opens the next step's block lists at the group's threshold.
+void gatherSpawns(GroupSweep& g)
 {
-  for (auto& v : g.sliceSpawns[l])
+  for (RayBudget& block : g.blockSpawns)
   {
-    g.groupSpawns[l].insert(g.groupSpawns[l].end(), v.begin(), v.end());
-    v.clear();
+    g.groupSpawns.absorb(block);
+    block = RayBudget(g.s.spawnThreshold, g.blockBudget);
+    block.raiseTo(g.groupSpawns.threshold());
   }
 }
 
@@ -559,17 +571,14 @@ void reportProgress(SweepState& s, std::size_t lights, int step)
 // fixed order, the audit, progress).
 void finishStep(GroupSweep& g, int step, int slice, int parity)
 {
-  for (int l = 0; l < static_cast<int>(g.lights.size()); ++l)
+  if (g.s.reflect)
   {
-    if (g.s.reflect)
-    {
-      gatherSpawns(g, l);
-    }
-    if (g.s.doAudit)
-    {
-      auditCells(g, l, step, slice, parity);
-      auditExits(g, l, step, parity);
-    }
+    gatherSpawns(g);
+  }
+  for (int l = 0; g.s.doAudit && l < static_cast<int>(g.lights.size()); ++l)
+  {
+    auditCells(g, l, step, slice, parity);
+    auditExits(g, l, step, parity);
   }
   reportProgress(g.s, g.lights.size(), step);
 }
@@ -580,7 +589,7 @@ void finishStep(GroupSweep& g, int step, int slice, int parity)
 void sweepGroupThread(GroupSweep& g, Barrier& barrier, int thread)
 {
   const bool serialPhase = g.s.doAudit || g.s.reflect;
-  const auto rows = partition(static_cast<std::size_t>(g.L.rows), thread, g.team);
+  const auto myBlocks = partition(static_cast<std::size_t>(g.blocks), thread, g.team);
   RowScratch scratch;
   scratch.up.resize(g.L.cols);
   scratch.covered.resize(g.s.rim ? g.L.cols : 0);
@@ -588,9 +597,12 @@ void sweepGroupThread(GroupSweep& g, Barrier& barrier, int thread)
   {
     const int slice = g.sliceOfStep(step);
     const int parity = step & 1;
-    for (std::size_t r = rows.first; r < rows.second; ++r)
+    for (std::size_t b = myBlocks.first; b < myBlocks.second; ++b)
     {
-      sweepRow(g, thread, slice, parity, r, scratch);
+      for (std::size_t r = g.blockBegin(b); r < g.blockBegin(b + 1); ++r)
+      {
+        sweepRow(g, static_cast<int>(b), slice, parity, r, scratch);
+      }
     }
     if (thread == 0 && !serialPhase)
     {
@@ -612,21 +624,21 @@ void sweepGroupThread(GroupSweep& g, Barrier& barrier, int thread)
   }
 }
 
-// Traces the group's reflected rays (Eqs 8 to 11) after its sweep, in light order.
-void traceGroupReflections(GroupSweep& g, double* reflectSeconds)
+// Traces the group's reflected rays (Eqs 8 to 11) after its sweep, in light order; the
+// progress callback, asked between waves of rays, may cancel. Returns false then.
+bool traceGroupReflections(GroupSweep& g, double* reflectSeconds)
 {
-  std::vector<ReflectedRay> rays;
-  for (auto& v : g.groupSpawns)
-  {
-    rays.insert(rays.end(), v.begin(), v.end());
-    std::vector<ReflectedRay>().swap(v);
-  }
+  SweepState& s = g.s;
+  s.audit.terminated += g.groupSpawns.terminated(); // first-generation rays the budget dropped
+  s.audit.budgetDroppedRays += g.groupSpawns.dropped();
   const auto t0 = std::chrono::steady_clock::now();
-  traceReflectedRays(std::move(rays), g.s.medium, *g.s.interfaces, g.s.params, *g.s.fluence, g.s.audit, g.s.threads);
+  const bool done = traceReflectedRays(g.groupSpawns.take(), s.medium, *s.interfaces, s.params, *s.fluence, s.audit,
+    s.threads, [&s] { return !s.params.progress || s.params.progress(static_cast<double>(s.doneWork) / s.totalWork); });
   if (reflectSeconds)
   {
     *reflectSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
+  return done;
 }
 } // namespace
 
@@ -672,9 +684,9 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
       {
         return false;
       }
-      if (s.reflect)
+      if (s.reflect && !traceGroupReflections(g, reflectSeconds))
       {
-        traceGroupReflections(g, reflectSeconds);
+        return false;
       }
     }
   if (needXZY)

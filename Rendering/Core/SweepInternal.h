@@ -6,6 +6,7 @@
 #include <glm/vec3.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace shadowless
@@ -34,21 +35,97 @@ inline float cellReflectance(const InterfaceField& f, std::size_t cell, const gl
   return static_cast<float>(g * schlick(f0, c));
 }
 
-/// A reflected ray: start point (dataset coordinates), direction, flux, generation.
+/// A reflected ray: start point (dataset coordinates), direction, flux, generation, and
+/// the light of its group that spawned it (generation 1 only).
 struct ReflectedRay
 {
   glm::dvec3 origin;
   glm::dvec3 direction;
   double flux;
   int generation;
+  int light = 0;
 };
+
+/// Rays in one or more lists, taken in order as one (a group's first generation comes
+/// one list per light).
+using RayParts = std::vector<std::vector<ReflectedRay>>;
+
+/**
+ * Reflected rays under a budget (docs/core.md, "Ray budget"): a list that holds at most
+ * `capacity` rays. When one more would not fit, its threshold doubles until the list is
+ * at most half full (so refilling it takes as many rays as it holds), and the rays below
+ * the threshold are terminated: dropped, their flux summed in terminated(). Rays offered
+ * below the threshold are terminated too. With parts > 1 the rays are kept in one list
+ * per part (ray.light), in the order they came, sharing the one budget. Which rays
+ * survive depends only on the order they are offered in.
+ */
+class RayBudget
+{
+public:
+  RayBudget() = default;
+  RayBudget(double threshold, std::size_t capacity, int parts = 1);
+  void add(const ReflectedRay& ray);
+  /// Offers other's rays to this list (add), in order, and takes over what other
+  /// terminated; leaves other empty.
+  void absorb(RayBudget& other);
+  /// The rays, part after part; leaves the list empty.
+  RayParts take();
+  double threshold() const { return this->Threshold; }
+  double terminated() const { return this->Terminated; }
+  /// Raises the threshold to `threshold` (if higher), terminating the rays below it.
+  void raiseTo(double threshold);
+  /// Rays it terminated whose flux was at or above the threshold it was made with: the
+  /// ones the budget cost.
+  std::uint64_t dropped() const { return this->Dropped; }
+  std::size_t size() const { return this->Count; }
+
+private:
+  std::vector<ReflectedRay>& partOf(const ReflectedRay& ray);
+  void terminate(const ReflectedRay& ray);
+  void makeRoom();
+  RayParts Parts{ 1 };
+  double Threshold = 0.0;
+  std::size_t Capacity = 0;
+  std::size_t Count = 0;
+  double Terminated = 0.0;
+  double Base = 0.0;
+  std::uint64_t Dropped = 0;
+};
+
+/// Bytes of the precompute besides the reflected rays (estimatePrecomputeBytes is this
+/// plus the rays at their budget).
+double fieldWorkingBytes(const FieldGrid& grid, const AmbientFieldParams& params);
+
+/// The tracer's per-thread fixed-point fluence grids: (threads - 1) grids when they take
+/// at most a quarter of the memory limit, else none (the threads then add atomically).
+double privateFluenceBytes(const FieldGrid& grid, const AmbientFieldParams& params);
+
+/// The most rays one generation of a group's reflections holds (docs/core.md, "Ray
+/// budget"): one per field cell and at least 2^16, lowered to what fits in the memory
+/// limit beside fieldWorkingBytes, but never below 2^16 (the memory check refuses then).
+std::size_t reflectedRayBudget(const FieldGrid& grid, const AmbientFieldParams& params);
+
+/// Row blocks of a slice whose spawns the sweep keeps apart (whole blocks to a thread).
+constexpr int SpawnBlocks = 64;
+
+/// Spawns one row block of a slice may hold in a step: a 256th of the budget, at least
+/// 1024 (more than a block's cells times a group's lights on the usual grids and rigs).
+std::size_t spawnBlockBudget(std::size_t budget);
+
+/// Bytes the reflected rays may hold at once under `budget`: while a group's first
+/// generation is gathered, the group's list and one slice's spawns; while generations
+/// are traced, the generation, and for more than one the next one and a wave's children.
+double reflectedRayBytes(std::size_t budget, int generations);
 
 /// Trace reflected rays through the classified medium (Eqs 8 to 11), splatting their
 /// fluence into `fluence` (fixed point, 2^-32 units, so the sum is order independent)
-/// and adding their fate to the audit. Children are traced breadth-first.
-void traceReflectedRays(std::vector<ReflectedRay> rays, const ClassifiedMedium& medium,
+/// and adding their fate to the audit. Children are traced breadth-first, each
+/// generation under reflectedRayBudget, in waves of rays; between two waves
+/// `keepGoing` (when set) is asked whether to go on. Returns false when it said no.
+bool traceReflectedRays(RayParts rays, const ClassifiedMedium& medium,
   const InterfaceField& interfaces, const AmbientFieldParams& params,
-  std::vector<std::int64_t>& fluence, EnergyAudit& audit, int threads);
+  std::vector<std::int64_t>& fluence, EnergyAudit& audit, int threads,
+  const std::function<bool()>& keepGoing = {});
 
 constexpr double FluenceFixedPointScale = 4294967296.0; // 2^32
 } // namespace detail

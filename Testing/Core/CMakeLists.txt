@@ -16,6 +16,7 @@ set(shadowless_core_tests
   TestDeterminism
   TestExtremes
   TestThinAxes
+  TestReflectionBudget
   TestOccupancy
 )
 foreach (t IN LISTS shadowless_core_tests)

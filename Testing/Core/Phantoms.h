@@ -102,4 +102,18 @@ inline shadowless::AmbientFieldParams fieldParams(int lights, int divisor = 1)
   p.f0 = 0.0;
   return p;
 }
+
+/// Every reflection parameter at its extreme (F0 = 1, the least cut-off and spawn
+/// thresholds, the most generations), with the energy audit.
+inline shadowless::AmbientFieldParams extremeReflectionParams(int lights)
+{
+  namespace limits = shadowless::limits;
+  shadowless::AmbientFieldParams p = fieldParams(lights);
+  p.f0 = 1.0;
+  p.epsilon = limits::EpsilonMin;
+  p.spawnEpsilon = limits::SpawnEpsilonMin;
+  p.reflectionGenerations = limits::ReflectionGenerationsMax;
+  p.energyAudit = true;
+  return p;
+}
 } // namespace shadowless_test

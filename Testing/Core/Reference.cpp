@@ -231,7 +231,9 @@ ReferenceResult shootingReference(const VolumeView& volume, const TransferTable&
   }
   if (reflect)
   {
-    detail::traceReflectedRays(std::move(spawned), medium, interfaces, params, fluence, audit, 0);
+    detail::RayParts rays(1);
+    rays[0] = std::move(spawned);
+    detail::traceReflectedRays(std::move(rays), medium, interfaces, params, fluence, audit, 0);
   }
   out.values.assign(n, 0.0f);
   for (std::size_t c = 0; c < n; ++c)

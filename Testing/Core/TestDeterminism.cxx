@@ -45,6 +45,25 @@ void fieldAcrossThreads()
   }
 }
 
+// With every reflection parameter at its extreme the ray budget is in force (it drops
+// rays); what it keeps must not depend on the threads.
+void budgetAcrossThreads()
+{
+  Phantom ball = ballPhantom(12, 4.0);
+  AmbientFieldParams p = extremeReflectionParams(72);
+  p.threads = 1;
+  const AmbientField one = computeAmbientField(ball.view, rampTable(0.6), p);
+  p.threads = 2;
+  const AmbientField two = computeAmbientField(ball.view, rampTable(0.6), p);
+  check(one.audit.budgetDroppedRays > 0 && sameBits(one.toFloat32(), two.toFloat32()) &&
+      one.audit.reflectedRays == two.audit.reflectedRays &&
+      one.audit.budgetDroppedRays == two.audit.budgetDroppedRays && one.audit.terminated == two.audit.terminated,
+    fmt("F0 = 1, 4 generations, the budget dropping %llu rays: the field, the %llu rays traced and the audit are "
+        "the same with 1 and 2 threads",
+      static_cast<unsigned long long>(one.audit.budgetDroppedRays),
+      static_cast<unsigned long long>(one.audit.reflectedRays)));
+}
+
 void renderAcrossThreads()
 {
   Phantom ball = ballPhantom(24, 8.0);
@@ -63,5 +82,6 @@ void renderAcrossThreads()
 
 int main()
 {
-  return runTests("TestDeterminism", { { "field", fieldAcrossThreads }, { "render", renderAcrossThreads } });
+  return runTests("TestDeterminism",
+    { { "field", fieldAcrossThreads }, { "ray budget", budgetAcrossThreads }, { "render", renderAcrossThreads } });
 }

@@ -217,13 +217,7 @@ void scalarTypesAndRanges()
 void reflectionExtremes()
 {
   Phantom ball = ballPhantom(16, 5.0, 0.8);
-  AmbientFieldParams p = fieldParams(12);
-  p.f0 = 1.0;
-  p.epsilon = limits::EpsilonMin;
-  p.spawnEpsilon = limits::SpawnEpsilonMin;
-  p.reflectionGenerations = limits::ReflectionGenerationsMax;
-  p.energyAudit = true;
-  const AmbientField f = computeAmbientField(ball.view, stepTable(0.5, 0.9), p);
+  const AmbientField f = computeAmbientField(ball.view, stepTable(0.5, 0.9), extremeReflectionParams(12));
   check(finite(f.toFloat32()) && f.audit.relativeClosureError() < 1e-5,
     fmt("F0 = 1, epsilon 1e-6, 4 generations: terminates (%llu rays), finite, audit closes (%.1e)",
       static_cast<unsigned long long>(f.audit.reflectedRays), f.audit.relativeClosureError()));

@@ -417,6 +417,7 @@ py::object auditDict(const FieldHandle& h)
   d["terminated"] = a.terminated;
   d["capped"] = a.capped;
   d["reflected_rays"] = a.reflectedRays;
+  d["budget_dropped_rays"] = a.budgetDroppedRays;
   d["relative_closure_error"] = a.relativeClosureError();
   return std::move(d);
 }
@@ -1043,7 +1044,7 @@ PYBIND11_MODULE(core, m)
       "Hash of the opacity table, unit distance and range the field depends on (0 if unknown).")
     .def_property_readonly("audit", &auditDict,
       "Energy audit dict (emitted, absorbed, exited, clipped, terminated, capped, "
-      "reflected_rays, relative_closure_error) when computed with audit=True, else None.")
+      "reflected_rays, budget_dropped_rays, relative_closure_error) when computed with audit=True, else None.")
     .def_property_readonly("parameters", [](const FieldHandle& h) { return h.parameters.attr("copy")(); },
       "The compute_field arguments the field was made with.")
     .def_static("from_values", &fieldFromValues, py::arg("values"), py::arg("spacing"),

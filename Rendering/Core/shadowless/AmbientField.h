@@ -71,6 +71,7 @@ struct EnergyAudit
   double terminated = 0.0; ///< reflected flux below the spawn or cut-off thresholds
   double capped = 0.0;     ///< reflected flux above threshold at the generation cap
   std::uint64_t reflectedRays = 0;
+  std::uint64_t budgetDroppedRays = 0; ///< rays the ray budget terminated (in `terminated`)
   double accounted() const { return absorbed + exited + clipped + terminated + capped; }
   /// |emitted - accounted| / emitted.
   double relativeClosureError() const;
