@@ -268,21 +268,42 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   return m;
 }
 
-double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+namespace detail
 {
-  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+double privateFluenceBytes(const FieldGrid& grid, const AmbientFieldParams& params)
+{
+  const double bytes = (resolveThreads(params.threads) - 1.0) * grid.cellCount() * sizeof(std::int64_t);
+  return bytes <= 0.25 * params.memoryLimitBytes ? bytes : 0.0;
+}
+
+double fieldWorkingBytes(const FieldGrid& g, const AmbientFieldParams& params)
+{
   const double cells = static_cast<double>(g.cellCount());
   // Accumulator, medium (log transmittance + mask) and their transposed copies for the
   // x-dominant lights, the stored field, plus slice buffers.
   double bytes = cells * (4.0 + 5.0) * 2.0 + cells * 4.0;
   if (params.f0 > 0.0)
   {
-    bytes += cells * (16.0 + 8.0); // interfaces + fixed-point fluence
+    // Interfaces, fixed-point fluence, the tracer's per-thread fluence.
+    bytes += cells * (16.0 + 8.0) + privateFluenceBytes(g, params);
   }
   const double slice = static_cast<double>(std::max({ g.dims[0], g.dims[1], g.dims[2] }));
   bytes += 2.0 * params.numberOfLights * (slice + 4.0) * (slice + 4.0) * 4.0 / 3.0;
   return bytes;
 }
+} // namespace detail
+
+double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+{
+  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  double bytes = detail::fieldWorkingBytes(g, params);
+  if (params.f0 > 0.0)
+  {
+    bytes += detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
+  }
+  return bytes;
+}
+
 
 AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& table,
   const AmbientFieldParams& params)

@@ -2,6 +2,8 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/Limits.h"
 
+#include "SweepInternal.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -152,6 +154,39 @@ double memoryLimitBytes(double gib)
   return gib > 0.0 ? gib * GiB : automaticMemoryLimitBytes();
 }
 
+// How to fit a precompute that needs `need` bytes: the first coarser field that fits, else
+// the limit to raise to (with the coarsest field, when that asks for less).
+static std::string fitRemedy(const VolumeView& volume, const AmbientFieldParams& params, double need)
+{
+  std::ostringstream msg;
+  msg.precision(3);
+  AmbientFieldParams coarser = params;
+  double coarserNeed = need;
+  for (int d = 2 * params.resolutionDivisor; d <= limits::FieldResolutionDivisorMax; d *= 2)
+  {
+    coarser.resolutionDivisor = d;
+    coarserNeed = estimatePrecomputeBytes(volume, coarser);
+    if (coarserNeed <= params.memoryLimitBytes)
+    {
+      msg << "lower FieldResolutionScale to " << 1.0 / d << " (needs " << coarserNeed / GiB
+          << " GiB) or raise MemoryLimitGiB to at least " << gibAtLeast(need);
+      return msg.str();
+    }
+  }
+  if (gibAtLeast(coarserNeed) < gibAtLeast(need))
+  {
+    msg << "raise MemoryLimitGiB to at least " << gibAtLeast(coarserNeed)
+        << " and lower FieldResolutionScale to " << 1.0 / coarser.resolutionDivisor << ", or to "
+        << gibAtLeast(need) << " as it is";
+  }
+  else
+  {
+    msg << "raise MemoryLimitGiB to at least " << gibAtLeast(need);
+  }
+  msg << " (or crop or downsample the volume)";
+  return msg.str();
+}
+
 double checkPrecomputeMemory(const VolumeView& volume, const AmbientFieldParams& params)
 {
   const double need = estimatePrecomputeBytes(volume, params);
@@ -167,30 +202,12 @@ double checkPrecomputeMemory(const VolumeView& volume, const AmbientFieldParams&
       << g.dims[0] << "x" << g.dims[1] << "x" << g.dims[2] << " cells at FieldResolutionScale "
       << 1.0 / params.resolutionDivisor << "); the memory limit is " << params.memoryLimitBytes / GiB
       << " GiB. To fit, ";
-  AmbientFieldParams coarser = params;
-  double coarserNeed = need;
-  for (int d = 2 * params.resolutionDivisor; d <= limits::FieldResolutionDivisorMax; d *= 2)
+  msg << fitRemedy(volume, params, need);
+  if (params.f0 > 0.0)
   {
-    coarser.resolutionDivisor = d;
-    coarserNeed = estimatePrecomputeBytes(volume, coarser);
-    if (coarserNeed <= params.memoryLimitBytes)
-    {
-      msg << "lower FieldResolutionScale to " << 1.0 / d << " (needs " << coarserNeed / GiB
-          << " GiB) or raise MemoryLimitGiB to at least " << gibAtLeast(need);
-      throw std::invalid_argument(msg.str());
-    }
+    const double rays = detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
+    msg << "; or set F0 to 0 (its reflected rays take " << rays / GiB << " GiB at least)";
   }
-  if (gibAtLeast(coarserNeed) < gibAtLeast(need))
-  {
-    msg << "raise MemoryLimitGiB to at least " << gibAtLeast(coarserNeed)
-        << " and lower FieldResolutionScale to " << 1.0 / coarser.resolutionDivisor << ", or to "
-        << gibAtLeast(need) << " as it is";
-  }
-  else
-  {
-    msg << "raise MemoryLimitGiB to at least " << gibAtLeast(need);
-  }
-  msg << " (or crop or downsample the volume)";
   throw std::invalid_argument(msg.str());
 }
 } // namespace shadowless
