@@ -2,7 +2,8 @@
 # Set up Shadowless on Debian 12, idempotently; safe to run again at any time.
 #   1. installs the Debian packages that are missing (apt-get; sudo when not root)
 #   2. creates .venv from /usr/bin/python3 (--system-site-packages, so it sees
-#      ParaView's vtkmodules) and installs openexr, pytest, matplotlib into it
+#      ParaView's vtkmodules) and installs openexr, pytest, matplotlib, glad2 and
+#      SimpleITK into it (scikit-image comes from Debian's python3-skimage)
 #   3. obtains the CT data into .cache/data/ (scripts/fetch_data.sh)
 #   4. configures and builds into build/ (CMake + Ninja, Release)
 #   5. makes the built Python package importable from .venv (a .pth file, no pip)
@@ -24,6 +25,7 @@ APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   paraview paraview-dev python3-paraview
   python3-dev python3-numpy python3-venv
+  python3-skimage  # shadowless compare: SSIM/PSNR from scikit-image (matches Debian's numpy)
   libglew-dev libgl1-mesa-dev libx11-dev mpi-default-dev mpi-default-bin
   libopenexr-dev pybind11-dev libglm-dev
   libdouble-conversion-dev  # find_package(ParaView) for the plugin: VTK::doubleconversion
@@ -92,12 +94,14 @@ if ! venv_ok; then
 fi
 
 # glad2: generates the GL loader of Rendering/GLHost at build time (.venv/bin/glad).
-PIP_REQUIREMENTS=("openexr>=3.3,<4" pytest matplotlib "glad2==2.0.8")
+# SimpleITK: the medical-image readers (orientation of NRRD, NIfTI, MetaImage, DICOM);
+# it has no Debian package and no numpy pin.
+PIP_REQUIREMENTS=("openexr>=3.3,<4" pytest matplotlib "glad2==2.0.8" "SimpleITK>=2.3,<3")
 # Importable already (from the venv or the system) and openexr in [3.3, 4)?
 pip_requirements_met() {
   "${VENV}/bin/python" - <<'EOF' >/dev/null 2>&1
 import importlib.metadata as md
-import OpenEXR, pytest, matplotlib, glad  # noqa: F401
+import OpenEXR, pytest, matplotlib, glad, SimpleITK, skimage  # noqa: F401
 assert md.version("glad2") == "2.0.8"
 major, minor = (int(x) for x in md.version("openexr").split(".")[:2])
 raise SystemExit(0 if (major, minor) >= (3, 3) and major < 4 else 1)
@@ -105,11 +109,11 @@ EOF
 }
 
 if pip_requirements_met; then
-  log "Python packages in .venv: openexr, pytest, matplotlib, glad2 present"
+  log "Python packages in .venv: openexr, pytest, matplotlib, glad2, SimpleITK, scikit-image present"
 else
   log "pip-installing into .venv: ${PIP_REQUIREMENTS[*]}"
   "${VENV}/bin/python" -m pip install -q "${PIP_REQUIREMENTS[@]}"
-  pip_requirements_met || die "after pip install, .venv still cannot import OpenEXR (>=3.3,<4), pytest, matplotlib and glad2 (2.0.8)"
+  pip_requirements_met || die "after pip install, .venv still cannot import OpenEXR (>=3.3,<4), pytest, matplotlib, glad2 (2.0.8), SimpleITK and skimage (Debian python3-skimage)"
 fi
 
 # ------------------------------------------------------------------ 3. data
