@@ -325,19 +325,20 @@ def test_nrrd_spacing_zero_names_the_axis_not_components(tmp_path):
                     extra="space directions: (1,0,0) none (0,0,1)\n"), "spacing y is 0")
 
 
-@pytest.mark.parametrize("space", ["left-posterior-superior", "left-anterior-superior"])
+@pytest.mark.parametrize("space, flip_y", [("left-posterior-superior", 1), ("left-anterior-superior", -1)])
 @pytest.mark.parametrize("encoding", ["raw", "gzip"])
-def test_narrow_nrrd_is_read_on_its_own_axes(tmp_path, space, encoding):
-    # vtkNrrdReader takes a first axis of 9 points or fewer for components; read_volume
-    # reads it as the x axis, exactly as it reads a wider file of the same space.
+def test_narrow_nrrd_is_read_on_its_own_axes(tmp_path, space, flip_y, encoding):
+    # vtkNrrdReader took a first axis of 9 points or fewer for components; ITK reads it as
+    # the x axis, exactly as a wider file of the same space, and keeps the space: an
+    # anterior y axis is LPS's -y.
     for nx in (8, 10):
         v = np.arange(6 * 7 * nx, dtype=np.float32).reshape(6, 7, nx)
         path = _nrrd(tmp_path / f"n{nx}.nrrd", v, encoding=encoding,
                      extra=f"space: {space}\nspace directions: (0.5,0,0) (0,2,0) (0,0,3)\n")
-        got, spacing, _ = sio.read_volume(path)
-        flipped = space == "left-anterior-superior" and encoding == "raw"  # vtkImageReader's flip
-        np.testing.assert_array_equal(got, v[:, ::-1, :] if flipped else v)
-        assert spacing == (0.5, 2.0, 3.0)
+        got = sio.read_image(path)
+        np.testing.assert_array_equal(got.volume, v)
+        assert got.spacing == (0.5, 2.0, 3.0)
+        np.testing.assert_array_equal(got.direction_matrix(), np.diag([1.0, flip_y, 1.0]))
 
 
 def test_all_nan_nrrd_names_the_real_problem(tmp_path):
@@ -398,27 +399,27 @@ SHEAR = [[1, 0.2, 0], [0, 1, 0], [0, 0, 1]]
 
 
 def test_direction_matrices(tmp_path):
-    got, _, _ = sio.read_volume(_vti(tmp_path / "rot.vti", direction=ROTATION))
-    assert got.shape == (12, 12, 12)  # a rotation only turns the view
-    _io_error(_vti(tmp_path / "mirror.vti", direction=REFLECTION), "mirror.vti",
-              "its direction matrix (-1, 0, 0, 0, 1, 0, 0, 0, 1) is a reflection (determinant -1)")
+    # A rotation, or a rotation and a reflection, is kept (read_image) and refused by
+    # read_volume, whose triple cannot carry it; a shear or a scale is refused by both.
+    for name, matrix in (("rot", ROTATION), ("mirror", REFLECTION)):
+        got = sio.read_image(_vti(tmp_path / f"{name}.vti", direction=matrix))
+        np.testing.assert_array_equal(got.direction_matrix(), matrix)
+        _io_error(tmp_path / f"{name}.vti", f"{name}.vti", "is not the identity", "read_image")
     _io_error(_vti(tmp_path / "shear.vti", direction=SHEAR), "shear.vti",
               "(1, 0.2, 0, 0, 1, 0, 0, 0, 1) is not a rotation: max |D^T D - I| is 0.2",
               f"the limit {sio.DIRECTION_TOLERANCE:g}")
     v = ball(12, inside=100.0)
-    _io_error(_mha(tmp_path / "mirror.mha", v, "TransformMatrix = 1 0 0 0 -1 0 0 0 1\n"),
-              "mirror.mha", "its TransformMatrix (1, 0, 0, 0, -1, 0, 0, 0, 1) is a reflection")
-    sio.read_volume(_mha(tmp_path / "rot.mha", v, "TransformMatrix = 0 1 0 -1 0 0 0 0 1\n"))
-    _io_error(_nrrd(tmp_path / "mirror.nrrd", v,
-                    extra="space: left-posterior-superior\n"
-                          "space directions: (-0.5,0,0) (0,0.5,0) (0,0,2)\n"),
-              "mirror.nrrd", "space directions (normalised) (-1, 0, 0, 0, 1, 0, 0, 0, 1)",
-              "reflection")
+    mirror = sio.read_image(_mha(tmp_path / "mirror.mha", v, "TransformMatrix = 1 0 0 0 -1 0 0 0 1\n"))
+    np.testing.assert_array_equal(mirror.direction_matrix(), np.diag([1.0, -1.0, 1.0]))
+    _io_error(_mha(tmp_path / "shear.mha", v, "TransformMatrix = 1 0 0 0.5 1 0 0 0 1\n"),
+              "shear.mha", "its TransformMatrix (1, 0, 0, 0.5, 1, 0, 0, 0, 1) is not a rotation")
+    mirror = sio.read_image(_nrrd(tmp_path / "mirror.nrrd", v,
+                                  extra="space: left-posterior-superior\n"
+                                        "space directions: (-0.5,0,0) (0,0.5,0) (0,0,2)\n"))
+    np.testing.assert_array_equal(mirror.direction_matrix(), np.diag([-1.0, 1.0, 1.0]))
+    assert mirror.spacing == (0.5, 0.5, 2.0)
     _io_error(_nrrd(tmp_path / "shear.nrrd", v,
                     extra="space directions: (1,0,0) (0.5,1,0) (0,0,1)\n"), "is not a rotation")
-    got, spacing, _ = sio.read_volume(_nrrd(tmp_path / "lps.nrrd", v,
-                                            extra="space directions: (-0.5,0,0) (0,-0.5,0) (0,0,2)\n"))
-    assert spacing == (0.5, 0.5, 2.0)  # two flips: a rotation by 180 degrees
 
 
 # ---- the command line: one run per class ----------------------------------------------------
@@ -442,8 +443,8 @@ def test_cli_bad_files(tmp_path):
              "rgb.vti", "3 components per point")
     assert_bad_input(_cli_render(_vti(tmp_path / "thin.vti", spacing=(1, 1, 1e-12)), tmp_path),
              "thin.vti", "spacing z is 1e-12", _g(LIMITS["spacing_min"]))
-    assert_bad_input(_cli_render(_vti(tmp_path / "mirror.vti", direction=REFLECTION), tmp_path),
-             "mirror.vti", "reflection (determinant -1)")
+    assert_bad_input(_cli_render(_vti(tmp_path / "shear.vti", direction=SHEAR), tmp_path),
+             "shear.vti", "is not a rotation", f"the limit {sio.DIRECTION_TOLERANCE:g}")
     bits = vtkBitArray()
     bits.SetNumberOfTuples(64)
     assert_bad_input(_cli_render(_vti(tmp_path / "bits.vti", np.zeros((4, 4, 4)), scalars=bits), tmp_path),

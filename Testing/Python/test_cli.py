@@ -165,10 +165,13 @@ def test_read_nifti_applies_rescale(tmp_path, name):
     w.SetRescaleSlope(1.0)
     w.SetRescaleIntercept(-1000.0)
     w.Write()
-    vol, spacing, _ = io.read_volume(tmp_path / name)
-    assert vol.dtype == np.int16
-    np.testing.assert_array_equal(vol, ct_ball())
-    np.testing.assert_allclose(spacing, SPACING, rtol=1e-6)
+    image = io.read_image(tmp_path / name)
+    assert image.volume.dtype == np.int16
+    np.testing.assert_array_equal(image.volume, ct_ball())
+    np.testing.assert_allclose(image.spacing, SPACING, rtol=1e-6)
+    # vtkNIFTIImageWriter's default qform is the identity in NIfTI's RAS: LPS's x and y
+    # reversed (ITK's world, shadowless.io's).
+    np.testing.assert_array_equal(image.direction_matrix(), np.diag([-1.0, -1.0, 1.0]))
 
 
 def test_read_volume_errors(tmp_path):
@@ -281,9 +284,10 @@ def test_render_command(inputs, tmp_path, backend):
     line = r.stdout.strip()
     assert "\n" not in line and "render 40x30" in line and "ms" in line
     assert f"({backend})" in line
-    # The progress bar: one line redrawn with '\r', ended by one newline.
-    assert r.stderr.startswith("\rprecompute [") and "100.0%" in r.stderr
-    assert r.stderr.count("\n") == 1 and r.stderr.endswith("\n")
+    # The progress: stderr is no terminal here (a pipe), so a line per 10% step, no '\r'.
+    lines = r.stderr.splitlines()
+    assert "\r" not in r.stderr and r.stderr.startswith("precompute ")
+    assert lines[-1].startswith("precompute 100%") and 2 <= len(lines) <= 11, r.stderr
 
     a = _read_png(png)
     assert a.shape == (30, 40, 3) and a.dtype == np.uint8

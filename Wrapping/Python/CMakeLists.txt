@@ -62,6 +62,21 @@ foreach (_f IN LISTS _shadowless_py_sources)
     VERBATIM)
   list(APPEND _shadowless_py_outputs "${_shadowless_package_dir}/${_f}")
 endforeach ()
+# The vendored presets (shadowless/data: Slicer's presets.xml, ParaView's presets JSON and
+# their licences), read by shadowless.tfpresets.
+file(GLOB _shadowless_data_files CONFIGURE_DEPENDS
+  RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/shadowless"
+  "${CMAKE_CURRENT_SOURCE_DIR}/shadowless/data/*")
+foreach (_f IN LISTS _shadowless_data_files)
+  add_custom_command(
+    OUTPUT "${_shadowless_package_dir}/${_f}"
+    COMMAND "${CMAKE_COMMAND}" -E copy_if_different
+      "${CMAKE_CURRENT_SOURCE_DIR}/shadowless/${_f}" "${_shadowless_package_dir}/${_f}"
+    DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/shadowless/${_f}"
+    COMMENT "Copying shadowless/${_f} to the build-tree package"
+    VERBATIM)
+  list(APPEND _shadowless_py_outputs "${_shadowless_package_dir}/${_f}")
+endforeach ()
 add_custom_target(shadowless_python_package ALL DEPENDS ${_shadowless_py_outputs})
 add_dependencies(shadowless_core_py shadowless_python_package)
 
@@ -71,6 +86,8 @@ install(TARGETS shadowless_core_py
 install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/shadowless/"
   DESTINATION "${SHADOWLESS_PYTHON_INSTALL_SITE}/shadowless"
   FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/shadowless/data"
+  DESTINATION "${SHADOWLESS_PYTHON_INSTALL_SITE}/shadowless")
 
 # VTK wrappers of the mapper modules, into the same package: shadowless.shadowlessRenderingVolume
 # and shadowless.shadowlessRenderingVolumeOpenGL2 (importing the latter registers the override).

@@ -4,8 +4,9 @@
     shadowless render INPUT -o IMAGE.png   [options]   precompute it and render
 
 ``render --backend gpu`` (the default) renders through the VTK mapper
-(shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow: an X window when
-DISPLAY is set, else the headless EGL window (no X server needed); ``--backend cpu`` renders with the
+(shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow: the headless EGL
+window by default (DISPLAY unset, or SHADOWLESS_EGL=1; no X server needed), VTK's X window
+when DISPLAY is set (or SHADOWLESS_EGL=0); ``--backend cpu`` renders with the
 core's CPU ray caster (numpy, no display); ``--backend egl`` and ``--backend osmesa`` run
 the mapper's fusion shader through the VTK-free headless GL host (no display, no VTK).
 All write the same PNG, EXR and --stats JSON.
@@ -65,11 +66,25 @@ ENUM_OPTIONS = {
 # --backend beyond the mapper's RenderBackend: the headless GL host
 # (shadowless.core.render(backend=...)), whose names are gl::backendName's.
 GL_HOST_BACKENDS = ("egl", "osmesa")
+#: Which window the gpu backend renders in: vtkHeadlessEGLRenderWindow::IsDefaultForThisProcess.
+WINDOW_RULE = ("headless EGL by default, with no X server: DISPLAY unset or SHADOWLESS_EGL=1; "
+               "VTK's X window when DISPLAY is set, or SHADOWLESS_EGL=0")
 GPU_TIMED_RENDERS = 3  # render_ms: the median of these, after a first (upload, compile) render
 
 
 class CLIError(Exception):
     """Bad input on the command line: reported on one line, exit status 2."""
+
+
+class _ListPresets(argparse.Action):
+    """--list-presets: the names --preset takes, by source; then exit."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import core, tfpresets
+
+        for source, names in tfpresets.names(core).items():
+            print(f"{source} ({len(names)}): {', '.join(names)}")
+        parser.exit()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -252,6 +267,8 @@ def build_parser(core):
         "light field (after Yuan et al., PLoS ONE 2024).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {core.__version__}")
+    parser.add_argument("--list-presets", action=_ListPresets, nargs=0,
+                        help="list the transfer-function presets by source and exit")
     sub = parser.add_subparsers(dest="command", metavar="{field,render}", parser_class=_Parser)
     sub.required = True
 
@@ -259,16 +276,25 @@ def build_parser(core):
         p.add_argument(
             "input",
             metavar="INPUT",
-            help="volume: .nrrd/.nhdr, .mha/.mhd, .vti, .nii/.nii.gz, or a DICOM directory",
+            help="volume: .nrrd/.nhdr, .mha/.mhd, .vti, .nii/.nii.gz, or a DICOM directory "
+            "(read with its orientation, in LPS; docs/io.md)",
+        )
+        p.add_argument(
+            "--series", metavar="UID",
+            help="the DICOM series to read when the directory holds several: its "
+            "SeriesInstanceUID, or a prefix matching one (default: the only series)",
         )
         tf = p.add_argument_group("transfer function")
         tf.add_argument(
             "--preset",
-            choices=[AUTO_PRESET] + presets,
             default=AUTO_PRESET,
-            help=f"transfer-function preset (default {AUTO_PRESET}: ct-bone when the data "
-            f"look like Hounsfield units, minimum <= {_fmt(HOUNSFIELD_AIR_BELOW)}, "
-            "else mr-default)",
+            metavar="NAME",
+            help=f"transfer-function preset: ours ({', '.join(presets)}), 3D Slicer's "
+            "(CT-Bone, MR-Default, ...), ParaView's colour maps ('Viridis (matplotlib)', ...), "
+            "as each spells them (slicer:NAME, paraview:NAME pick one source), or a Slicer "
+            ".xml/.vp or ParaView .json file (--list-presets lists the names; default "
+            f"{AUTO_PRESET}: ct-bone when the data look like Hounsfield units, minimum <= "
+            f"{_fmt(HOUNSFIELD_AIR_BELOW)}, else mr-default)",
         )
         tf.add_argument(
             "--opacity",
@@ -285,9 +311,10 @@ def build_parser(core):
         tf.add_argument(
             "--unit-distance",
             type=_positive,
-            default=1.0,
+            default=None,
             metavar="D",
-            help="scalar opacity unit distance in dataset units (default 1, i.e. 1 mm for CT)",
+            help="scalar opacity unit distance in dataset units (default 1, i.e. 1 mm for CT; "
+            "with a Slicer preset the mean voxel size, as Slicer's opacities are per voxel)",
         )
         tf.add_argument(
             "--scalar-range",
@@ -321,7 +348,9 @@ def build_parser(core):
         spec_option(run, "--memory-limit-gib")
         run.add_argument("--stats", metavar="FILE.json", help="write timings and parameters as JSON")
         run.add_argument(
-            "--no-progress", action="store_true", help="do not draw the progress bar on stderr"
+            "--no-progress", action="store_true",
+            help="no precompute progress on stderr (by default a bar redrawn in place on a "
+            "terminal, else one line per 10%% step)"
         )
 
     pf = sub.add_parser(
@@ -337,8 +366,8 @@ def build_parser(core):
         "fusion ray caster",
         description="Precompute the ambient light field (unless --mode needs none, or --field "
         "gives one) and render the volume: --backend gpu (default) through "
-        "vtkAmbientFieldVolumeMapper in an off-screen VTK window (X when DISPLAY is set, "
-        "else the headless EGL window), --backend cpu with the core's CPU fusion ray caster.",
+        "vtkAmbientFieldVolumeMapper in an off-screen VTK window (" + WINDOW_RULE + "), "
+        "--backend cpu with the core's CPU fusion ray caster.",
     )
     common(pr)
     pr.add_argument("-o", "--output", required=True, metavar="IMAGE.png", help="8-bit PNG output")
@@ -347,8 +376,8 @@ def build_parser(core):
         rnd,
         "--backend",
         extra=GL_HOST_BACKENDS,
-        help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (X when DISPLAY "
-        "is set, else headless EGL); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
+        help="gpu: vtkAmbientFieldVolumeMapper in an off-screen VTK window (" + WINDOW_RULE +
+        "); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
         "through the VTK-free headless GL host, on an EGL (NVIDIA or Mesa) or OSMesa context, "
         "no display needed (default %(default)s)",
     )
@@ -375,11 +404,7 @@ def build_parser(core):
         metavar="WxH",
         help="image size (default: the volume's axial size, x by y points)",
     )
-    rnd.add_argument("--azimuth", type=_finite, default=0.0, metavar="DEG", help="camera azimuth")
-    rnd.add_argument("--elevation", type=_finite, default=0.0, metavar="DEG", help="camera elevation")
-    rnd.add_argument(
-        "--view-angle", type=_finite, default=30.0, metavar="DEG", help="vertical view angle (default 30)"
-    )
+    _camera_options(rnd)
     spec_option(rnd, "--sample-distance")
     spec_option(rnd, "--early-termination")
     rnd.add_argument(
@@ -393,6 +418,34 @@ def build_parser(core):
         "--nearest", action="store_true", help="nearest-neighbour scalar sampling (default linear)"
     )
     return parser
+
+
+def _camera_options(rnd):
+    """The camera: the calls of scene.frame_camera, in its order (README, docs/io.md)."""
+    from .scene import VIEWS
+
+    rnd.add_argument(
+        "--view", choices=list(VIEWS), metavar="{" + ",".join(VIEWS) + "}",
+        help="start from an anatomical view, as 3D Slicer's (the world is LPS: 'anterior' "
+        "looks at the face, patient's right on the left; default: VTK's camera, looking "
+        "down -z with y up, i.e. 'superior')")
+    rnd.add_argument(
+        "--view-up", type=_numbers(3, "X,Y,Z"), metavar="X,Y,Z",
+        help="the start's view up in world coordinates (made orthogonal to the direction, "
+        "as vtkCamera::OrthogonalizeViewUp)")
+    rnd.add_argument("--azimuth", type=_finite, default=0.0, metavar="DEG",
+                     help="vtkCamera::Azimuth after ResetCamera: about the view up (default 0)")
+    rnd.add_argument("--elevation", type=_finite, default=0.0, metavar="DEG",
+                     help="vtkCamera::Elevation after the azimuth, then OrthogonalizeViewUp: "
+                     "about the right axis (default 0)")
+    rnd.add_argument(
+        "--view-angle", type=_finite, default=30.0, metavar="DEG", help="vertical view angle (default 30)"
+    )
+    rnd.add_argument("--parallel", action="store_true",
+                     help="parallel projection (the parallel scale frames the volume)")
+    rnd.add_argument("--zoom", type=_positive, default=1.0, metavar="F",
+                     help="vtkCamera::Zoom, last: the view angle (or parallel scale) divided "
+                     "by F (default 1)")
 
 
 def _value_options(parser):
@@ -432,12 +485,20 @@ def join_negative_values(parser, argv):
 
 
 class ProgressBar:
-    """One line on stderr, redrawn with '\\r' at most ~10 times per second."""
+    """Progress on stderr. On a terminal: one line redrawn with '\\r' at most ~10 times
+    per second. Elsewhere (a log, a pipe, CI): a line per 10% step reached, no '\\r',
+    at most 11 lines per run (`terminal` overrides the stream's isatty())."""
 
-    def __init__(self, label, stream=None, enabled=True, width=30, interval=0.1):
+    STEP = 0.1  # the fraction between two lines when the stream is no terminal
+
+    def __init__(self, label, stream=None, enabled=True, width=30, interval=0.1, terminal=None):
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
+        if terminal is None:
+            isatty = getattr(self.stream, "isatty", None)
+            terminal = bool(isatty()) if isatty is not None else False
+        self.terminal = terminal
         self.width = width
         self.interval = interval
         self.start = time.monotonic()
@@ -445,15 +506,30 @@ class ProgressBar:
         self.drawn = False
         self.finished_drawn = False
         self.fraction = 0.0
+        self.logged_step = -1  # the last 10% step written as a line
 
     def __call__(self, fraction):
         self.fraction = fraction
+        if not self.enabled:
+            return True
         now = time.monotonic()
+        if not self.terminal:
+            self._log(fraction, now)
+            return True
         finished = fraction >= 1.0 and not self.finished_drawn
-        if self.enabled and (finished or now - self.last >= self.interval):
+        if finished or now - self.last >= self.interval:
             self.last = now
             self._draw(fraction, now)
         return True
+
+    def _log(self, fraction, now):
+        f = min(max(float(fraction), 0.0), 1.0)
+        step = int(math.floor(f / self.STEP + 1e-9))
+        if step > self.logged_step:
+            self.logged_step = step
+            self.stream.write(f"{self.label} {100 * min(step * self.STEP, 1.0):3.0f}% "
+                              f"{now - self.start:6.1f} s\n")
+            self.stream.flush()
 
     def _draw(self, fraction, now):
         f = min(max(float(fraction), 0.0), 1.0)
@@ -486,16 +562,26 @@ def _check_output(path, suffixes, what):
     return p
 
 
-def _choose_tf(core, args, data_range):
-    preset = args.preset
-    if preset == AUTO_PRESET:
-        preset = "ct-bone" if data_range[0] <= HOUNSFIELD_AIR_BELOW else "mr-default"
-    opacity, color = core.preset(preset, data_range[0], data_range[1])
-    if args.opacity is not None:
-        opacity = args.opacity
-    if args.color is not None:
-        color = args.color
-    return preset, list(opacity), list(color)
+def _choose_tf(core, args, data_range, image):
+    """(preset name, opacity, colour, tfpresets.Preset, unit distance): --preset resolved
+    over the data range (tfpresets.resolve), --opacity and --color replacing its nodes."""
+    import numpy as np
+
+    from . import tfpresets
+
+    name = args.preset
+    if name == AUTO_PRESET:
+        name = "ct-bone" if data_range[0] <= HOUNSFIELD_AIR_BELOW else "mr-default"
+    try:
+        preset = tfpresets.resolve(core, name, data_range[0], data_range[1])
+    except tfpresets.PresetError as e:
+        raise CLIError(str(e)) from None
+    opacity = args.opacity if args.opacity is not None else preset.opacity
+    color = args.color if args.color is not None else preset.color
+    unit = args.unit_distance
+    if unit is None:  # Slicer's opacities are per voxel (its dataset frame is IJK)
+        unit = float(np.prod(image.spacing) ** (1.0 / 3.0)) if preset.unit_distance == "voxel" else 1.0
+    return name, list(opacity), list(color), preset, unit
 
 
 def _field_kwargs(args):
@@ -588,7 +674,45 @@ class _Interrupts:
         return False
 
 
-def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
+def _sample_distance(core, args, image):
+    """--sample-distance, or for 0 (automatic) the core's rule applied to the volume's axes
+    in the world (each index axis taken as the world axis nearest to it): the core takes
+    the x and y spacing for the in-plane one, so a file stored on permuted axes (a sagittal
+    series, say) gets the step of the same volume stored axially."""
+    if args.sample_distance > 0:
+        return args.sample_distance
+    import numpy as np
+
+    nearest = np.argmax(np.abs(image.direction_matrix()), axis=0)  # index axis -> world axis
+    if sorted(nearest) != [0, 1, 2]:
+        nearest = np.arange(3)  # no clear nearest axes (45 degrees): the index axes
+    dims, spacing = [0] * 3, [0.0] * 3
+    for a, w in enumerate(nearest):
+        dims[w] = int(image.volume.shape[2 - a])
+        spacing[w] = float(image.spacing[a])
+    return core.resolve_sample_distance(dims, tuple(spacing), 0.0)
+
+
+def _cpu_camera(args, image, size):
+    """The camera of the cpu and GL host backends: scene.frame_camera on a renderer of no
+    window, framing the volume's world box, exactly as the gpu backend frames it."""
+    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the renderer's factory)
+    from vtkmodules.vtkRenderingCore import vtkRenderer
+
+    from . import scene
+
+    return scene.frame_camera(vtkRenderer(), image.world_bounds(), args.azimuth, args.elevation,
+                              args.view_angle, view=args.view, view_up=args.view_up,
+                              zoom=args.zoom, parallel=args.parallel)
+
+
+def _world_to_ndc(camera, size, image):
+    from . import scene
+
+    return scene.world_to_ndc(camera, size[0], size[1], image.data_to_world())
+
+
+def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
     """Render through shadowless.vtkAmbientFieldVolumeMapper in an off-screen window.
     Returns (image (h, w, 4) float32 top row first, stats dict)."""
     import statistics
@@ -605,7 +729,8 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     window, renderer = scene.offscreen_window(size[0], size[1], args.background)
     mapper = shadowless.vtkAmbientFieldVolumeMapper()
     m = mapper
-    m.SetInputData(scene.image_data(volume, spacing, origin))
+    volume, spacing = image.volume, image.spacing
+    m.SetInputData(scene.image_data(volume, spacing, image.origin, direction=image.direction))
     m.SetNumberOfLights(args.lights)
     _set_enum(m, core, "--light-set", args.light_set)
     m.SetDiscRadiusScale(args.radius_scale)
@@ -617,20 +742,23 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     m.SetReflectionGenerations(args.generations)
     m.SetDim1(args.dim1)
     m.SetDim2(args.dim2)
-    m.SetSampleDistance(args.sample_distance)
+    m.SetSampleDistance(_sample_distance(core, args, image))
     m.SetEarlyTerminationThreshold(args.early_termination)
     _set_enum(m, core, "--mode", args.mode)
     _set_enum(m, core, "--interpolation", args.interpolation)
     m.SetNumberOfThreads(args.threads)
     m.SetMemoryLimitGiB(args.memory_limit_gib)
     m.SetRenderBackendToGPU()
-    prop = scene.volume_property(opacity, color, unit_distance=args.unit_distance,
-                                 linear=not args.nearest)
+    prop = scene.volume_property(opacity, color, unit_distance=tf["unit_distance"],
+                                 linear=not args.nearest,
+                                 gradient_opacity=gradient_opacity)
     vol = vtkVolume()
     vol.SetMapper(m)
     vol.SetProperty(prop)
     renderer.AddVolume(vol)
-    camera = scene.frame_camera(renderer, vol.GetBounds(), args.azimuth, args.elevation, args.view_angle)
+    camera = scene.frame_camera(renderer, vol.GetBounds(), args.azimuth, args.elevation,
+                                args.view_angle, view=args.view, view_up=args.view_up,
+                                zoom=args.zoom, parallel=args.parallel)
 
     def failed(what):
         text = " ".join((m.GetLastErrorText() or "").split()) or (messages.first_error() or "")
@@ -669,7 +797,7 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
         for _ in range(GPU_TIMED_RENDERS):
             times.append(frame())
             interrupts.check()
-        image = scene.read_rgba(window)
+        rgba = scene.read_rgba(window)
         gl = "unknown"
         for line in (window.ReportCapabilities() or "").splitlines():
             if "renderer string" in line.lower():
@@ -687,7 +815,7 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
         window.Finalize()
 
     dims = [int(d) for d in volume.shape[::-1]]
-    sd = core.resolve_sample_distance(dims, spacing, args.sample_distance)
+    sd = core.resolve_sample_distance(dims, spacing, _sample_distance(core, args, image))
     stats.update(
         render_ms=1000.0 * statistics.median(times),
         first_render_ms=1000.0 * first,
@@ -708,7 +836,7 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     if uses_field:
         d = stats["field_dims"]
         stats["voxel_light_updates"] = d[0] * d[1] * d[2] * args.lights
-    return image, stats
+    return rgba, stats
 
 
 def run(args, core, sio):
@@ -734,7 +862,8 @@ def run(args, core, sio):
                            "energy audit)")
 
     t0 = time.perf_counter()
-    volume, spacing, origin = sio.read_volume(args.input)
+    image = sio.read_image(args.input, series=args.series)
+    volume, spacing, origin = image.volume, image.spacing, image.origin
     load_seconds = time.perf_counter() - t0
     nz, ny, nx = volume.shape
     if backend == "gpu":
@@ -759,13 +888,17 @@ def run(args, core, sio):
     scalar_range = tuple(args.scalar_range) if args.scalar_range else data_range
     if scalar_range[0] > scalar_range[1]:
         raise CLIError(f"--scalar-range {scalar_range[0]:g},{scalar_range[1]:g}: MIN > MAX")
-    preset, opacity, color = _choose_tf(core, args, data_range)
+    preset, opacity, color, preset_tf, unit_distance = _choose_tf(core, args, data_range, image)
+    if preset_tf.gradient_opacity is not None and backend != "gpu":
+        raise CLIError(f"--preset {preset}: its gradient opacity is not 1 everywhere, and the "
+                       f"{backend} backend applies no gradient opacity; use --backend gpu or "
+                       "another preset")
     tf = dict(
         spacing=spacing,
         origin=origin,
         opacity=opacity,
         color=color,
-        unit_distance=args.unit_distance,
+        unit_distance=unit_distance,
         scalar_range=scalar_range,
     )
 
@@ -785,7 +918,7 @@ def run(args, core, sio):
             bar.close()
         field_source = "computed"
 
-    image = render_stats = None
+    rgba = render_stats = None
     size = None
     # What the stats say about the field (the gpu backend's mapper holds its own).
     computed = field is not None and field_source == "computed"
@@ -807,7 +940,8 @@ def run(args, core, sio):
     if command == "render":
         size = args.size or (nx, ny)
         if backend == "gpu":
-            image, gpu_stats = _render_gpu(args, core, sio, volume, spacing, origin, tf, size)
+            rgba, gpu_stats = _render_gpu(args, core, sio, image, tf, size,
+                                          gradient_opacity=preset_tf.gradient_opacity)
             render_stats = dict(seconds=gpu_stats["render_ms"] / 1000.0, samples=None,
                                 sample_distance=gpu_stats["sample_distance"])
             if gpu_stats["precompute_seconds"] is not None:
@@ -817,8 +951,13 @@ def run(args, core, sio):
                             "field_precision", "lights", "voxel_light_updates"):
                     finfo[key] = gpu_stats.get(key)
         else:
-            image, render_stats = core.render(
+            from . import scene
+
+            camera = _cpu_camera(args, image, size)
+            gpu_stats["camera"] = scene.camera_dict(camera)
+            rgba, render_stats = core.render(
                 volume,
+                camera=dict(world_to_ndc=_world_to_ndc(camera, size, image)),
                 field=field,
                 width=size[0],
                 height=size[1],
@@ -829,7 +968,7 @@ def run(args, core, sio):
                 dim2=args.dim2,
                 mode=args.mode,
                 interpolation=args.interpolation,
-                sample_distance=args.sample_distance,
+                sample_distance=_sample_distance(core, args, image),
                 early_termination=args.early_termination,
                 linear=not args.nearest,
                 background=args.background,
@@ -838,9 +977,9 @@ def run(args, core, sio):
                 **(dict(backend=backend, timed_frames=GPU_TIMED_RENDERS)
                    if backend in GL_HOST_BACKENDS else {}),
             )
-        sio.write_png(out, image)
+        sio.write_png(out, rgba)
         if exr is not None:
-            core.write_exr(str(exr), image)
+            core.write_exr(str(exr), gpu_stats.pop("float_rgba", rgba))
     else:
         sio.write_field_vti(out, field)
 
@@ -855,8 +994,11 @@ def run(args, core, sio):
             preset=preset,
             opacity=opacity,
             color=color,
-            unit_distance=args.unit_distance,
+            unit_distance=unit_distance,
             scalar_range=scalar_range,
+            preset_source=preset_tf.source,
+            preset_gradient_opacity=preset_tf.gradient_opacity,
+            preset_lighting_not_applied=preset_tf.lighting,
             **_field_kwargs(args),
         )
         if command == "render":
@@ -869,6 +1011,10 @@ def run(args, core, sio):
                 azimuth=args.azimuth,
                 elevation=args.elevation,
                 view_angle=args.view_angle,
+                view=args.view,
+                view_up=args.view_up,
+                zoom=args.zoom,
+                parallel=args.parallel,
                 sample_distance=args.sample_distance,
                 early_termination=args.early_termination,
                 background=args.background,
@@ -883,6 +1029,10 @@ def run(args, core, sio):
             input_dims=[nx, ny, nz],
             input_spacing=spacing,
             input_origin=origin,
+            input_direction=image.direction,
+            input_world="LPS" if image.reader != "vtkXMLImageDataReader" else "the .vti's own",
+            input_reader=image.reader,
+            input_series=image.series,
             input_dtype=str(volume.dtype),
             data_range=data_range,
             load_seconds=load_seconds,
@@ -911,8 +1061,10 @@ def run(args, core, sio):
         )
         if backend == "gpu" and command == "render":
             for key in ("first_render_ms", "render_ms_method", "gl_renderer", "vtk_window",
-                        "precompute_count", "camera"):
+                        "precompute_count"):
                 stats[key] = gpu_stats.get(key)
+        if command == "render":
+            stats["camera"] = gpu_stats.get("camera")
             stats["exr_note"] = "read back from the 8-bit RGBA framebuffer (values k / 255)"
         if backend in GL_HOST_BACKENDS and command == "render":
             stats["first_render_ms"] = 1000.0 * render_stats["first_draw_seconds"]

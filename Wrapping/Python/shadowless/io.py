@@ -1,45 +1,52 @@
-"""Volume input and field/image output through VTK (imported lazily, on first use).
+"""Volume input and field/image output (VTK and SimpleITK imported lazily, on first use).
 
-Readers, chosen by the name of the input:
+Readers, chosen by the name of the input (docs/io.md):
 
-=====================  ==========================
-``.nrrd``, ``.nhdr``   ``vtkNrrdReader``
-``.mha``, ``.mhd``     ``vtkMetaImageReader``
-``.vti``               ``vtkXMLImageDataReader``
-``.nii``, ``.nii.gz``  ``vtkNIFTIImageReader``
-a directory            ``vtkDICOMImageReader`` (one series of DICOM slices)
-=====================  ==========================
+=====================  ==================================================================
+``.nrrd``, ``.nhdr``   SimpleITK (ITK's NrrdImageIO): space directions, space origin, kinds
+``.mha``, ``.mhd``     SimpleITK (MetaImageIO): TransformMatrix, Offset
+``.nii``, ``.nii.gz``  SimpleITK (NiftiImageIO): sform when rigid, else qform; scl_slope
+a directory            SimpleITK (GDCM): one DICOM series, slices sorted along the normal
+``.vti``               ``vtkXMLImageDataReader`` (keeps the direction matrix)
+=====================  ==================================================================
 
-Volumes come back as ``(array, spacing, origin)``: a numpy array indexed ``[z, y, x]``
-(C order, VTK's x-fastest point order, sharing VTK's buffer where it can), and the
-``(x, y, z)`` spacing and origin of the point grid. The rescale slope and intercept of
-NIfTI and DICOM files are applied (CT becomes Hounsfield units). Direction matrices are
-not applied: the volume is taken as axis-aligned, so a rotation (of a .vti, a NRRD's
-space directions, a MetaImage TransformMatrix) only turns the view and is accepted, and a
-reflection, which would mirror the volume, or a shear or scale is refused; for NIfTI the
-origin is what vtkNIFTIImageReader gives (0: the qform/sform placement is not applied).
+VTK 9.2's readers of the first four drop the orientation (vtkNrrdReader keeps only the
+lengths of the space directions, vtkMetaImageReader ignores TransformMatrix,
+vtkNIFTIImageReader leaves the qform/sform aside, vtkDICOMImageReader has no
+ImageOrientationPatient and no series selection), so ITK reads them; VTK's XML reader is
+kept for .vti, which ITK does not read and which stores VTK's own direction matrix.
 
-Where VTK's readers misread a header or let a defect pass (_headers.py), read_volume
-checks the file itself: a NRRD whose first axis has 9 points or fewer is read on its own
-axes (vtkNrrdReader would take that axis for components), one with spacing 0 or a vector
-axis is named as such, and raw NRRD or MetaImage data shorter than the header promises
-are refused as truncated. docs/reliability.md ("Bad input") lists every check.
+``read_image`` returns a VolumeImage: the scalars as a numpy array indexed ``[z, y, x]``
+(x fastest), and the geometry as ITK and VTK 9 define it, point (i, j, k) at
+``origin + direction @ (spacing * (i, j, k))``. The world frame is ITK's physical space,
+LPS (x to the patient's left, y to posterior, z to superior) for every medical format, and
+a .vti's own frame. The rescale slope and intercept of NIfTI and DICOM are applied (CT
+becomes Hounsfield units). ``read_volume`` returns ``(array, spacing, origin)`` of a volume
+whose direction is the identity and refuses any other (it would lose the orientation).
+
+Before ITK reads a NRRD or a MetaImage, read_image checks the header itself
+(_headers.py): component axes, a spacing of 0, a direction that is no rotation or
+reflection, and raw data shorter than the header promises are named as such.
+docs/reliability.md ("Bad input") lists every check.
 """
 
 import os
 import pathlib
 import re
 import warnings
+from typing import NamedTuple, Optional
 
 import numpy as np
 
-from . import _headers
+from . import _headers, _itkread
 
 __all__ = [
     "SUPPORTED_INPUTS",
     "VolumeError",
     "VTKWarning",
     "read_volume",
+    "read_image",
+    "VolumeImage",
     "write_field_vti",
     "read_field_vti",
     "write_png",
@@ -171,6 +178,57 @@ def _watched(algorithm):
 # ---- reading ----------------------------------------------------------------------------
 
 
+class VolumeImage(NamedTuple):
+    """A scalar volume and its place in the world (ITK's and VTK 9's image geometry).
+
+    volume: numpy array [z, y, x]; spacing, origin: (x, y, z); direction: 9 numbers,
+    row-major, column j the world direction of index axis j (a rotation, or a rotation
+    and a reflection). Point (i, j, k) is at origin + direction @ (spacing * (i, j, k)),
+    in LPS for the medical formats (module docstring). reader: what read it; series: the
+    DICOM SeriesInstanceUID (None for files)."""
+
+    volume: np.ndarray
+    spacing: tuple
+    origin: tuple
+    direction: tuple = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    reader: str = ""
+    series: Optional[str] = None
+
+    def direction_matrix(self):
+        return np.reshape(np.asarray(self.direction, dtype=np.float64), (3, 3))
+
+    @property
+    def axis_aligned(self):
+        """Whether the direction is the identity (within DIRECTION_TOLERANCE)."""
+        return float(np.abs(self.direction_matrix() - np.eye(3)).max()) <= DIRECTION_TOLERANCE
+
+    def index_to_world(self):
+        """The 4x4 matrix taking (i, j, k, 1) to world coordinates."""
+        m = np.eye(4)
+        m[:3, :3] = self.direction_matrix() * np.asarray(self.spacing, dtype=np.float64)
+        m[:3, 3] = self.origin
+        return m
+
+    def data_to_world(self):
+        """The 4x4 matrix taking the unrotated dataset frame (origin + spacing * index,
+        where the CPU ray caster and the field live) to world coordinates: the direction
+        applied about the first point, as vtkImageData and the mapper do."""
+        d = self.direction_matrix()
+        o = np.asarray(self.origin, dtype=np.float64)
+        m = np.eye(4)
+        m[:3, :3] = d
+        m[:3, 3] = o - d @ o
+        return m
+
+    def world_bounds(self):
+        """(xmin, xmax, ymin, ymax, zmin, zmax) of the points' box in world coordinates."""
+        n = self.volume.shape[::-1]
+        corners = np.array([[i, j, k, 1.0] for i in (0, n[0] - 1) for j in (0, n[1] - 1)
+                            for k in (0, n[2] - 1)])
+        w = (self.index_to_world() @ corners.T)[:3]
+        return tuple(float(v) for a in range(3) for v in (w[a].min(), w[a].max()))
+
+
 def _kind(path):
     """The reader kind for a path, or None when the name is not recognised."""
     if path.is_dir():
@@ -195,46 +253,49 @@ def _supported():
     return ", ".join(SUPPORTED_INPUTS)
 
 
-def read_volume(path):
-    """Read a scalar volume; returns (array [z, y, x], spacing (x, y, z), origin (x, y, z)).
+def read_image(path, series=None):
+    """Read a scalar volume with its geometry: a VolumeImage (see its docstring).
+
+    series: for a DICOM directory holding several series, the SeriesInstanceUID to read
+    (or a prefix matching one); None reads the only series and refuses to guess among
+    several (the error lists them).
 
     Raises FileNotFoundError for a missing input and VolumeError (a ValueError) for an
     empty, unknown, mislabelled, truncated or unreadable file, no scalars, multi-component
     scalars, an empty extent, a spacing shadowless.core refuses (core.check_spacing), a
-    direction matrix that is no rotation, or scalars none of which is finite. The message
-    is one line naming the input, the value and the limit.
+    direction matrix that is neither a rotation nor a reflection, unevenly spaced DICOM
+    slices, or scalars none of which is finite. The message is one line naming the input,
+    the value and the limit.
     """
-    volume, spacing, origin, _image = _read(path)
-    return volume, spacing, origin
-
-
-def _read(path, array_name=None):
     p = pathlib.Path(os.fspath(path))
     kind = _input_kind(p)
-    nrrd = _nrrd_checks(p) if kind == "nrrd" else None
-    meta = _metaimage_checks(p) if kind == "meta" else None
-    reader = _reader(kind, p)
-    if kind in _FORMAT_NAMES and not reader.CanReadFile(str(p)):
-        raise _not_readable(p, _FORMAT_NAMES[kind])
-    if nrrd is not None:
-        data, offset = _nrrd_data(p, nrrd.header)
-        _check_data_size(p, reader, data, offset, f"'sizes: {nrrd.header.get('sizes')}'")
-    if meta is not None:
-        data, offset = meta.data_file(p)
-        _check_data_size(p, reader, data, offset, f"'DimSize = {meta.fields.get('DimSize')}'")
-    image, extent = _update(p, kind, reader)
-    scalars = _scalars(p, image, array_name)
-    volume, spacing = _point_values(p, image, extent, scalars, nrrd, reader)
-    volume = _rescaled(kind, reader, volume)
-    origin0 = image.GetOrigin()
-    # A non-zero extent start moves the first point.
-    origin = tuple(float(origin0[a] + extent[2 * a] * spacing[a]) for a in range(3))
-    _check_spacing(p, spacing)
-    m = image.GetDirectionMatrix()
-    _check_direction(p, [[m.GetElement(r, c) for c in range(3)] for r in range(3)],
-                     "its direction matrix")
-    _check_finite(p, volume)
-    return volume, spacing, origin, image
+    if series is not None and kind != "dicom":
+        raise VolumeError(f"input '{p}': a series ({series}) can only be chosen in a DICOM "
+                          "directory")
+    if kind == "vti":
+        return _read_vti(p)[0]
+    if kind == "dicom":
+        read = _itkread.read_dicom_series(VolumeError, p, series)
+    else:
+        read = _read_itk_file(p, kind)
+    return _finished(p, kind, read)
+
+
+def read_volume(path):
+    """Read a scalar volume placed on its index axes: (array [z, y, x], spacing (x, y, z),
+    origin (x, y, z)). The errors of read_image, and VolumeError for a direction matrix
+    other than the identity: this triple cannot carry it (read_image keeps it)."""
+    image = read_image(path)
+    if not image.axis_aligned:
+        raise VolumeError(
+            f"input '{os.fspath(path)}': its direction matrix {_shown(image.direction)} is not "
+            "the identity; read_volume returns the volume on its index axes and would lose "
+            "that orientation: use shadowless.io.read_image, which keeps it")
+    return image.volume, image.spacing, image.origin
+
+
+def _shown(matrix):
+    return "(" + ", ".join(f"{v:g}" for v in np.ravel(matrix)) + ")"
 
 
 def _input_kind(p):
@@ -251,28 +312,15 @@ def _input_kind(p):
     return kind
 
 
-def _reader(kind, p):
-    from vtkmodules import vtkIOImage, vtkIOXML
-
-    if kind == "dicom":
-        reader = vtkIOImage.vtkDICOMImageReader()
-        reader.SetDirectoryName(str(p))
-        return reader
-    reader = {
-        "nrrd": vtkIOImage.vtkNrrdReader,
-        "meta": vtkIOImage.vtkMetaImageReader,
-        "vti": vtkIOXML.vtkXMLImageDataReader,
-        "nifti": vtkIOImage.vtkNIFTIImageReader,
-    }[kind]()
-    reader.SetFileName(str(p))
-    return reader
-
-
-def _not_readable(p, what):
+def _not_readable(p, what, reason=None):
+    """The error for a file its reader cannot read: what its first bytes say it is, or
+    (when they say it is what its name says) the reader's reason."""
     looks = _headers.looks_like(p)
-    return VolumeError(
-        f"input '{p}' is not a readable {what} file" + (f": it looks like {looks}" if looks else "")
-    )
+    if looks and what.lower() not in looks.lower():
+        detail = f": it looks like {looks}"
+    else:
+        detail = f": {reason}" if reason else ""
+    return VolumeError(f"input '{p}' is not a readable {what} file{detail}")
 
 
 def _header_field(p, parse):
@@ -282,7 +330,89 @@ def _header_field(p, parse):
         raise VolumeError(f"input '{p}': {e}") from None
 
 
-def _update(p, kind, reader):
+def _finished(p, kind, read):
+    """The checks every volume passes, and the VolumeImage."""
+    if read["components"] != 1:
+        raise VolumeError(f"input '{p}': it holds {read['components']} components per point; "
+                          "only single-component scalars are supported")
+    volume = _narrowed(kind, read["volume"])
+    _check_spacing(p, read["spacing"])
+    _check_direction(p, read["direction"], "its direction matrix")
+    _check_finite(p, volume)
+    return VolumeImage(volume, read["spacing"], read["origin"], read["direction"],
+                       read["reader"], read.get("series"))
+
+
+# ---- NRRD, MetaImage, NIfTI: SimpleITK ---------------------------------------------------
+
+
+def _read_itk_file(p, kind):
+    nrrd = _nrrd_checks(p) if kind == "nrrd" else None
+    meta = _metaimage_checks(p) if kind == "meta" else None
+    data, offset = (None, 0)
+    if nrrd is not None:
+        data, offset = _nrrd_data(p, nrrd)
+    elif meta is not None:
+        data, offset = meta.data_file(p)
+    if data is not None and not data.is_file():
+        raise FileNotFoundError(f"input '{p}': its data file '{data}' does not exist")
+    reader, size, components, itemsize = _itkread.file_information(
+        VolumeError, p, kind, lambda reason: _not_readable(p, _FORMAT_NAMES[kind], reason))
+    if len(size) > 3:
+        raise VolumeError(f"input '{p}': a {len(size)}-D image (sizes {' x '.join(map(str, size))}); "
+                          "a volume has at most 3 axes")
+    if components != 1:
+        raise VolumeError(f"input '{p}': it holds {components} components per point; only "
+                          "single-component scalars are supported")
+    promise = f"'sizes: {nrrd.get('sizes')}'" if nrrd is not None else \
+        f"'DimSize = {meta.fields.get('DimSize')}'" if meta is not None else ""
+    _check_data_size(p, data, offset, promise, int(np.prod(size)) * components * itemsize, size)
+    # A short compressed stream is ITK's error, said with the encoding.
+    what = f"its {nrrd.get('encoding')} data" if nrrd is not None and nrrd.get("encoding") else "it"
+    return _itkread.read_file(VolumeError, p, reader, what)
+
+
+def _narrowed(kind, volume):
+    """dtypes the core does not take widened (_WIDEN); NIfTI and DICOM scalars that ITK
+    rescaled to a wider type (float32, int32) but that are all integers in int16's range
+    stored as int16 (exact, half the memory or less: CT in Hounsfield units)."""
+    wide = volume.dtype.kind == "f" or (volume.dtype.kind in "iu" and volume.dtype.itemsize > 2)
+    if kind in ("nifti", "dicom") and wide and volume.size:
+        lo, hi = float(np.nanmin(volume)), float(np.nanmax(volume))
+        info = np.iinfo(np.int16)
+        if info.min <= lo and hi <= info.max and np.array_equal(volume, np.rint(volume)):
+            return volume.astype(np.int16)
+    if volume.dtype in _WIDEN:
+        return volume.astype(_WIDEN[volume.dtype])
+    return volume
+
+
+# ---- .vti: vtkXMLImageDataReader -----------------------------------------------------------
+
+
+def _read_vti(p, array_name=None):
+    """(VolumeImage, the vtkImageData) of a .vti."""
+    from vtkmodules import vtkIOXML
+
+    reader = vtkIOXML.vtkXMLImageDataReader()
+    reader.SetFileName(str(p))
+    if not reader.CanReadFile(str(p)):
+        raise _not_readable(p, _FORMAT_NAMES["vti"])
+    image, extent = _update(p, reader)
+    scalars = _scalars(p, image, array_name)
+    volume, spacing = _point_values(p, image, extent, scalars)
+    origin0 = image.GetOrigin()
+    m = image.GetDirectionMatrix()
+    direction = tuple(float(m.GetElement(r, c)) for r in range(3) for c in range(3))
+    # A non-zero extent start moves the first point (along the image's own axes).
+    shift = np.reshape(direction, (3, 3)) @ (np.asarray(spacing) * [extent[0], extent[2], extent[4]])
+    origin = tuple(float(origin0[a] + shift[a]) for a in range(3))
+    read = dict(volume=volume, spacing=spacing, origin=origin, direction=direction,
+                components=1, reader="vtkXMLImageDataReader")
+    return _finished(p, "vti", read), image
+
+
+def _update(p, reader):
     """Run the reader; (image, extent), or VolumeError with VTK's first error."""
     with _watched(reader) as messages:
         reader.Update()
@@ -290,9 +420,6 @@ def _update(p, kind, reader):
     image = reader.GetOutput()
     extent = image.GetExtent() if image is not None else (0, -1, 0, -1, 0, -1)
     empty = extent[1] < extent[0] or extent[3] < extent[2] or extent[5] < extent[4]
-    if kind == "dicom" and empty:
-        detail = f" ({error})" if error else ""
-        raise VolumeError(f"input '{p}': no DICOM series was found in the directory{detail}")
     if error:
         # The readers report truncated or malformed files as errors, with partial output.
         raise VolumeError(f"input '{p}': {error}")
@@ -323,17 +450,14 @@ def _scalars(p, image, array_name):
     return scalars
 
 
-def _point_values(p, image, extent, scalars, nrrd, reader):
-    """(volume [z, y, x], spacing): the scalars on the image's points, or on the NRRD's
-    own axes where vtkNrrdReader took its first axis for components."""
+def _point_values(p, image, extent, scalars):
+    """(volume [z, y, x], spacing): the scalars on the image's points."""
     from vtkmodules.util.numpy_support import vtk_to_numpy
 
     dims = [extent[2 * a + 1] - extent[2 * a] + 1 for a in range(3)]
     components = scalars.GetNumberOfComponents()
     _check_scalar_type(p, scalars)
     values = vtk_to_numpy(scalars)  # shares VTK's buffer and keeps the array alive
-    if nrrd is not None and _nrrd_axis0_taken(nrrd, dims, components):
-        return _nrrd_volume(nrrd, reader, values), nrrd.spacing
     if components != 1:
         raise VolumeError(
             f"input '{p}': scalars '{scalars.GetName() or ''}' have {components} components per "
@@ -362,28 +486,9 @@ def _check_scalar_type(p, scalars):
         )
 
 
-def _rescaled(kind, reader, volume):
-    """The rescale slope and intercept of NIfTI and DICOM applied; dtypes the core does not
-    take widened (_WIDEN)."""
-    slope, intercept = 1.0, 0.0
-    if kind in ("nifti", "dicom"):
-        slope = float(reader.GetRescaleSlope())
-        if kind == "nifti":
-            intercept = float(reader.GetRescaleIntercept())
-        else:
-            intercept = float(reader.GetRescaleOffset())
-        if kind == "nifti" and slope == 0.0:  # NIfTI: scl_slope 0 means "not scaled"
-            slope, intercept = 1.0, 0.0
-    if slope != 1.0 or intercept != 0.0:
-        return _rescale(volume, slope, intercept)
-    if volume.dtype in _WIDEN:
-        return volume.astype(_WIDEN[volume.dtype])
-    return volume
-
-
 # ---- the checks of the geometry and the values --------------------------------------------
 
-#: How far a direction matrix D may be from a rotation: max |D^T D - I| (matrices printed
+#: How far a direction matrix D may be from orthonormal: max |D^T D - I| (matrices printed
 #: with 4 to 6 digits pass; a shear or a scale does not).
 DIRECTION_TOLERANCE = 1e-3
 
@@ -399,25 +504,19 @@ def _check_spacing(p, spacing):
 
 
 def _check_direction(p, matrix, what):
-    """Volumes are read axis-aligned: a rotation only turns the view and is accepted; a
-    reflection would mirror the volume and anything else shear or scale it: refused."""
+    """A rotation, or a rotation and a reflection (det -1: a left-handed index frame, e.g.
+    a NRRD in LPS with its y axis to anterior), is kept and rendered; a shear or a scale
+    is refused (the spacing says the scale)."""
     d = np.asarray(matrix, dtype=np.float64).reshape(3, 3)
-    shown = "(" + ", ".join(f"{v:g}" for v in d.ravel()) + ")"
+    shown = _shown(d)
     if not np.all(np.isfinite(d)):
         raise VolumeError(f"input '{p}': {what} {shown} is not finite")
     error = float(np.abs(d.T @ d - np.eye(3)).max())
     if error > DIRECTION_TOLERANCE:
         raise VolumeError(
             f"input '{p}': {what} {shown} is not a rotation: max |D^T D - I| is {error:.3g}, "
-            f"the limit {DIRECTION_TOLERANCE:g} (a volume is read axis-aligned; it cannot be "
-            "sheared or scaled)"
-        )
-    det = float(np.linalg.det(d))
-    if det < 0.0:
-        raise VolumeError(
-            f"input '{p}': {what} {shown} is a reflection (determinant {det:.3g}); read "
-            "axis-aligned, the volume would render mirrored: flip one axis of the data and "
-            "of the matrix first"
+            f"the limit {DIRECTION_TOLERANCE:g} (a rotation, or a rotation and a reflection, "
+            "places the volume; it cannot be sheared or scaled)"
         )
 
 
@@ -432,39 +531,23 @@ def _check_finite(p, volume):
         )
 
 
-def _check_data_size(p, reader, data, offset, promise):
-    """Refuse uncompressed data shorter than the header promises: vtkNrrdReader says only
-    "File operation failed", vtkMetaImageReader nothing (MetaIO writes to std::cerr)."""
+def _check_data_size(p, data, offset, promise, need, size):
+    """Refuse uncompressed data shorter than the header promises (ITK reads a short
+    MetaImage with a note on std::cerr only)."""
     if data is None:
         return
-    if not data.is_file():
-        raise FileNotFoundError(f"input '{p}': its data file '{data}' does not exist")
-    from vtkmodules.util.numpy_support import get_vtk_to_numpy_typemap
-    from vtkmodules.vtkCommonCore import vtkDataArray
-
-    with _watched(reader) as messages:
-        reader.UpdateInformation()
-    if messages.first_error():
-        raise VolumeError(f"input '{p}': {messages.first_error()}")
-    e = reader.GetDataExtent()
-    count = reader.GetNumberOfScalarComponents()
-    for a in range(3):
-        count *= e[2 * a + 1] - e[2 * a] + 1
-    scalar_type = reader.GetDataScalarType()
-    need = count * np.dtype(get_vtk_to_numpy_typemap()[scalar_type]).itemsize
     have = data.stat().st_size - offset
     if have < need:
         where = f"the file holds {have} bytes after its {offset}-byte header" if data == p \
             else f"its data file '{data}' holds {have} bytes"
-        type_name = vtkDataArray.CreateDataArray(scalar_type).GetDataTypeAsString()
         raise VolumeError(
-            f"input '{p}': its header promises {promise}, {count} {type_name} values "
+            f"input '{p}': its header promises {promise}, {int(np.prod(size))} values "
             f"({need} bytes), but {where}: the file is truncated"
         )
 
 
 def _metaimage_checks(p):
-    """The MetaImage header; refuses a TransformMatrix that is no rotation (VTK drops it)."""
+    """The MetaImage header; refuses a TransformMatrix that is no rotation or reflection."""
     header = _headers.read_metaimage_header(p)
     direction = _header_field(p, lambda _p: header.direction())
     if direction is not None:
@@ -472,25 +555,17 @@ def _metaimage_checks(p):
     return header
 
 
-# ---- NRRD: what vtkNrrdReader misreads (_headers.py) ----------------------------------------
-
-
-class _Nrrd:
-    """A NRRD header that passed _nrrd_checks: its spatial axes and their spacing."""
-
-    def __init__(self, header, spatial, spacing):
-        self.header = header
-        self.spatial = spatial  # the header's spatial axes (at most 3)
-        self.spacing = spacing  # (x, y, z) of those axes, 1 for a missing one
+# ---- NRRD: the header checked before ITK reads it (_headers.py) -----------------------------
 
 
 def _nrrd_checks(p):
-    """Refuse, before VTK reads it, a NRRD whose header vtkNrrdReader would misread or
-    report as something else: components, too many axes, a bad spacing or direction."""
+    """Refuse, before ITK reads it, a NRRD whose header says something a scalar volume
+    cannot be: components, too many axes, a bad spacing, a shear. Returns the header."""
     header = _header_field(p, _headers.read_nrrd_header)
     if header is None:
         raise _not_readable(p, "NRRD")
-    return _header_field(p, lambda _p: _nrrd_layout(p, header))
+    _header_field(p, lambda _p: _nrrd_layout(p, header))
+    return header
 
 
 def _nrrd_layout(p, header):
@@ -503,7 +578,7 @@ def _nrrd_layout(p, header):
             )
     spatial = [a for a in range(header.dimension) if a not in components]
     if len(spatial) > 3 and sizes[0] == 1:
-        spatial = spatial[1:]  # vtkNrrdReader takes it for one component
+        spatial = spatial[1:]  # a first axis of one point: one component
     if len(spatial) > 3 or components not in ([], [0]):
         raise VolumeError(
             f"input '{p}': NRRD 'sizes: {' '.join(map(str, sizes))}' has {len(spatial)} spatial "
@@ -518,50 +593,16 @@ def _nrrd_layout(p, header):
     if len(vectors) == 3 and all(v is not None and len(v) == 3 for v in vectors):
         columns = np.array(vectors, dtype=np.float64).T / np.array(spacing)
         _check_direction(p, columns, "its space directions (normalised)")
-    return _Nrrd(header, spatial, spacing)
 
 
 def _nrrd_data(p, header):
-    """(file, offset) of raw data at a known place; (None, 0) for gzip or text data and
-    lists of files (VTK reports those itself)."""
+    """(file, offset) of raw data at a known place; (None, 0) for compressed or text data
+    and lists of files (ITK reports those itself)."""
     if header.get("encoding") != "raw":
         return None, 0
     if header.get("data file") is None:
         return (p, header.offset) if header.offset is not None else (None, 0)
     return _headers.nrrd_data_file(p, header), 0
-
-
-def _nrrd_axis0_taken(nrrd, dims, components):
-    """Whether vtkNrrdReader took the header's first axis, a spatial one, for components
-    (it does so for 9 points or fewer): its extent is then the other axes'."""
-    if nrrd.spatial[:1] != [0] or components != nrrd.header.sizes[0]:
-        return False
-    rest = [nrrd.header.sizes[a] for a in nrrd.spatial[1:]]
-    return dims == rest + [1] * (3 - len(rest))
-
-
-def _nrrd_volume(nrrd, reader, values):
-    """The scalars on the header's own axes (the file order is x fastest either way)."""
-    sizes = [nrrd.header.sizes[a] for a in nrrd.spatial]
-    volume = values.reshape((sizes + [1] * (3 - len(sizes)))[::-1])
-    if reader.GetFileLowerLeft() == 0 and nrrd.header.get("encoding") == "raw":
-        # A left-handed space: vtkImageReader flips the rows of its y axis, here the file's
-        # axis 2 (z). Undo that and flip y, as it does for any other file of this space.
-        volume = volume[:, ::-1, :]
-        if len(sizes) == 3:
-            volume = volume[::-1]
-    return np.ascontiguousarray(volume)
-
-
-def _rescale(volume, slope, intercept):
-    """slope * v + intercept, as int16 when that is exact and fits, else float32."""
-    out = volume.astype(np.float64) * slope + intercept
-    integral = float(slope).is_integer() and float(intercept).is_integer()
-    if integral and np.issubdtype(volume.dtype, np.integer) and out.size:
-        lo, hi = out.min(), out.max()
-        if lo >= np.iinfo(np.int16).min and hi <= np.iinfo(np.int16).max:
-            return out.astype(np.int16)
-    return out.astype(np.float32)
 
 
 # ---- the field as .vti --------------------------------------------------------------------
@@ -625,7 +666,9 @@ def read_field_vti(path):
     p = pathlib.Path(os.fspath(path))
     if p.exists() and _kind(p) != "vti":
         raise VolumeError(f"field '{p}' must be a .vti written by 'shadowless field'")
-    volume, spacing, origin, image = _read(p, array_name=FIELD_ARRAY_NAME)
+    _input_kind(p)
+    read, image = _read_vti(p, array_name=FIELD_ARRAY_NAME)
+    volume, spacing, origin = read.volume, read.spacing, read.origin
     if image.GetPointData().GetArray(FIELD_ARRAY_NAME) is None:
         raise VolumeError(f"field '{p}' has no point array '{FIELD_ARRAY_NAME}'")
     volume = np.asarray(volume, dtype=np.float32)

@@ -20,6 +20,7 @@ VTK's X window would abort the process.
 - ``read_rgba(window)``: the back buffer as float32 RGBA, top row first;
 """
 
+import math
 import os
 
 NO_DISPLAY_MESSAGE = ("the gpu backend needs OpenGL: an EGL driver without DISPLAY, or an X "
@@ -113,8 +114,11 @@ def require_display(message=NO_DISPLAY_MESSAGE):
         raise NoDisplayError(f"cannot open the X display DISPLAY={name}; {message}")
 
 
-def image_data(volume, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name="scalars"):
-    """vtkImageData holding a copy of a numpy volume indexed [z, y, x] (x fastest)."""
+def image_data(volume, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name="scalars",
+               direction=None):
+    """vtkImageData holding a copy of a numpy volume indexed [z, y, x] (x fastest), with a
+    direction matrix (9 numbers, row-major, as shadowless.io.VolumeImage.direction) when
+    given: point (i, j, k) at origin + direction @ (spacing * (i, j, k))."""
     import numpy as np
     from vtkmodules.util.numpy_support import numpy_to_vtk
     from vtkmodules.vtkCommonDataModel import vtkImageData
@@ -127,16 +131,20 @@ def image_data(volume, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name="sc
     img.SetDimensions(nx, ny, nz)
     img.SetSpacing(*[float(s) for s in spacing])
     img.SetOrigin(*[float(o) for o in origin])
+    if direction is not None:
+        img.SetDirectionMatrix(*[float(d) for d in np.ravel(direction)])
     arr = numpy_to_vtk(v.reshape(-1), deep=True)
     arr.SetName(name)
     img.GetPointData().SetScalars(arr)
     return img
 
 
-def volume_property(opacity, color, unit_distance=1.0, linear=True, shade=False):
+def volume_property(opacity, color, unit_distance=1.0, linear=True, shade=False,
+                    gradient_opacity=None):
     """A vtkVolumeProperty from opacity nodes [(x, a)] (opacity per unit distance) and
     colour nodes [(x, r, g, b)]; `shade` turns on VTK's gradient (Phong) shading with
-    ambient 0.2, diffuse 0.8, specular 0.3, power 20 (our mapper ignores Shade)."""
+    ambient 0.2, diffuse 0.8, specular 0.3, power 20 (our mapper ignores Shade);
+    `gradient_opacity` nodes [(g, a)] set the gradient opacity (None: VTK's default, 1)."""
     from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
     from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolumeProperty
 
@@ -150,6 +158,11 @@ def volume_property(opacity, color, unit_distance=1.0, linear=True, shade=False)
     prop.SetScalarOpacity(otf)
     prop.SetColor(ctf)
     prop.SetScalarOpacityUnitDistance(float(unit_distance))
+    if gradient_opacity is not None:
+        gtf = vtkPiecewiseFunction()
+        for g, a in gradient_opacity:
+            gtf.AddPoint(float(g), float(a))
+        prop.SetGradientOpacity(gtf)
     if linear:
         prop.SetInterpolationTypeToLinear()
     else:
@@ -165,24 +178,105 @@ def volume_property(opacity, color, unit_distance=1.0, linear=True, shade=False)
     return prop
 
 
-def frame_camera(renderer, bounds=None, azimuth=0.0, elevation=0.0, view_angle=30.0):
-    """Frame `bounds` (default: the renderer's visible props) exactly as
-    shadowless.core.render does, with the core's own framing (core.camera_framing):
-    ResetCamera, Azimuth, then Elevation with the view up turned along (defined at +-90
-    degrees too). Returns the vtkCamera."""
+#: The anatomical views, as 3D Slicer's vtkMRMLCameraNode::RotateTo gives them (its RAS
+#: turned into LPS, the world of shadowless.io): (direction of projection, view up). The
+#: camera looks from the named side: "anterior" looks at the face, the patient's right on
+#: the screen's left. The default camera (looking down -z, y up) is "superior" in LPS.
+VIEWS = {
+    "anterior": ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+    "posterior": ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),
+    "left": ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
+    "right": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
+    "superior": ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0)),
+    "inferior": ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
+}
+DEFAULT_VIEW = ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0))  # vtkCamera's: from +z, y up
+
+
+def view_rotation(view=None, view_up=None):
+    """The rotation taking VTK's default camera frame (looking down -z, y up) to a view:
+    an anatomical one (VIEWS) or the default direction, with `view_up` (x, y, z) replacing
+    its up (made orthogonal to the direction, as vtkCamera::OrthogonalizeViewUp does).
+    Raises ValueError for an unknown view or an up along the direction (or zero)."""
+    import numpy as np
+
+    if view is not None and view not in VIEWS:
+        raise ValueError(f"view '{view}' is not one of {', '.join(VIEWS)}")
+    dop, up = VIEWS[view] if view is not None else DEFAULT_VIEW
+    dop = np.asarray(dop, dtype=np.float64)
+    if view_up is not None:
+        u = np.asarray(view_up, dtype=np.float64)
+        ortho = u - np.dot(u, dop) * dop
+        if not np.all(np.isfinite(u)) or np.linalg.norm(ortho) <= 1e-6 * max(np.linalg.norm(u), 1e-300):
+            raise ValueError(f"view up ({', '.join(f'{c:g}' for c in u)}) is zero or along the "
+                             f"direction of projection ({', '.join(f'{c:g}' for c in dop)}); it "
+                             "must have a part across it")
+        up = ortho / np.linalg.norm(ortho)
+    up = np.asarray(up, dtype=np.float64)
+    right = np.cross(dop, up)
+    return np.column_stack([right, up, -dop])  # columns: images of x, y, z
+
+
+def frame_camera(renderer, bounds=None, azimuth=0.0, elevation=0.0, view_angle=30.0,
+                 view=None, view_up=None, zoom=1.0, parallel=False):
+    """Frame `bounds` (default: the renderer's visible props) as shadowless.core.render
+    does, and return the vtkCamera. The order of the calls, each VTK's:
+
+    1. the start: VTK's default camera turned to `view` (VIEWS) and `view_up`
+       (view_rotation), then vtkRenderer::ResetCamera(bounds): the focal point at the
+       centre, the distance radius / sin(view_angle / 2), the parallel scale the radius;
+    2. vtkCamera::Azimuth(azimuth): about the view up, through the focal point;
+    3. vtkCamera::Elevation(elevation) then OrthogonalizeViewUp(): about the right axis
+       (the core turns the view up with the position, which equals that wherever it is
+       defined and stays defined at +-90 degrees);
+    4. ParallelProjectionOn when `parallel`, then vtkCamera::Zoom(zoom) (the view angle,
+       or the parallel scale, divided by zoom);
+    5. vtkRenderer::ResetCameraClippingRange(bounds).
+
+    The core computes steps 1 to 3 for the default start (core.camera_framing); another
+    start turns that camera rigidly about the focal point, which is what the same calls
+    give from the turned start (they act in the camera's own frame)."""
+    import numpy as np
+
     from shadowless import core
 
     cam = renderer.GetActiveCamera()
     if bounds is None:
         bounds = renderer.ComputeVisiblePropBounds()
-    renderer.ResetCamera(bounds)  # VTK's own bookkeeping; it also sets the view angle to 30
     c = core.camera_framing(tuple(bounds), float(azimuth), float(elevation), float(view_angle))
+    if not (math.isfinite(zoom) and zoom > 0.0 and view_angle / zoom < 180.0):
+        raise ValueError(f"zoom={zoom:g} must be > 0 and keep the view angle over zoom "
+                         f"({view_angle:g} / {zoom:g}) below 180 degrees")
+    renderer.ResetCamera(bounds)  # VTK's own bookkeeping; it also sets the view angle to 30
+    turn = view_rotation(view, view_up)
+    focal = np.asarray(c["focal_point"], dtype=np.float64)
+    position = focal + turn @ (np.asarray(c["position"], dtype=np.float64) - focal)
     cam.SetViewAngle(c["view_angle"])
-    cam.SetFocalPoint(*c["focal_point"])
-    cam.SetPosition(*c["position"])
-    cam.SetViewUp(*c["view_up"])
+    cam.SetFocalPoint(*focal)
+    cam.SetPosition(*position)
+    cam.SetViewUp(*(turn @ np.asarray(c["view_up"], dtype=np.float64)))
+    cam.SetParallelProjection(bool(parallel))
+    b = np.asarray(bounds, dtype=np.float64)
+    cam.SetParallelScale(max(0.5 * float(np.linalg.norm(b[1::2] - b[0::2])), 1e-12))
+    if zoom != 1.0:
+        cam.Zoom(float(zoom))
     renderer.ResetCameraClippingRange(bounds)
     return cam
+
+
+def world_to_ndc(camera, width, height, data_to_world=None):
+    """The camera's world -> NDC matrix (vtkCamera::GetCompositeProjectionTransformMatrix
+    at the image's aspect, depth -1..1) times `data_to_world` (4x4, e.g.
+    VolumeImage.data_to_world()): as shadowless.core.render's camera['world_to_ndc'] (16
+    numbers, row-major), it renders an oriented volume from the dataset frame the CPU ray
+    caster works in, as the mapper does with the image's direction matrix."""
+    import numpy as np
+
+    m = camera.GetCompositeProjectionTransformMatrix(float(width) / float(height), -1.0, 1.0)
+    w2n = np.array([[m.GetElement(r, c) for c in range(4)] for r in range(4)])
+    if data_to_world is not None:
+        w2n = w2n @ np.asarray(data_to_world, dtype=np.float64)
+    return [float(v) for v in w2n.ravel()]
 
 
 def camera_dict(camera):
@@ -192,6 +286,8 @@ def camera_dict(camera):
         focal_point=tuple(camera.GetFocalPoint()),
         view_up=tuple(camera.GetViewUp()),
         view_angle=camera.GetViewAngle(),
+        parallel=bool(camera.GetParallelProjection()),
+        parallel_scale=camera.GetParallelScale(),
         clipping_range=tuple(camera.GetClippingRange()),
     )
 

@@ -1,0 +1,272 @@
+"""The readers keep the image's geometry (shadowless.io.read_image) and the renderers honour
+it: a flipped and a permuted NRRD, an oblique NIfTI and a synthetic DICOM series each
+render as their identity counterparts transformed, compared numerically (world-space
+voxel positions, then images through the CPU ray caster and the VTK mapper)."""
+
+import numpy as np
+import pytest
+
+from conftest import assert_bad_input, run_cli
+
+from shadowless import core  # noqa: E402  (a missing build must fail, not skip)
+from shadowless import io as sio  # noqa: E402
+
+sitk = pytest.importorskip("SimpleITK", reason="SimpleITK is the reader (scripts/setup.sh)")
+
+SPACING = (0.9, 0.7, 1.3)
+ORIGIN = (-12.0, 4.0, 30.0)
+SHAPE = (14, 18, 22)  # [z, y, x]
+
+
+def phantom():
+    """CT-like int16: air, a bone ball off centre and a bone block in one corner, so that
+    any flip or permutation of the axes shows."""
+    nz, ny, nx = SHAPE
+    z, y, x = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    v = np.full(SHAPE, -1000, np.int16)
+    ball = (x - 0.45 * nx) ** 2 + (y - 0.5 * ny) ** 2 + (z - 0.5 * nz) ** 2 < (0.3 * ny) ** 2
+    v[ball] = 1200
+    v[1:4, 2:5, nx - 6:nx - 2] = 800
+    return v
+
+
+def reoriented(volume, spacing, origin, direction):
+    """The same world image stored on other axes: `direction` (a signed permutation, file
+    axis a -> world axis) gives the file's array, spacing and origin."""
+    d = np.asarray(direction, dtype=np.float64)
+    world = np.argmax(np.abs(d), axis=0)  # file axis a -> world axis world[a]
+    sign = d[world, range(3)]
+    a = volume.transpose(2, 1, 0)  # [x, y, z]
+    n = a.shape
+    for w in range(3):
+        if sign[list(world).index(w)] < 0:
+            a = np.flip(a, axis=w)
+    f = a.transpose(world)  # [file axis 0, 1, 2]
+    o = [origin[w] + ((n[w] - 1) * spacing[w] if sign[list(world).index(w)] < 0 else 0.0)
+         for w in range(3)]
+    return np.ascontiguousarray(f.transpose(2, 1, 0)), tuple(spacing[w] for w in world), tuple(o)
+
+
+def write_nrrd(path, volume, spacing, origin, direction):
+    nz, ny, nx = volume.shape
+    d = np.asarray(direction, dtype=np.float64) * np.asarray(spacing)
+    dirs = " ".join("(" + ",".join(f"{v:.17g}" for v in d[:, a]) + ")" for a in range(3))
+    header = ("NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\n"
+              f"sizes: {nx} {ny} {nz}\nspace directions: {dirs}\n"
+              f"space origin: ({','.join(f'{v:.17g}' for v in origin)})\n"
+              "kinds: domain domain domain\nencoding: raw\nendian: little\n\n")
+    path.write_bytes(header.encode() + volume.astype("<i2").tobytes())
+    return path
+
+
+def world_samples(image):
+    """{world position (rounded): value} of every voxel."""
+    nz, ny, nx = image.volume.shape
+    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    idx = np.stack([i.ravel(), j.ravel(), k.ravel(), np.ones(i.size)])
+    w = (image.index_to_world() @ idx)[:3].T
+    order = np.lexsort(np.round(w, 6).T[::-1])
+    return np.round(w[order], 6), image.volume.ravel()[order]
+
+
+def render_png(path, tmp_path, name, *extra):
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    out = tmp_path / f"{name}.png"
+    r = run_cli("render", path, "-o", out, "--no-progress", "--size", "40x36", "--mode", "dvr",
+                "--preset", "ct-bone", *extra)
+    assert r.returncode == 0, r.stderr
+    reader = vtkPNGReader()
+    reader.SetFileName(str(out))
+    reader.Update()
+    img = reader.GetOutput()
+    w, h, _ = img.GetDimensions()
+    return vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, 3)[::-1].astype(int)
+
+
+FLIP_X = [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]
+PERMUTED = [[0, 1, 0], [0, 0, -1], [1, 0, 0]]  # file axes -> world z, x, -y
+
+
+@pytest.mark.parametrize("direction", [FLIP_X, PERMUTED], ids=["flipped", "permuted"])
+def test_reoriented_nrrd_is_the_same_world_image(tmp_path, direction):
+    v = phantom()
+    base = sio.read_image(write_nrrd(tmp_path / "id.nrrd", v, SPACING, ORIGIN, np.eye(3)))
+    f, s, o = reoriented(v, SPACING, ORIGIN, direction)
+    moved = sio.read_image(write_nrrd(tmp_path / "re.nrrd", f, s, o, direction))
+    np.testing.assert_array_equal(moved.direction_matrix(), direction)
+    assert moved.volume.shape != base.volume.shape or not np.array_equal(moved.volume, base.volume)
+    np.testing.assert_allclose(moved.world_bounds(), base.world_bounds(), atol=1e-9)
+    wb, vb = world_samples(base)
+    wm, vm = world_samples(moved)
+    np.testing.assert_allclose(wm, wb, atol=1e-6)
+    np.testing.assert_array_equal(vm, vb)
+    # Rendered from the same camera, the two files give the same image on both paths.
+    for backend, view in (("cpu", []), ("gpu", ["--view", "anterior", "--azimuth", "20"])):
+        a = render_png(tmp_path / "id.nrrd", tmp_path, "a", "--backend", backend, *view)
+        b = render_png(tmp_path / "re.nrrd", tmp_path, "b", "--backend", backend, *view)
+        diff = np.abs(a - b)
+        assert a.max() > 50 and diff.max() <= 1, (backend, view, diff.max())
+
+
+def test_brain_mri_flipped_y_reads_and_renders():
+    """The brain MRI's NRRD has y to anterior in LPS (direction diag(1, -1, 1)): refused as
+    a reflection before, read now with its direction."""
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[2] / ".cache" / "data" / "brain1_image.nrrd"
+    if not path.is_file():
+        pytest.skip("no brain MRI (scripts/fetch_data.sh)")
+    image = sio.read_image(path)
+    np.testing.assert_array_equal(image.direction_matrix(), np.diag([1.0, -1.0, 1.0]))
+    assert image.volume.shape == (25, 256, 256)
+    with pytest.raises(sio.VolumeError, match="is not the identity.*read_image"):
+        sio.read_volume(path)
+
+
+def rotation(axis, degrees):
+    a = np.radians(degrees)
+    c, s = np.cos(a), np.sin(a)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    r = np.eye(3)
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return r
+
+
+OBLIQUE = rotation(2, 30.0) @ rotation(0, 20.0)
+
+
+def test_oblique_nifti_renders_as_its_identity_counterpart_turned(tmp_path):
+    from vtkmodules.vtkCommonMath import vtkMatrix4x4
+    from vtkmodules.vtkIOImage import vtkNIFTIImageWriter
+
+    from shadowless import scene
+
+    v = phantom()
+    # An independent writer: VTK's, with the placement as NIfTI's sform in RAS.
+    ras = np.diag([-1.0, -1.0, 1.0])
+    lps_origin = np.asarray(ORIGIN)
+    m = vtkMatrix4x4()
+    for r in range(3):
+        for c in range(3):
+            m.SetElement(r, c, (ras @ OBLIQUE)[r, c])
+        m.SetElement(r, 3, (ras @ lps_origin)[r])
+    writer = vtkNIFTIImageWriter()
+    writer.SetFileName(str(tmp_path / "oblique.nii"))
+    writer.SetInputData(scene.image_data(v, SPACING, (0.0, 0.0, 0.0)))
+    writer.SetSFormMatrix(m)
+    writer.SetQFormMatrix(m)
+    writer.Write()
+    image = sio.read_image(tmp_path / "oblique.nii")
+    np.testing.assert_allclose(image.direction_matrix(), OBLIQUE, atol=1e-6)
+    np.testing.assert_allclose(image.origin, ORIGIN, atol=1e-4)
+    np.testing.assert_allclose(image.spacing, SPACING, rtol=1e-6)
+    np.testing.assert_array_equal(image.volume, v)
+
+    # The CLI renders it in LPS from an anterior camera, on the CPU (a world -> NDC matrix
+    # times the data -> world matrix) and through the mapper (the image's direction
+    # matrix): the same image.
+    images = {b: render_png(tmp_path / "oblique.nii", tmp_path, b, "--backend", b, "--view",
+                            "anterior", "--stats", tmp_path / f"{b}.json") for b in ("cpu", "gpu")}
+    diff = np.abs(images["cpu"] - images["gpu"])
+    assert images["cpu"].max() > 50 and diff.max() <= 2 and diff.mean() < 0.2, diff.max()
+    # The identity counterpart, rendered by the core's own camera model from the camera
+    # turned into the dataset frame: the same image again.
+    import json
+
+    cam = json.loads((tmp_path / "cpu.json").read_text())["camera"]
+    to_data = np.linalg.inv(image.data_to_world())
+
+    def point(p):
+        return tuple((to_data @ np.append(p, 1.0))[:3])
+
+    counterpart = dict(position=point(cam["position"]), focal_point=point(cam["focal_point"]),
+                       view_up=tuple(to_data[:3, :3] @ np.asarray(cam["view_up"])),
+                       view_angle=cam["view_angle"])
+    opacity, color = core.preset("ct-bone", -1000, 1200)
+    rgba, _ = core.render(v, spacing=SPACING, origin=ORIGIN, opacity=opacity, color=color,
+                          width=40, height=36, mode="dvr", camera=counterpart)
+    turned = np.rint(np.clip(rgba[..., :3], 0, 1) * 255).astype(int)
+    diff = np.abs(turned - images["cpu"])
+    assert diff.max() <= 2 and diff.mean() < 0.2, (diff.max(), diff.mean())
+
+
+# ---- DICOM ----------------------------------------------------------------------------------
+
+
+def write_dicom_series(directory, volume, spacing, origin, direction, uid, slope=1.0,
+                       intercept=-1024.0, skip=(), shuffle=True):
+    """A CT series with SimpleITK: one file per slice, ImagePositionPatient and
+    ImageOrientationPatient from the geometry, the rescale slope and intercept (GDCM
+    stores (v - intercept) / slope), file names in a shuffled order (the reader must sort
+    by position)."""
+    directory.mkdir(exist_ok=True)
+    d = np.asarray(direction, dtype=np.float64)
+    stored = volume.astype(np.int16)
+    order = np.random.default_rng(7).permutation(volume.shape[0]) if shuffle else range(volume.shape[0])
+    writer = sitk.ImageFileWriter()
+    writer.KeepOriginalImageUIDOn()
+    for n, k in enumerate(order):
+        if k in skip:
+            continue
+        sl = sitk.GetImageFromArray(stored[k:k + 1])
+        sl.SetSpacing(tuple(spacing))
+        position = np.asarray(origin) + d[:, 2] * spacing[2] * k
+        tags = {
+            "0008|0060": "CT", "0020|000d": uid + ".1", "0020|000e": uid,
+            "0020|0013": str(k + 1),
+            "0020|0032": "\\".join(f"{p:.6f}" for p in position),
+            "0020|0037": "\\".join(f"{c:.9f}" for c in list(d[:, 0]) + list(d[:, 1])),
+            "0028|1053": f"{slope:g}", "0028|1052": f"{intercept:g}",
+            "0018|0050": f"{spacing[2]:g}", "0008|0018": f"{uid}.{k + 100}",
+        }
+        for tag, value in tags.items():
+            sl.SetMetaData(tag, value)
+        writer.SetFileName(str(directory / f"s{uid[-3:].strip('.')}_{n:03d}.dcm"))
+        writer.Execute(sl)
+    return directory
+
+
+UID = "1.2.826.0.1.3680043.2.1125.42"
+
+
+def test_dicom_series_sorted_oriented_and_rescaled(tmp_path):
+    v = phantom()
+    d = rotation(0, 15.0)  # an oblique gantry tilt-like orientation
+    write_dicom_series(tmp_path / "ct", v, SPACING, ORIGIN, d, UID)
+    image = sio.read_image(tmp_path / "ct")
+    assert image.series == UID and image.volume.dtype == np.int16
+    np.testing.assert_array_equal(image.volume, v)  # sorted by position, rescaled to HU
+    np.testing.assert_allclose(image.direction_matrix(), d, atol=1e-6)
+    np.testing.assert_allclose(image.origin, ORIGIN, atol=1e-5)
+    np.testing.assert_allclose(image.spacing, SPACING, rtol=1e-5)
+    # Rendered as the same volume and geometry stored in a file (MetaImage, by ITK).
+    ref = sitk.GetImageFromArray(v)
+    ref.SetSpacing(SPACING)
+    ref.SetOrigin(ORIGIN)
+    ref.SetDirection(tuple(d.ravel()))
+    sitk.WriteImage(ref, str(tmp_path / "ref.mha"))
+    for backend in ("cpu", "gpu"):
+        a = render_png(tmp_path / "ct", tmp_path, "a", "--backend", backend, "--view", "left")
+        b = render_png(tmp_path / "ref.mha", tmp_path, "b", "--backend", backend, "--view", "left")
+        assert a.max() > 50 and np.abs(a - b).max() <= 1, backend
+
+
+def test_dicom_series_selection_and_gaps(tmp_path):
+    v = phantom()
+    write_dicom_series(tmp_path / "two", v, SPACING, ORIGIN, np.eye(3), UID)
+    write_dicom_series(tmp_path / "two", v[::-1] // 2, SPACING, ORIGIN, np.eye(3), UID + "9")
+    with pytest.raises(sio.VolumeError, match=r"holds 2 DICOM series: .*42 \(14 files\).*--series"):
+        sio.read_image(tmp_path / "two")
+    np.testing.assert_array_equal(sio.read_image(tmp_path / "two", series=UID).volume, v)
+    assert sio.read_image(tmp_path / "two", series=UID + "9").series == UID + "9"
+    assert_bad_input(run_cli("render", tmp_path / "two", "-o", tmp_path / "x.png", "--backend",
+                             "cpu"), "holds 2 DICOM series", "--series UID")
+    with pytest.raises(sio.VolumeError, match="--series '1.2.3' is none of the 2"):
+        sio.read_image(tmp_path / "two", series="1.2.3")
+    # A missing slice: not evenly spaced, refused with the gaps named.
+    write_dicom_series(tmp_path / "gap", v, SPACING, ORIGIN, np.eye(3), UID, skip=(5,))
+    with pytest.raises(sio.VolumeError, match=r"13 slices are not evenly spaced.*gaps from 1.3 to "
+                                              r"2.6 mm.*limit of 1%"):
+        sio.read_image(tmp_path / "gap")
