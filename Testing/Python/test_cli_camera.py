@@ -168,3 +168,24 @@ def test_help_says_which_window_the_gpu_backend_uses():
     for flag in ("--view", "--view-up", "--zoom", "--parallel", "--series", "Azimuth",
                  "OrthogonalizeViewUp"):
         assert flag in r.stdout, flag
+
+
+def test_gpu_exr_is_read_from_a_float_framebuffer(volume_file, tmp_path):
+    scene.require_display()  # the gpu backend: EGL without DISPLAY (fails, not skips)
+    OpenEXR = pytest.importorskip("OpenEXR", reason="pip install 'openexr>=3.3,<4'")
+    png, exr, stats = tmp_path / "g.png", tmp_path / "g.exr", tmp_path / "g.json"
+    r = run_cli("render", volume_file, "-o", png, "--exr", exr, "--stats", stats, "--size",
+                "32x28", "--backend", "gpu", "--mode", "dvr", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    with OpenEXR.File(str(exr)) as f:
+        rgba = f.channels()["RGBA"].pixels
+    assert rgba.dtype == np.float32 and rgba.shape == (28, 32, 4)
+    visible = rgba[..., 0][rgba[..., 3] > 0.01]
+    assert visible.size > 20 and np.isfinite(rgba).all()
+    # Not an 8-bit read-back: most values lie off the multiples of 1/255.
+    off = np.abs(visible * 255.0 - np.rint(visible * 255.0)) > 1e-3
+    assert off.mean() > 0.5, off.mean()
+    assert "float32" in json.loads(stats.read_text())["exr_note"]
+    # The PNG is the EXR rounded to 8 bits.
+    want = np.rint(np.clip(rgba[..., :3].astype(np.float64), 0, 1) * 255).astype(int)
+    np.testing.assert_array_equal(_png(png)[::-1], want)

@@ -756,6 +756,8 @@ def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
     vol.SetMapper(m)
     vol.SetProperty(prop)
     renderer.AddVolume(vol)
+    # The EXR: a float32 colour buffer read back, not the window's 8 bits (only if asked).
+    framebuffer = scene.float_color_pass(renderer) if args.exr else None
     camera = scene.frame_camera(renderer, vol.GetBounds(), args.azimuth, args.elevation,
                                 args.view_angle, view=args.view, view_up=args.view_up,
                                 zoom=args.zoom, parallel=args.parallel)
@@ -798,6 +800,8 @@ def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
             times.append(frame())
             interrupts.check()
         rgba = scene.read_rgba(window)
+        if framebuffer is not None:
+            rgba = scene.read_float_rgba(framebuffer)
         gl = "unknown"
         for line in (window.ReportCapabilities() or "").splitlines():
             if "renderer string" in line.lower():
@@ -979,7 +983,7 @@ def run(args, core, sio):
             )
         sio.write_png(out, rgba)
         if exr is not None:
-            core.write_exr(str(exr), gpu_stats.pop("float_rgba", rgba))
+            core.write_exr(str(exr), rgba)
     else:
         sio.write_field_vti(out, field)
 
@@ -1063,9 +1067,11 @@ def run(args, core, sio):
             for key in ("first_render_ms", "render_ms_method", "gl_renderer", "vtk_window",
                         "precompute_count"):
                 stats[key] = gpu_stats.get(key)
+            if exr is not None:
+                stats["exr_note"] = ("read back from a float32 RGBA framebuffer "
+                                     "(vtkFramebufferPass); the PNG is it rounded to 8 bits")
         if command == "render":
             stats["camera"] = gpu_stats.get("camera")
-            stats["exr_note"] = "read back from the 8-bit RGBA framebuffer (values k / 255)"
         if backend in GL_HOST_BACKENDS and command == "render":
             stats["first_render_ms"] = 1000.0 * render_stats["first_draw_seconds"]
             stats["upload_ms"] = 1000.0 * render_stats["upload_seconds"]

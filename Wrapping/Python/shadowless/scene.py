@@ -18,6 +18,10 @@ VTK's X window would abort the process.
   +-90 degrees, equal to Elevation + OrthogonalizeViewUp elsewhere);
 - ``offscreen_window(width, height)``: (render window, renderer), off screen, no MSAA;
 - ``read_rgba(window)``: the back buffer as float32 RGBA, top row first;
+- ``float_color_pass(renderer)``, ``read_float_rgba(pass)``: render into a float32
+  framebuffer and read it back unrounded (the gpu backend's EXR);
+- ``VIEWS``, ``view_rotation``, ``world_to_ndc``: the anatomical views and the camera
+  matrices shared by the CLI's backends;
 """
 
 import math
@@ -332,3 +336,33 @@ def read_rgba(window):
     return (a[::-1].astype(np.float32) / 255.0).copy()
 
 
+def float_color_pass(renderer):
+    """Render `renderer` into a float32 RGBA framebuffer (vtkFramebufferPass with
+    ColorFormat Float32 around vtkRenderStepsPass: VTK's usual steps), which the pass then
+    copies to the window; read_float_rgba reads it back. Returns the pass."""
+    from vtkmodules.vtkRenderingOpenGL2 import (vtkFramebufferPass, vtkRenderStepsPass,
+                                                vtkTextureObject)
+
+    framebuffer = vtkFramebufferPass()
+    framebuffer.SetColorFormat(vtkTextureObject.Float32)
+    framebuffer.SetDelegatePass(vtkRenderStepsPass())
+    renderer.SetPass(framebuffer)
+    return framebuffer
+
+
+def read_float_rgba(framebuffer):
+    """The colour texture of a float_color_pass after a render, as float32 (height, width,
+    4), top row first: not rounded to 8 bits (RGB composited over the background, A the
+    accumulated opacity, as read_rgba)."""
+    import numpy as np
+    from vtkmodules.util.vtkConstants import VTK_FLOAT
+
+    texture = framebuffer.GetColorTexture()
+    if texture is None or texture.GetVTKDataType() != VTK_FLOAT or texture.GetComponents() != 4:
+        raise RuntimeError("read_float_rgba: the pass holds no float32 RGBA colour texture "
+                           "(render the window first)")
+    w, h = texture.GetWidth(), texture.GetHeight()
+    out = np.zeros(w * h * 4, np.float32)
+    if not texture.Download().Download2D(VTK_FLOAT, out, [w, h], 4, [0, 0]):
+        raise RuntimeError("read_float_rgba: downloading the colour texture failed")
+    return out.reshape(h, w, 4)[::-1].copy()
