@@ -54,9 +54,10 @@ def main(argv=None):
     from shadowless import core, io, scene
 
     t = time.perf_counter()
-    volume, spacing, origin = io.read_volume(args.input)  # numpy [z, y, x]
+    read = io.read_image(args.input)  # numpy [z, y, x] and its placement (LPS)
+    volume, spacing = read.volume, read.spacing
     nz, ny, nx = volume.shape
-    image = scene.image_data(volume, spacing, origin)
+    image = scene.image_data(volume, spacing, read.origin, direction=read.direction)
     print(f"load        {time.perf_counter() - t:8.3f} s   {nx}x{ny}x{nz} {volume.dtype}, "
           f"spacing {', '.join(f'{s:g}' for s in spacing)}")
 

@@ -41,8 +41,9 @@ class Viewer:
         from shadowless import core, io, scene
 
         self.core = core
-        volume, spacing, origin = io.read_volume(path)
-        image = scene.image_data(volume, spacing, origin)
+        read = io.read_image(path)  # with its orientation (LPS)
+        volume = read.volume
+        image = scene.image_data(volume, read.spacing, read.origin, direction=read.direction)
         self.range = core.finite_range(volume)
         self.presets = list(core.presets())[:5]
         self.preset = None
