@@ -270,3 +270,19 @@ def test_dicom_series_selection_and_gaps(tmp_path):
     with pytest.raises(sio.VolumeError, match=r"13 slices are not evenly spaced.*gaps from 1.3 to "
                                               r"2.6 mm.*limit of 1%"):
         sio.read_image(tmp_path / "gap")
+
+
+def test_fusion_of_a_reoriented_file_differs_only_by_the_light_directions(tmp_path):
+    """The ambient field is computed in the dataset frame, its light directions fixed to the
+    index axes: a flipped or permuted file samples the sphere of lights in other world
+    directions, so fusion renders differ a little (DVR, above, not at all)."""
+    v = phantom()
+    write_nrrd(tmp_path / "id.nrrd", v, SPACING, ORIGIN, np.eye(3))
+    extra = ["--mode", "fusion", "--lights", "64", "--backend", "cpu"]
+    base = render_png(tmp_path / "id.nrrd", tmp_path, "a", *extra)
+    for name, direction in (("flip", FLIP_X), ("perm", PERMUTED)):
+        f, s, o = reoriented(v, SPACING, ORIGIN, direction)
+        write_nrrd(tmp_path / f"{name}.nrrd", f, s, o, direction)
+        diff = np.abs(render_png(tmp_path / f"{name}.nrrd", tmp_path, name, *extra) - base)
+        print(f"fusion, 64 lights, {name}: max {diff.max()}/255, mean {diff.mean():.3f}/255")
+        assert diff.mean() < 2.0 and diff.max() < 64, (name, diff.max(), diff.mean())
