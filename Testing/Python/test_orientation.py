@@ -286,3 +286,32 @@ def test_fusion_of_a_reoriented_file_differs_only_by_the_light_directions(tmp_pa
         diff = np.abs(render_png(tmp_path / f"{name}.nrrd", tmp_path, name, *extra) - base)
         print(f"fusion, 64 lights, {name}: max {diff.max()}/255, mean {diff.mean():.3f}/255")
         assert diff.mean() < 2.0 and diff.max() < 64, (name, diff.max(), diff.mean())
+
+
+def test_field_of_an_oriented_volume_is_placed_in_its_world(tmp_path):
+    """`shadowless field` writes the field with the volume's direction (ParaView overlays
+    the two); `render --field` takes it back into the dataset frame: the same image."""
+    from vtkmodules.vtkIOXML import vtkXMLImageDataReader
+
+    v = phantom()
+    f, s, o = reoriented(v, SPACING, ORIGIN, PERMUTED)
+    path = write_nrrd(tmp_path / "perm.nrrd", f, s, o, PERMUTED)
+    field = tmp_path / "field.vti"
+    r = run_cli("field", path, "-o", field, "--lights", "8", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    reader = vtkXMLImageDataReader()
+    reader.SetFileName(str(field))
+    reader.Update()
+    m = reader.GetOutput().GetDirectionMatrix()
+    np.testing.assert_array_equal([[m.GetElement(i, j) for j in range(3)] for i in range(3)], PERMUTED)
+    fb = reader.GetOutput().GetBounds()
+    vb = sio.read_image(path).world_bounds()
+    for a in range(3):  # the field's cell centres lie inside the volume's world box
+        assert vb[2 * a] - 1e-6 <= fb[2 * a] <= fb[2 * a + 1] <= vb[2 * a + 1] + 1e-6
+    extra = ["--mode", "fusion", "--backend", "cpu"]
+    a = render_png(path, tmp_path, "a", "--lights", "8", *extra)
+    b = render_png(path, tmp_path, "b", "--field", field, *extra)
+    assert a.max() > 50 and np.abs(a - b).max() == 0
+    other = write_nrrd(tmp_path / "id.nrrd", v, SPACING, ORIGIN, np.eye(3))
+    assert_bad_input(run_cli("render", other, "-o", tmp_path / "x.png", "--field", field,
+                             "--backend", "cpu"), "field.vti", "is not the volume's")

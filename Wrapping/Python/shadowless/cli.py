@@ -912,7 +912,7 @@ def run(args, core, sio):
     if command == "render" and args.field:
         if not os.path.exists(args.field):
             raise CLIError(f"--field '{args.field}' does not exist")
-        field = sio.read_field_vti(args.field)
+        field = sio.read_field_vti(args.field, image)
         field_source = str(args.field)
     elif needs_field and backend != "gpu":
         bar = ProgressBar("precompute", enabled=not args.no_progress)
@@ -985,7 +985,7 @@ def run(args, core, sio):
         if exr is not None:
             core.write_exr(str(exr), rgba)
     else:
-        sio.write_field_vti(out, field)
+        sio.write_field_vti(out, field, image)
 
     total_seconds = time.perf_counter() - t_start
     precompute_seconds = finfo["precompute_seconds"]

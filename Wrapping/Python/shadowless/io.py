@@ -620,9 +620,11 @@ def _check_output(path, suffixes, what):
     return p
 
 
-def write_field_vti(path, field):
+def write_field_vti(path, field, image=None):
     """Write a Field as a .vti: point data "AmbientField" (float32) on the field grid,
-    spacing = the cell size, origin = the first cell centre (cells become points)."""
+    spacing = the cell size, origin = the first cell centre (cells become points). With
+    `image` (the VolumeImage it was computed for) the grid is placed in that volume's
+    world: its direction matrix, the origin turned with it (so ParaView overlays the two)."""
     import json
 
     from vtkmodules.util.numpy_support import numpy_to_vtk
@@ -631,10 +633,15 @@ def write_field_vti(path, field):
     from vtkmodules.vtkIOXML import vtkXMLImageDataWriter
 
     p = _check_output(path, (".vti",), "field output")
+    volume_image = image
     image = vtkImageData()
     image.SetDimensions(*field.dims)
     image.SetSpacing(*field.spacing)
-    image.SetOrigin(*field.first_cell_center)
+    origin = np.append(np.asarray(field.first_cell_center, dtype=np.float64), 1.0)
+    if volume_image is not None and not volume_image.axis_aligned:
+        origin = volume_image.data_to_world() @ origin
+        image.SetDirectionMatrix(*volume_image.direction)
+    image.SetOrigin(*origin[:3])
     values = np.array(field.values, dtype=np.float32, copy=True).reshape(-1)
     array = numpy_to_vtk(values, deep=True)
     array.SetName(FIELD_ARRAY_NAME)
@@ -657,8 +664,10 @@ def write_field_vti(path, field):
     return p
 
 
-def read_field_vti(path):
-    """Read a field written by write_field_vti back as a shadowless.core.Field."""
+def read_field_vti(path, image=None):
+    """Read a field written by write_field_vti back as a shadowless.core.Field, in the
+    dataset frame of `image` (the VolumeImage it is for) when the .vti is placed with a
+    direction matrix: that direction must be the image's."""
     import json
 
     from . import core
@@ -667,8 +676,17 @@ def read_field_vti(path):
     if p.exists() and _kind(p) != "vti":
         raise VolumeError(f"field '{p}' must be a .vti written by 'shadowless field'")
     _input_kind(p)
+    volume_image = image
     read, image = _read_vti(p, array_name=FIELD_ARRAY_NAME)
     volume, spacing, origin = read.volume, read.spacing, read.origin
+    if not read.axis_aligned:
+        same = volume_image is not None and np.allclose(
+            read.direction_matrix(), volume_image.direction_matrix(), atol=DIRECTION_TOLERANCE)
+        if not same:
+            raise VolumeError(f"field '{p}': its direction matrix {_shown(read.direction)} is not "
+                              "the volume's; the field belongs to another placement")
+        back = np.linalg.inv(volume_image.data_to_world()) @ np.append(origin, 1.0)
+        origin = tuple(float(v) for v in back[:3])
     if image.GetPointData().GetArray(FIELD_ARRAY_NAME) is None:
         raise VolumeError(f"field '{p}' has no point array '{FIELD_ARRAY_NAME}'")
     volume = np.asarray(volume, dtype=np.float32)
