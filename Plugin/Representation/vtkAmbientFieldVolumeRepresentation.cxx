@@ -1,11 +1,15 @@
 #include "vtkAmbientFieldVolumeRepresentation.h"
 
+#include "vtkAbstractMapper.h"
 #include "vtkAlgorithm.h"
 #include "vtkCellData.h"
 #include "vtkCommand.h"
+#include "vtkCommunicator.h"
+#include "vtkDataArray.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
 #include "vtkMatrix3x3.h"
+#include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
 #include "vtkOpenGLAmbientFieldVolumeMapper.h"
 #include "vtkPVLODVolume.h"
@@ -16,6 +20,10 @@
 #include "vtkPointData.h"
 
 #include <algorithm> // for std::equal
+#include <cstring>   // for std::memcpy
+#include <sstream>   // for std::ostringstream
+#include <string>    // for std::string
+#include <vector>    // for std::vector
 
 namespace
 {
@@ -52,6 +60,183 @@ bool SameImage(vtkImageData* a, vtkImageData* b)
   }
   return SameArrays(a->GetPointData(), b->GetPointData()) &&
     SameArrays(a->GetCellData(), b->GetCellData());
+}
+
+// What one rank holds of the rendered array: the extent of its values (points, or cells
+// for cell data; empty when it has none), the array's type and components.
+struct PieceInfo
+{
+  int extent[6] = { 0, -1, 0, -1, 0, -1 };
+  int type = -1;
+  int components = 0;
+  int cells = 0;
+  bool empty() const { return type < 0 || extent[1] < extent[0] || extent[3] < extent[2] || extent[5] < extent[4]; }
+  vtkIdType values() const
+  {
+    return this->empty() ? 0
+                         : static_cast<vtkIdType>(extent[1] - extent[0] + 1) * (extent[3] - extent[2] + 1) *
+        (extent[5] - extent[4] + 1) * components;
+  }
+};
+constexpr int PieceInfoInts = 9;
+
+// The extent of the values: a point extent, or the cells between its points.
+void ValueExtent(const int points[6], bool cells, int out[6])
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    out[2 * a] = points[2 * a];
+    out[2 * a + 1] = cells ? std::max(points[2 * a], points[2 * a + 1] - 1) : points[2 * a + 1];
+  }
+}
+
+std::vector<PieceInfo> ShareInfo(vtkMultiProcessController* c, vtkImageData* piece, vtkDataArray* array, bool cells)
+{
+  int mine[PieceInfoInts] = { 0, -1, 0, -1, 0, -1, -1, 0, cells ? 1 : 0 };
+  if (piece && array)
+  {
+    ValueExtent(piece->GetExtent(), cells, mine);
+    mine[6] = array->GetDataType();
+    mine[7] = array->GetNumberOfComponents();
+  }
+  const int n = c->GetNumberOfProcesses();
+  std::vector<int> all(static_cast<std::size_t>(PieceInfoInts) * n);
+  c->AllGather(mine, all.data(), PieceInfoInts);
+  std::vector<PieceInfo> info(n);
+  for (int r = 0; r < n; ++r)
+  {
+    const int* v = all.data() + static_cast<std::size_t>(PieceInfoInts) * r;
+    std::copy(v, v + 6, info[r].extent);
+    info[r].type = v[6];
+    info[r].components = v[7];
+    info[r].cells = v[8];
+  }
+  return info;
+}
+
+// Every rank agrees on the array's type, components and association; each piece lies
+// inside the whole extent. Empty when so, else the error.
+std::string CheckPieces(const std::vector<PieceInfo>& info, const int whole[6])
+{
+  const PieceInfo* first = nullptr;
+  for (std::size_t r = 0; r < info.size(); ++r)
+  {
+    const PieceInfo& p = info[r];
+    if (p.empty())
+    {
+      continue;
+    }
+    first = first ? first : &p;
+    std::ostringstream msg;
+    if (p.type != first->type || p.components != first->components || p.cells != first->cells)
+    {
+      msg << "rank " << r << " holds the rendered array as type " << p.type << " with " << p.components
+          << " components (" << (p.cells ? "cell" : "point") << " data), another rank as type " << first->type
+          << " with " << first->components << " (" << (first->cells ? "cell" : "point") << " data)";
+      return msg.str();
+    }
+    for (int a = 0; a < 3; ++a)
+    {
+      if (p.extent[2 * a] < whole[2 * a] || p.extent[2 * a + 1] > whole[2 * a + 1])
+      {
+        msg << "the piece of rank " << r << " (axis " << "xyz"[a] << ": " << p.extent[2 * a] << " to "
+            << p.extent[2 * a + 1] << ") is outside the whole extent (" << whole[2 * a] << " to "
+            << whole[2 * a + 1] << ")";
+        return msg.str();
+      }
+    }
+  }
+  return std::string();
+}
+
+// Copies each rank's values (rank order in `all`) into their place in `out`, an array
+// over the extent `whole`, marking what they cover; returns how many values were covered.
+vtkIdType Assemble(const std::vector<PieceInfo>& info, vtkDataArray* all, const int whole[6], vtkDataArray* out)
+{
+  const int nx = whole[1] - whole[0] + 1, ny = whole[3] - whole[2] + 1, nz = whole[5] - whole[4] + 1;
+  std::vector<unsigned char> covered(static_cast<std::size_t>(nx) * ny * nz, 0);
+  const int comps = out->GetNumberOfComponents();
+  const std::size_t bytesPerValue = static_cast<std::size_t>(out->GetDataTypeSize()) * comps;
+  const char* src = static_cast<const char*>(all->GetVoidPointer(0));
+  char* dst = static_cast<char*>(out->GetVoidPointer(0));
+  for (const PieceInfo& p : info)
+  {
+    if (p.empty())
+    {
+      continue;
+    }
+    const int* e = p.extent;
+    const std::size_t row = static_cast<std::size_t>(e[1] - e[0] + 1);
+    for (int k = e[4]; k <= e[5]; ++k)
+    {
+      for (int j = e[2]; j <= e[3]; ++j, src += row * bytesPerValue)
+      {
+        const std::size_t at =
+          (static_cast<std::size_t>(k - whole[4]) * ny + (j - whole[2])) * nx + (e[0] - whole[0]);
+        std::memcpy(dst + at * bytesPerValue, src, row * bytesPerValue);
+        std::fill(covered.begin() + at, covered.begin() + at + row, 1);
+      }
+    }
+  }
+  return static_cast<vtkIdType>(std::count(covered.begin(), covered.end(), 1));
+}
+
+// The whole volume of the rendered array, gathered from every rank's piece; nullptr on a
+// rank without data, or when no rank needs it (each rank with data holds the whole
+// extent). Collective: every rank calls it. Sets `error` when the pieces do not fit.
+vtkSmartPointer<vtkImageData> GatherPieces(vtkMultiProcessController* c, vtkImageData* piece,
+  vtkDataArray* array, bool cells, const int wholePoints[6], std::string& error)
+{
+  const std::vector<PieceInfo> info = ShareInfo(c, piece, array, cells);
+  int whole[6];
+  ValueExtent(wholePoints, cells, whole);
+  error = CheckPieces(info, whole);
+  bool needed = false;
+  const PieceInfo* first = nullptr;
+  for (const PieceInfo& p : info)
+  {
+    needed = needed || (!p.empty() && !std::equal(p.extent, p.extent + 6, whole));
+    first = (!first && !p.empty()) ? &p : first;
+  }
+  if (!error.empty() || !needed)
+  {
+    return nullptr; // every rank decides alike: `info` is the same everywhere
+  }
+  vtkSmartPointer<vtkDataArray> send = array;
+  if (!piece || !array)
+  {
+    send = vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(first->type));
+    send->SetNumberOfComponents(first->components);
+  }
+  auto all = vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(first->type));
+  all->SetNumberOfComponents(first->components);
+  c->AllGatherV(send, all);
+  if (!piece || !array)
+  {
+    return nullptr;
+  }
+  auto values = vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(first->type));
+  values->SetName(array->GetName());
+  values->SetNumberOfComponents(first->components);
+  const vtkIdType n = static_cast<vtkIdType>(whole[1] - whole[0] + 1) * (whole[3] - whole[2] + 1) * (whole[5] - whole[4] + 1);
+  values->SetNumberOfTuples(n);
+  const vtkIdType covered = Assemble(info, all, whole, values);
+  if (covered != n)
+  {
+    std::ostringstream msg;
+    msg << "the pieces cover " << covered << " of the " << n << " values of the whole extent";
+    error = msg.str();
+    return nullptr;
+  }
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetExtent(const_cast<int*>(wholePoints));
+  image->SetOrigin(piece->GetOrigin());
+  image->SetSpacing(piece->GetSpacing());
+  image->SetDirectionMatrix(piece->GetDirectionMatrix());
+  vtkDataSetAttributes* data = cells ? static_cast<vtkDataSetAttributes*>(image->GetCellData())
+                                     : static_cast<vtkDataSetAttributes*>(image->GetPointData());
+  data->SetScalars(values);
+  return image;
 }
 } // namespace
 
@@ -132,15 +317,19 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField(vtkPVView* view)
   if (!image || image->GetNumberOfPoints() == 0)
   {
     this->StableInput = nullptr;
-    return; // a process without data (client, render server): the outline is drawn
   }
   // ParaView re-delivers the piece as a new vtkImageData (a shallow copy) whenever the
   // representation re-executes, e.g. on each update under MPI. The mapper keys its field
   // on the image it renders, so keep rendering the previous image while the new one holds
   // the same arrays on the same grid: no precompute for unchanged data.
-  if (!this->StableInput || !SameImage(this->StableInput, image))
+  else if (!this->StableInput || !SameImage(this->StableInput, image))
   {
     this->StableInput = image;
+  }
+  this->UpdateWholeVolume(this->StableInput); // every rank, with data or not
+  if (!this->StableInput)
+  {
+    return; // a process without data (client, render server): the outline is drawn
   }
   this->Mapper->SetInputData(this->StableInput);
   // The GUI's render view has the interactor whose timers poll an asynchronous
@@ -154,6 +343,47 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField(vtkPVView* view)
   this->Mapper->PrepareForRender(this->Actor); // errors: the mapper's error event and text
   this->InPrepare = false;
   this->AsyncPrecomputeRunning = this->Mapper->IsPrecomputePending();
+}
+
+//----------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeRepresentation::UpdateWholeVolume(vtkImageData* piece)
+{
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  if (!c || c->GetNumberOfProcesses() < 2)
+  {
+    this->Mapper->SetWholeVolume(nullptr); // one process: the input is the whole volume
+    return true;
+  }
+  // The array the mapper renders, as it selects it (the superclass set its selection).
+  int cells = 0;
+  vtkDataArray* array = piece ? vtkAbstractMapper::GetScalars(piece, this->Mapper->GetScalarMode(),
+                                  this->Mapper->GetArrayAccessMode(), this->Mapper->GetArrayId(),
+                                  this->Mapper->GetArrayName(), cells)
+                              : nullptr;
+  const vtkMTimeType time = array ? std::max(array->GetMTime(), piece->GetMTime()) : 0;
+  int changed = piece != this->GatheredPiece || array != this->GatheredArray || time != this->GatheredTime;
+  int anyChanged = 0;
+  c->AllReduce(&changed, &anyChanged, 1, vtkCommunicator::MAX_OP);
+  if (!anyChanged)
+  {
+    return !this->GatherFailed; // every rank keeps what it has
+  }
+  this->GatheredPiece = piece;
+  this->GatheredArray = array;
+  this->GatheredTime = time;
+  std::string error;
+  this->WholeVolume = GatherPieces(c, piece, array, cells != 0, this->WholeExtent, error);
+  this->GatherFailed = !error.empty();
+  this->Mapper->SetWholeVolume(this->WholeVolume);
+  if (this->GatherFailed)
+  {
+    vtkErrorMacro("Shadowless: cannot assemble the whole volume from the ranks' pieces (" << error
+                                                                                         << "); each piece is lit alone");
+    return false;
+  }
+  vtkVLogF(PARAVIEW_LOG_RENDERING_VERBOSITY(), "Shadowless: whole volume %s on rank %d of %d",
+    this->WholeVolume ? "gathered" : "not needed", c->GetLocalProcessId(), c->GetNumberOfProcesses());
+  return true;
 }
 
 //----------------------------------------------------------------------------

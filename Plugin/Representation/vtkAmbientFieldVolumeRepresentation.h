@@ -19,9 +19,14 @@
  * vtkAmbientFieldVolumeMapper::FieldNeedsUpdate()): colour-map edits, camera moves and the
  * fusion weights never recompute it; opacity edits do.
  *
+ * In parallel runs (pvbatch or pvserver under MPI) each rank holds a piece of the volume;
+ * the ranks exchange the pieces of the rendered array over ParaView's controller
+ * (vtkMultiProcessController) and every rank computes the field of the whole volume,
+ * keeping the part its piece renders with, so each piece is lit as in one process
+ * (docs/distributed.md).
+ *
  * @warning The precompute is synchronous: the process that holds the data (the builtin
- * server of the GUI, pvserver, each pvbatch rank) is busy until it finishes. In parallel
- * runs each rank lights only its own piece, so lighting differs near piece boundaries.
+ * server of the GUI, pvserver, each pvbatch rank) is busy until it finishes.
  * The properties of the Volume representation that only ParaView's mappers understand
  * (VolumeRenderingMode, Shade, GlobalIlluminationReach, VolumetricScatteringBlending,
  * 2D transfer functions, cropping) have no effect here; a blend mode other than composite
@@ -138,9 +143,26 @@ protected:
    */
   void PrepareField(vtkPVView* view);
 
+  /**
+   * Parallel runs, on every rank together: when any rank's piece (the image, its rendered
+   * array or their MTime) changed, gathers the pieces of the rendered array over the
+   * global vtkMultiProcessController into the whole extent (the pipeline's WHOLE_EXTENT)
+   * and gives the result to the mapper (vtkAmbientFieldVolumeMapper::SetWholeVolume),
+   * so that every rank computes the field of the whole volume. `piece` is nullptr on a
+   * rank without data. Returns false, with the error reported, when the pieces cannot be
+   * assembled (the mapper then lights the piece alone).
+   */
+  bool UpdateWholeVolume(vtkImageData* piece);
+
   vtkSmartPointer<vtkOpenGLAmbientFieldVolumeMapper> Mapper;
   /// The image the mapper renders: kept while re-delivered pieces hold the same data.
   vtkSmartPointer<vtkImageData> StableInput;
+  /// Parallel runs: the whole volume gathered from the pieces, and what was gathered.
+  vtkSmartPointer<vtkImageData> WholeVolume;
+  const void* GatheredPiece = nullptr;
+  const void* GatheredArray = nullptr;
+  vtkMTimeType GatheredTime = 0;
+  bool GatherFailed = false;
 
 private:
   vtkAmbientFieldVolumeRepresentation(const vtkAmbientFieldVolumeRepresentation&) = delete;

@@ -32,7 +32,7 @@ function (shadowless_paraview_test name)
   set_tests_properties("paraview.${name}" PROPERTIES
     ENVIRONMENT "${_env};SHADOWLESS_TEMP=${test_temp}"
     LABELS "paraview"
-    TIMEOUT 120
+    TIMEOUT 300
     FAIL_REGULAR_EXPRESSION "${_crash}")
   if (arg_PASS)
     set_tests_properties("paraview.${name}" PROPERTIES PASS_REGULAR_EXPRESSION "${arg_PASS}")
@@ -114,11 +114,26 @@ if (SHADOWLESS_MPIEXEC)
   if (_uid STREQUAL "0")
     set(_mpi_root --allow-run-as-root) # Open MPI refuses root without it
   endif ()
-  shadowless_paraview_test(mpi2.pvbatch
-    COMMAND "${_display}" "${SHADOWLESS_MPIEXEC}" ${_mpi_root} -n 2 "${SHADOWLESS_PVBATCH}"
-      "${_dir}/TestShadowlessMPI.py"
+  # The field and image of the CT split across ranks (docs/distributed.md): one process
+  # first (its field checked the same way; its images are the others' reference), then
+  # 2 and 3 ranks (an odd split). --symmetric: every rank runs the script and checks its
+  # own field. --oversubscribe: more ranks than cores (this machine has 2).
+  set(_mpi_ref "${_temp}/mpi_reference")
+  shadowless_paraview_test(mpi1.pvbatch
+    COMMAND "${_display}" "${SHADOWLESS_PVBATCH}" "${_dir}/TestShadowlessMPI.py" "${_mpi_ref}"
     PASS "TestShadowlessMPI: ok"
-    FIXTURES shadowless_ct_pieces)
+    FIXTURES shadowless_ct_pieces
+    SETUP shadowless_mpi_reference)
+  foreach (_n 2 3)
+    shadowless_paraview_test(mpi${_n}.pvbatch
+      COMMAND "${_display}" "${SHADOWLESS_MPIEXEC}" ${_mpi_root} --oversubscribe -n ${_n}
+        "${SHADOWLESS_PVBATCH}" --symmetric "${_dir}/TestShadowlessMPI.py" "${_mpi_ref}"
+      PASS "rank 0/${_n}.[ 0-9.]+ s: TestShadowlessMPI: ok"
+      FIXTURES "shadowless_ct_pieces;shadowless_mpi_reference")
+  endforeach ()
+  foreach (_t mpi1.pvbatch mpi2.pvbatch mpi3.pvbatch)
+    set_tests_properties(paraview.${_t} PROPERTIES FAIL_REGULAR_EXPRESSION "${_crash};FAILED")
+  endforeach ()
 else ()
-  message(WARNING "mpiexec not found: the test paraview.mpi2.pvbatch is not registered")
+  message(WARNING "mpiexec not found: the tests paraview.mpi*.pvbatch are not registered")
 endif ()

@@ -13,6 +13,7 @@ add_library(shadowless_core SHARED
   FusionRayCaster.cpp
   Occupancy.cpp
   FusionPass.cpp
+  SubField.cpp
 )
 add_library(Shadowless::Core ALIAS shadowless_core)
 target_include_directories(shadowless_core PUBLIC

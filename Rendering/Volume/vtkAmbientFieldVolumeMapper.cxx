@@ -17,6 +17,7 @@
 #include "vtkRenderWindow.h"
 #include "vtkRenderWindowInteractor.h"
 #include "vtkRenderer.h"
+#include "vtkSmartPointer.h"
 #include "vtkWeakPointer.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
@@ -27,6 +28,7 @@
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Limits.h"
 #include "shadowless/Occupancy.h"
+#include "shadowless/SubField.h"
 #include "shadowless/TransferFunction.h"
 
 #include <glm/gtc/type_ptr.hpp>
@@ -196,17 +198,21 @@ struct vtkAmbientFieldVolumeMapper::FieldKey
   vtkMTimeType dataTime = 0;                // the later of the image's and the array's MTime
   std::uint64_t opacityHash = 0;            // opacity table, its range and unit distance
   std::map<std::string, double> parameters; // fieldParameterValues()
+  const void* whole = nullptr;              // SetWholeVolume(): the image, its array, the
+  const void* wholeArray = nullptr;         // later of their MTimes
+  vtkMTimeType wholeTime = 0;
 
   bool operator==(const FieldKey& o) const
   {
-    return std::tie(image, array, dataTime, opacityHash, parameters) ==
-      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters);
+    return std::tie(image, array, dataTime, opacityHash, parameters, whole, wholeArray, wholeTime) ==
+      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters, o.whole, o.wholeArray, o.wholeTime);
   }
   /// Whether a field made for `o` lies on the grid of this key over the same data (the
   /// grid follows from the data and FieldResolutionScale alone).
   bool sameDataAndGrid(const FieldKey& o) const
   {
-    return image == o.image && array == o.array && dataTime == o.dataTime &&
+    return image == o.image && array == o.array && dataTime == o.dataTime && whole == o.whole &&
+      wholeArray == o.wholeArray && wholeTime == o.wholeTime &&
       parameters.at("FieldResolutionScale") == o.parameters.at("FieldResolutionScale");
   }
 };
@@ -230,6 +236,15 @@ struct vtkAmbientFieldVolumeMapper::Internals
   vtkMTimeType scalarsTime = 0;
   unsigned long scalarsVersion = 0;
   shadowless::VolumeView view;
+
+  // Distributed rendering (SetWholeVolume): the whole volume, its scalars as float.
+  vtkSmartPointer<vtkImageData> whole;
+  std::vector<float> wholeScalars;
+  const void* wholeArray = nullptr;
+  vtkMTimeType wholeTime = 0;
+  shadowless::VolumeView wholeView;
+  /// The volume the field is computed on: the whole volume when there is one.
+  const shadowless::VolumeView& fieldVolume() const { return whole ? wholeView : view; }
 
   // Transfer-function tables.
   shadowless::TransferTable table;
@@ -318,6 +333,7 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
 {
   this->FieldDimensions[0] = this->FieldDimensions[1] = this->FieldDimensions[2] = 0;
   this->FieldSpacing[0] = this->FieldSpacing[1] = this->FieldSpacing[2] = 0.0;
+  this->FieldOrigin[0] = this->FieldOrigin[1] = this->FieldOrigin[2] = 0.0;
 }
 
 vtkAmbientFieldVolumeMapper::~vtkAmbientFieldVolumeMapper()
@@ -458,8 +474,90 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
 //------------------------------------------------------------------------------
 bool vtkAmbientFieldVolumeMapper::PrepareFieldInputs(vtkVolume* vol, ScalarInput& input)
 {
+  ScalarInput whole;
   return this->ValidateInput(vol, input) && this->ConvertScalars(input) &&
-    this->UpdateTables(vol, input.scalars);
+    this->ConvertWholeVolume(input, whole) &&
+    this->UpdateTables(vol, whole.scalars ? whole.scalars : input.scalars);
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::ConvertWholeVolume(const ScalarInput& piece, ScalarInput& whole)
+{
+  Internals& in = *this->Internal;
+  if (!in.whole)
+  {
+    return true;
+  }
+  if (!this->SelectScalars(in.whole, whole))
+  {
+    return false;
+  }
+  // The piece's values must be the whole's at an integer offset, on the same spacing.
+  for (int a = 0; a < 3; ++a)
+  {
+    const double offset = (piece.origin[a] - whole.origin[a]) / whole.spacing[a];
+    const double rounded = std::round(offset);
+    if (piece.spacing[a] != whole.spacing[a] || std::abs(offset - rounded) > 1e-6 || rounded < 0 ||
+      rounded + piece.dims[a] > whole.dims[a])
+    {
+      std::ostringstream msg;
+      msg << "vtkAmbientFieldVolumeMapper: the input (" << piece.dims[a] << " values from " << piece.origin[a]
+          << ", spacing " << piece.spacing[a] << " on axis " << "xyz"[a]
+          << ") is not a piece of the whole volume (" << whole.dims[a] << " values from " << whole.origin[a]
+          << ", spacing " << whole.spacing[a] << ")";
+      this->SetLastError(msg.str());
+      return false;
+    }
+  }
+  const vtkMTimeType time = std::max(whole.scalars->GetMTime(), in.whole->GetMTime());
+  const std::size_t n = static_cast<std::size_t>(whole.dims[0]) * whole.dims[1] * whole.dims[2];
+  if (in.wholeArray != whole.scalars || in.wholeTime != time || in.wholeScalars.size() != n)
+  {
+    in.wholeScalars.resize(n);
+    scalarsToFloat(whole.scalars, static_cast<vtkIdType>(n), in.wholeScalars.data());
+    in.wholeArray = whole.scalars;
+    in.wholeTime = time;
+  }
+  shadowless::VolumeView& view = in.wholeView;
+  view = in.view;
+  view.data = in.wholeScalars.data();
+  view.dims = { whole.dims[0], whole.dims[1], whole.dims[2] };
+  view.origin = glm::dvec3(whole.origin[0], whole.origin[1], whole.origin[2]);
+  return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::SetWholeVolume(vtkImageData* whole)
+{
+  if (this->Internal->whole != whole)
+  {
+    this->Internal->whole = whole;
+    this->Modified();
+  }
+}
+
+vtkImageData* vtkAmbientFieldVolumeMapper::GetWholeVolume()
+{
+  return this->Internal->whole;
+}
+
+//------------------------------------------------------------------------------
+double vtkAmbientFieldVolumeMapper::GetFieldValueAt(double x, double y, double z)
+{
+  const Internals& in = *this->Internal;
+  const shadowless::FieldGrid& g = in.field.grid();
+  const double p[3] = { x, y, z };
+  int idx[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double c = std::floor((p[a] - g.origin[a]) / g.spacing[a]);
+    if (!in.hasField || !(c >= 0.0 && c < g.dims[a]))
+    {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    idx[a] = static_cast<int>(c);
+  }
+  return in.fieldValues[in.field.index(idx[0], idx[1], idx[2])];
 }
 
 //------------------------------------------------------------------------------
@@ -779,6 +877,9 @@ vtkAmbientFieldVolumeMapper::FieldKey vtkAmbientFieldVolumeMapper::CurrentFieldK
   k.dataTime = in.scalarsTime;
   k.opacityHash = in.table.opacityHash();
   k.parameters = fieldParameterValues(this);
+  k.whole = in.whole.GetPointer();
+  k.wholeArray = in.whole ? in.wholeArray : nullptr;
+  k.wholeTime = in.whole ? in.wholeTime : 0;
   return k;
 }
 
@@ -844,8 +945,8 @@ void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
   this->AbortExecute = 0;   // an abort counts from the start of this precompute
   auto job = std::make_unique<Internals::Job>();
   job->key = key;
-  job->scalars = in.scalars;
-  job->view = in.view;
+  job->scalars = in.whole ? in.wholeScalars : in.scalars;
+  job->view = in.fieldVolume();
   job->view.data = job->scalars.data();
   job->table = in.table;
   Internals::Job* j = job.get();
@@ -891,7 +992,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
   try
   {
     this->InvokeEvent(vtkCommand::StartEvent, nullptr);
-    in.field = shadowless::computeAmbientField(in.view, in.table, p);
+    in.field = shadowless::computeAmbientField(in.fieldVolume(), in.table, p);
   }
   catch (const shadowless::Cancelled&)
   {
@@ -920,11 +1021,17 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
 void vtkAmbientFieldVolumeMapper::StoreComputedField()
 {
   Internals& in = *this->Internal;
+  if (in.whole)
+  {
+    // The whole volume's field: keep the cells interpolation reads inside the input.
+    in.field = shadowless::extractCells(in.field, shadowless::cellsCovering(in.field.grid(), in.view.cellBox(), 1));
+  }
   in.fieldValues = in.field.toFloat32();
   for (int a = 0; a < 3; ++a)
   {
     this->FieldDimensions[a] = in.field.grid().dims[a];
     this->FieldSpacing[a] = in.field.grid().spacing[a];
+    this->FieldOrigin[a] = in.field.grid().origin[a];
   }
   in.hasField = true;
   in.key = in.storeKey;
@@ -1188,6 +1295,9 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")
      << "\n";
+  os << indent << "WholeVolume: " << this->Internal->whole.GetPointer() << "\n";
+  os << indent << "FieldOrigin: " << this->FieldOrigin[0] << " " << this->FieldOrigin[1] << " "
+     << this->FieldOrigin[2] << "\n";
   os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";
   os << indent << "FieldMemoryBytes: " << this->FieldMemoryBytes << "\n";
   os << indent << "PrecomputeCount: " << this->PrecomputeCount << "\n";

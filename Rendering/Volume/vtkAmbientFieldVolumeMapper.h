@@ -344,6 +344,31 @@ public:
   vtkGetVector3Macro(FieldDimensions, int);
   /// Cell size per axis of the current field, dataset units.
   vtkGetVector3Macro(FieldSpacing, double);
+  /// Min corner of the current field's grid, dataset units (of the part kept with a
+  /// whole volume, see SetWholeVolume()).
+  vtkGetVector3Macro(FieldOrigin, double);
+
+  ///@{
+  /**
+   * Distributed rendering (a rank of a ParaView MPI run): the whole volume of which the
+   * input is a piece, on the same grid (same spacing; the input's values are the whole's
+   * at the input's extent). The field is then the whole volume's, computed here from
+   * this image exactly as one process would, and the mapper keeps its cells that cover
+   * the input plus one cell (all that interpolation reads there); the transfer-function
+   * tables span the whole volume's scalar range, as in one process. Changing it (another
+   * image, or its array's MTime) recomputes the field. nullptr (default): the field of
+   * the input itself. A whole volume the input is not a piece of is an error.
+   */
+  void SetWholeVolume(vtkImageData* whole);
+  vtkImageData* GetWholeVolume();
+  ///@}
+
+  /**
+   * The current field's value in the cell of its grid that contains the dataset point
+   * (x, y, z); NaN without a field or outside its grid. Lets tests compare the fields of
+   * different processes (the whole-volume field in one process and its pieces).
+   */
+  double GetFieldValueAt(double x, double y, double z);
 
   /**
    * Whether the field must be recomputed for this volume as it is now: its property's
@@ -462,6 +487,7 @@ protected:
   int PrecomputeCount;
   int FieldDimensions[3];
   double FieldSpacing[3];
+  double FieldOrigin[3];
 
 private:
   vtkAmbientFieldVolumeMapper(const vtkAmbientFieldVolumeMapper&) = delete;
@@ -478,6 +504,8 @@ private:
   bool SelectScalars(vtkImageData* image, ScalarInput& input);
   bool ConvertScalars(const ScalarInput& input);
   bool UpdateTables(vtkVolume* vol, vtkDataArray* scalars);
+  /// With a whole volume: checks that the input is its piece and converts its scalars.
+  bool ConvertWholeVolume(const ScalarInput& piece, ScalarInput& whole);
   /// ValidateInput() to UpdateTables(): everything the field is computed from, current.
   bool PrepareFieldInputs(vtkVolume* vol, ScalarInput& input);
   /// The field of the current inputs: kept, computed now, or started on a worker.
