@@ -20,7 +20,9 @@
 #include "vtkPointData.h"
 
 #include <algorithm> // for std::equal
+#include <chrono>    // for std::chrono::steady_clock
 #include <cstring>   // for std::memcpy
+#include <limits>    // for std::numeric_limits
 #include <sstream>   // for std::ostringstream
 #include <string>    // for std::string
 #include <vector>    // for std::vector
@@ -198,6 +200,15 @@ vtkSmartPointer<vtkImageData> GatherPieces(vtkMultiProcessController* c, vtkImag
     needed = needed || (!p.empty() && !std::equal(p.extent, p.extent + 6, whole));
     first = (!first && !p.empty()) ? &p : first;
   }
+  const double total = static_cast<double>(whole[1] - whole[0] + 1) * (whole[3] - whole[2] + 1) *
+    (whole[5] - whole[4] + 1) * (first ? first->components : 1);
+  if (error.empty() && needed && total > std::numeric_limits<int>::max())
+  {
+    std::ostringstream msg;
+    msg << "the whole volume has " << total << " values; one gather over MPI is limited to "
+        << std::numeric_limits<int>::max() << " (vtkMPICommunicator's message count)";
+    error = msg.str();
+  }
   if (!error.empty() || !needed)
   {
     return nullptr; // every rank decides alike: `info` is the same everywhere
@@ -349,6 +360,9 @@ void vtkAmbientFieldVolumeRepresentation::PrepareField(vtkPVView* view)
 bool vtkAmbientFieldVolumeRepresentation::UpdateWholeVolume(vtkImageData* piece)
 {
   vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  // Split across ranks, the images are composited as 8-bit premultiplied RGBA (IceT),
+  // where a colour above its opacity overflows (cyan pixels at piece seams).
+  this->Mapper->SetClampColorToOpacity(c && c->GetNumberOfProcesses() > 1);
   if (!c || c->GetNumberOfProcesses() < 2)
   {
     this->Mapper->SetWholeVolume(nullptr); // one process: the input is the whole volume
@@ -372,7 +386,9 @@ bool vtkAmbientFieldVolumeRepresentation::UpdateWholeVolume(vtkImageData* piece)
   this->GatheredArray = array;
   this->GatheredTime = time;
   std::string error;
+  const auto start = std::chrono::steady_clock::now();
   this->WholeVolume = GatherPieces(c, piece, array, cells != 0, this->WholeExtent, error);
+  this->GatherSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   this->GatherFailed = !error.empty();
   this->Mapper->SetWholeVolume(this->WholeVolume);
   if (this->GatherFailed)
@@ -381,8 +397,9 @@ bool vtkAmbientFieldVolumeRepresentation::UpdateWholeVolume(vtkImageData* piece)
                                                                                          << "); each piece is lit alone");
     return false;
   }
-  vtkVLogF(PARAVIEW_LOG_RENDERING_VERBOSITY(), "Shadowless: whole volume %s on rank %d of %d",
-    this->WholeVolume ? "gathered" : "not needed", c->GetLocalProcessId(), c->GetNumberOfProcesses());
+  vtkVLogF(PARAVIEW_LOG_RENDERING_VERBOSITY(), "Shadowless: whole volume %s on rank %d of %d (%.3f s)",
+    this->WholeVolume ? "gathered" : "not needed", c->GetLocalProcessId(), c->GetNumberOfProcesses(),
+    this->GatherSeconds);
   return true;
 }
 
@@ -437,6 +454,12 @@ void vtkAmbientFieldVolumeRepresentation::OnMapperEvent(vtkObject*, unsigned lon
     default:
       break;
   }
+}
+
+//----------------------------------------------------------------------------
+double vtkAmbientFieldVolumeRepresentation::GetLastGatherSeconds()
+{
+  return this->GatherSeconds;
 }
 
 //----------------------------------------------------------------------------

@@ -131,6 +131,12 @@ public:
   vtkIdType GetFieldMemoryBytes();
   ///@}
 
+  /**
+   * Parallel runs: wall time of the last gathering of the whole volume on this rank
+   * (0 before any, and in one process).
+   */
+  double GetLastGatherSeconds();
+
 protected:
   vtkAmbientFieldVolumeRepresentation();
   ~vtkAmbientFieldVolumeRepresentation() override;
@@ -163,6 +169,7 @@ protected:
   const void* GatheredArray = nullptr;
   vtkMTimeType GatheredTime = 0;
   bool GatherFailed = false;
+  double GatherSeconds = 0.0;
 
 private:
   vtkAmbientFieldVolumeRepresentation(const vtkAmbientFieldVolumeRepresentation&) = delete;

@@ -135,6 +135,7 @@ void addRayUniforms(const FusionPassScene& s, UniformList& u)
   u.vec4Array("in_clipPlanes", MaxClipPlanes, s.clipPlanes);
   u.real("in_sampleDistance", s.sampleDistance);
   u.real("in_threshold", s.earlyTermination);
+  u.integer("in_clampToAlpha", s.clampColorToOpacity ? 1 : 0);
 }
 
 /// Classification, empty-space skipping, the ambient field and the fusion weights.

@@ -325,6 +325,7 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , RenderBackend(GPU)
   , NumberOfThreads(0)
   , AsynchronousPrecompute(0)
+  , ClampColorToOpacity(0)
   , MemoryLimitGiB(lim::MemoryLimitGiBDefault)
   , LastPrecomputeSeconds(0.0)
   , FieldMemoryBytes(0)
@@ -1233,6 +1234,13 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
     const shadowless::Image img =
       shadowless::renderFusion(in.view, in.table, v.UsesField ? &in.field : nullptr, cam, rp);
     std::copy(img.rgba.begin(), img.rgba.end(), rgba);
+    for (std::size_t i = 0; this->ClampColorToOpacity && i < img.rgba.size(); i += 4)
+    {
+      for (int c = 0; c < 3; ++c)
+      {
+        rgba[i + c] = std::min(rgba[i + c], rgba[i + 3]);
+      }
+    }
   }
   catch (const std::exception& e)
   {
@@ -1295,6 +1303,7 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")
      << "\n";
+  os << indent << "ClampColorToOpacity: " << this->ClampColorToOpacity << "\n";
   os << indent << "WholeVolume: " << this->Internal->whole.GetPointer() << "\n";
   os << indent << "FieldOrigin: " << this->FieldOrigin[0] << " " << this->FieldOrigin[1] << " "
      << this->FieldOrigin[2] << "\n";

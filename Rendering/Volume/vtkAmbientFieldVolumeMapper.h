@@ -289,6 +289,20 @@ public:
   vtkBooleanMacro(AsynchronousPrecompute, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * Clamp each pixel's colour to its opacity, so the image is valid premultiplied RGBA
+   * (default off). The ambient term reaches 2 (V / AmbientNormalisation), so a bright,
+   * partly transparent pixel can be brighter than its opacity; one window clamps it at 1,
+   * but a host compositing 8-bit premultiplied images (IceT in ParaView's parallel
+   * rendering) adds the images behind it and overflows: such pixels wrap and show cyan.
+   * ParaView's representation turns it on when the volume is split across ranks.
+   */
+  vtkSetMacro(ClampColorToOpacity, vtkTypeBool);
+  vtkGetMacro(ClampColorToOpacity, vtkTypeBool);
+  vtkBooleanMacro(ClampColorToOpacity, vtkTypeBool);
+  ///@}
+
   /**
    * The interactor whose timers poll an asynchronous precompute and whose Render() is
    * called when it finishes; its event loop must be running (Start(), or a GUI toolkit's
@@ -481,6 +495,7 @@ protected:
   int RenderBackend;
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
+  vtkTypeBool ClampColorToOpacity;
   double MemoryLimitGiB;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;

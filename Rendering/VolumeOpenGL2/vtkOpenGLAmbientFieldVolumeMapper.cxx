@@ -444,6 +444,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::FillFusionScene(
   }
   s.blockDims = { v.BlockDims[0], v.BlockDims[1], v.BlockDims[2] };
   s.blockSize = v.BlockSize;
+  s.clampColorToOpacity = this->ClampColorToOpacity != 0;
   s.occupied = v.Occupancy;
   // NDC -> unrotated dataset coordinates; the depth is copyDepth's.
   vtkMatrix4x4* w2n = ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(

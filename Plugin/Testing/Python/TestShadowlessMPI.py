@@ -33,7 +33,7 @@ import plugin_common as pc  # noqa: E402
 pc.require_environment()
 from paraview import simple  # noqa: E402
 from vtkmodules.vtkParallelCore import vtkMultiProcessController  # noqa: E402
-from vtkmodules.vtkCommonCore import vtkIntArray  # noqa: E402
+from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkIntArray  # noqa: E402
 
 REFERENCE = sys.argv[1]
 TOLERANCE = 1e-3  # relative, what the issue asks
@@ -86,14 +86,15 @@ def one_process_field(mapper, volume_property, image):
 def field_error(mapper, ref, bounds, stride=2):
     """Largest relative difference of `mapper`'s field from `ref`'s at the cell centres of
     ref's grid inside `bounds` (every `stride`-th per axis, and the first and last two of
-    each axis inside, at the piece's seams), and how many cells were compared."""
+    each axis inside, at the piece's seams), how many cells were compared and how many of
+    them ref lights (> 0)."""
     o, s, d = ref.GetFieldOrigin(), ref.GetFieldSpacing(), ref.GetFieldDimensions()
     axes = []
     for a in range(3):
         centres = [o[a] + (i + 0.5) * s[a] for i in range(d[a])]
         inside = [c for c in centres if bounds[2 * a] <= c <= bounds[2 * a + 1]]
         axes.append(sorted(set(inside[::stride] + inside[:2] + inside[-2:])))
-    worst, count = 0.0, 0
+    worst, count, lit = 0.0, 0, 0
     for z in axes[2]:
         for y in axes[1]:
             for x in axes[0]:
@@ -101,31 +102,41 @@ def field_error(mapper, ref, bounds, stride=2):
                 err = math.inf if math.isnan(a) else abs(a - b) / max(abs(b), 1e-6)
                 worst = max(worst, err)
                 count += 1
-    return worst, count
+                lit += b > 0
+    return worst, count, lit
 
 
 def check_field(display, rep, mapper, what, control=True):
     piece = mapper.GetInputDataObject(0, 0)
     if piece is None or piece.GetNumberOfPoints() == 0:
         log(f"{what}: no data on this rank")
-        return
+        return 0.0
     from vtkmodules.vtkIOXML import vtkXMLImageDataReader
     reader = vtkXMLImageDataReader()
     reader.SetFileName(pc.CT_VTI)
     reader.Update()
     prop = rep.GetActor().GetProperty()
     ref = one_process_field(mapper, prop, reader.GetOutput())
-    err, count = field_error(mapper, ref, piece.GetBounds())
+    err, count, lit = field_error(mapper, ref, piece.GetBounds())
     log(f"{what}: piece extent {piece.GetExtent()}, field {mapper.GetFieldDimensions()} cells kept "
         f"of {ref.GetFieldDimensions()}")
     check(count > 0 and err <= TOLERANCE,
-          f"{what}: field vs the one-process field at {count} cell centres: max relative "
+          f"{what}: field vs the one-process field at {count} cell centres ({lit} lit): max relative "
           f"difference {err:.2e} (limit {TOLERANCE:g})")
     if ranks > 1 and control:
         alone = one_process_field(mapper, prop, piece)
-        err_alone, _ = field_error(alone, ref, piece.GetBounds())
-        check(err_alone > TOLERANCE, f"{what}: the piece lit alone differs by {err_alone:.2e} "
-              "(must exceed the limit: the comparison can fail)")
+        err_alone = field_error(alone, ref, piece.GetBounds())[0]
+        log(f"{what}: the piece lit alone would differ by {err_alone:.2e}")
+        return err_alone
+    return 0.0
+
+
+def largest(value):
+    """The largest of every rank's `value` (collective)."""
+    mine, result = vtkDoubleArray(), vtkDoubleArray()
+    mine.InsertNextValue(value)
+    controller.AllReduce(mine, result, 0)  # vtkCommunicator::MAX_OP
+    return result.GetValue(0)
 
 
 def screenshot(view, name):
@@ -165,7 +176,11 @@ check(not has_data or mapper.GetPrecomputeCount() == 1,
       f"{mapper.GetLastErrorText()!r}")
 check(ranks == 1 or not has_data or mapper.GetWholeVolume() is not None,
       "the mapper has the whole volume" if ranks > 1 else "one process: no whole volume needed")
-check_field(display, rep, mapper, "first render")
+alone = largest(check_field(display, rep, mapper, "first render"))
+# A piece in front of the body holds only air (field 0 everywhere, alone or not), so the
+# control asks that the pieces lit alone differ somewhere, on some rank.
+check(ranks == 1 or alone > TOLERANCE, f"the pieces lit alone differ from the one-process field "
+      f"by up to {alone:.2e} (must exceed {TOLERANCE:g}: the comparison can fail)")
 
 # Images: ours, then ParaView's own Volume representation, same data and camera.
 images = {"ShadowlessVolume": screenshot(view, "ShadowlessVolumeMPI")}

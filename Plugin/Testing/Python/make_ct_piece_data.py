@@ -3,7 +3,7 @@ in-plane, vtkExtractVOI), written as uncompressed-by-zlib XML image data, which 
 can read piece by piece on several ranks (vtkPNrrdReader cannot read sub-extents of the
 gzip-compressed NRRD: "File and requested extents must agree").
 
-Usage: python3 make_ct_piece_data.py <lung1_image.nrrd> <out.vti>
+Usage: python3 make_ct_piece_data.py <lung1_image.nrrd> <out.vti> [in-plane sample rate, default 4]
 """
 import sys
 
@@ -17,7 +17,8 @@ reader.Update()
 voi = vtkExtractVOI()
 voi.SetInputConnection(reader.GetOutputPort())
 voi.SetVOI(reader.GetOutput().GetExtent())
-voi.SetSampleRate(4, 4, 1)
+rate = int(sys.argv[3]) if len(sys.argv) > 3 else 4
+voi.SetSampleRate(rate, rate, 1)
 writer = vtkXMLImageDataWriter()
 writer.SetInputConnection(voi.GetOutputPort())
 writer.SetFileName(sys.argv[2])

@@ -75,6 +75,9 @@ struct FusionPassScene
   ShadingMode mode = ShadingMode::Fusion;
   AmbientInterpolation interpolation = AmbientInterpolation::MaskedTrilinear;
   std::vector<glm::dvec4> clipPlanes; ///< dataset coordinates, at most MaxClipPlanes
+  /// Clamp each pixel's colour to its opacity (valid premultiplied alpha) for hosts that
+  /// composite 8-bit premultiplied images (ParaView under MPI, docs/distributed.md).
+  bool clampColorToOpacity = false;
 
   /// Change counters of the texels, for a host that keeps textures between frames (the
   /// VTK mapper re-uploads a texture only when its counter, size, format or filter

@@ -303,6 +303,7 @@ vec3 shade(vec3 rgb, vec3 p, float A, Fusion w)
 
 // ---- Compositing: premultiplied front to back (Eq 16) -----------------------------
 uniform float in_threshold;      // early termination
+uniform int in_clampToAlpha;     // 1: colour <= opacity (hosts compositing 8-bit images)
 
 void composite(vec3 rgb, float alpha, inout vec3 C, inout float A)
 {
@@ -348,5 +349,5 @@ void main()
       break;
     }
   }
-  gl_FragData[0] = vec4(C, A);
+  gl_FragData[0] = vec4(in_clampToAlpha == 1 ? min(C, vec3(A)) : C, A);
 }

@@ -1,0 +1,141 @@
+"""Client-server with the volume split across MPI ranks: `mpiexec -n N pvserver` on
+localhost and this pvpython client (docs/distributed.md). The server reads the CT in
+pieces (.vti), every rank gathers the whole volume and lights its piece with the whole
+volume's field; the client's image is compared with the one-process images of
+TestShadowlessMPI.py (its reference folder), for "Shadowless Volume" and for ParaView's
+own "Volume" on the same data and camera: ours may differ by no more than ParaView's
+does (the margins of TestShadowlessMPI.py). The server's log
+(PARAVIEW_LOG_RENDERING_VERBOSITY=INFO, every rank's lines tagged with its rank) shows
+that every rank gathered the whole volume, computed its field once, did not recompute on
+a colour edit and a camera move, and recomputed once on an opacity edit; a bad setting
+made on the client (an unsupported blend mode) reaches the client as the server's error.
+
+Usage (ctest): pvpython TestShadowlessClientServerMPI.py <reference folder> <mpiexec> <ranks>
+                        [mpiexec options...] -- <pvserver>
+"""
+import os
+import re
+import socket
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plugin_common as pc  # noqa: E402
+
+pc.require_environment()
+reference, mpiexec, ranks = sys.argv[1], sys.argv[2], int(sys.argv[3])
+split = sys.argv.index("--")
+mpi_options, pvserver = sys.argv[4:split], sys.argv[split + 1]
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+port = free_port()
+os.makedirs(pc.TEMP, exist_ok=True)
+log_path = os.path.join(pc.TEMP, "pvserver.log")
+log = open(log_path, "w")
+env = dict(os.environ, PARAVIEW_LOG_RENDERING_VERBOSITY="INFO")
+server = subprocess.Popen([mpiexec, *mpi_options, "-n", str(ranks), pvserver, f"--server-port={port}"],
+                          stdout=log, stderr=subprocess.STDOUT, env=env)
+
+
+def server_counts():
+    """The number of each rank's last logged precompute (0 before any)."""
+    log.flush()
+    time.sleep(0.5)  # the ranks write their logs asynchronously to this client
+    text = open(log_path).read()
+    counts = [0] * ranks
+    for r, n in re.findall(r"\[pvserver\.(\d+)\s*\].*Shadowless: ambient field precompute (\d+):", text):
+        counts[int(r)] = max(counts[int(r)], int(n))
+    return counts
+
+
+def difference(path_a, path_b):
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    def pixels(path):
+        r = vtkPNGReader()
+        r.SetFileName(path)
+        r.Update()
+        return vtk_to_numpy(r.GetOutput().GetPointData().GetScalars())[:, :3].astype(float)
+
+    d = abs(pixels(path_a) - pixels(path_b))
+    return d.mean(), (d.max(axis=1) > 16).mean()
+
+
+try:
+    deadline = time.time() + 120
+    while "Accepting connection" not in open(log_path).read():
+        if server.poll() is not None or time.time() > deadline:
+            pc.fail(f"pvserver did not start (exit {server.poll()}):\n" + open(log_path).read())
+        time.sleep(0.2)
+
+    from paraview import simple
+    simple.Connect("localhost", port)
+    pc.load_plugin(remote=True)
+    simple.GetSettingsProxy("RenderViewSettings").CompressorConfig = "NULL"  # lossless
+    view, display, source, lut, pwf = pc.show_ct(source=pc.open_ct_pieces())
+    simple.Render(view)
+    ours = os.path.join(pc.TEMP, "ShadowlessVolumeMPI.png")
+    simple.SaveScreenshot(ours, view, ImageResolution=pc.VIEW_SIZE, TransparentBackground=0)
+    display.SetRepresentationType("Volume")
+    pc.apply_ct_bone(display)
+    simple.Render(view)
+    theirs = os.path.join(pc.TEMP, "ParaViewVolumeMPI.png")
+    simple.SaveScreenshot(theirs, view, ImageResolution=pc.VIEW_SIZE, TransparentBackground=0)
+    display.SetRepresentationType(pc.REPRESENTATION)
+    simple.Render(view)
+    (om, oo) = difference(ours, os.path.join(reference, "ShadowlessVolumeMPI.png"))
+    (tm, to) = difference(theirs, os.path.join(reference, "ParaViewVolumeMPI.png"))
+    print(f"client + {ranks}-rank pvserver vs one process: Shadowless Volume mean |diff| {om:.3f}/255, "
+          f"{100 * oo:.2f}% off by > 16/255; ParaView's Volume {tm:.3f}/255, {100 * to:.2f}%", flush=True)
+    if not (om <= tm + 0.25 and oo <= to + 0.005):
+        pc.fail("Shadowless Volume differs from one process more than ParaView's Volume does")
+
+    counts = [server_counts()]
+    lut.RGBPoints = [-1024, 0.1, 0.2, 0.9, 300, 0.9, 0.2, 0.1, 3071, 1, 1, 0]
+    view.GetActiveCamera().Azimuth(25)
+    simple.Render(view)
+    counts.append(server_counts())
+    pwf.Points = [-1024, 0, 0.5, 0, 200, 0, 0.5, 0, 400, 0.3, 0.5, 0, 3071, 0.9, 0.5, 0]
+    simple.Render(view)
+    counts.append(server_counts())
+    print(f"per-rank precompute counts: first render, colour edit + camera, opacity edit: {counts}",
+          flush=True)
+    if counts != [[1] * ranks, [1] * ranks, [2] * ranks]:
+        pc.fail(f"per-rank counts {counts}, expected one precompute per rank, then none, then one")
+    gathered = set(re.findall(r"Shadowless: whole volume gathered on rank (\d+) of", open(log_path).read()))
+    if gathered != {str(r) for r in range(ranks)}:
+        pc.fail(f"the ranks that gathered the whole volume: {sorted(gathered)}")
+
+    # An error of the server's mapper reaches the client (ParaView forwards the root's).
+    from vtkmodules.vtkCommonCore import vtkOutputWindow
+    seen = []
+    window = vtkOutputWindow.GetInstance()
+    tag = window.AddObserver("ErrorEvent", lambda o, e: seen.append(e))
+    display.BlendMode = "Maximum Intensity"
+    simple.Render(view)
+    time.sleep(1.0)
+    window.RemoveObserver(tag)
+    text = open(log_path).read()
+    print(f"after an unsupported blend mode: {len(seen)} error event(s) on the client", flush=True)
+    if "blend mode 1 is not supported" not in text:
+        pc.fail("the server did not report the unsupported blend mode")
+    display.BlendMode = "Composite"
+    simple.Render(view)
+    simple.Disconnect()
+    print("TestShadowlessClientServerMPI: ok", flush=True)
+finally:
+    if server.poll() is None:
+        server.terminate()
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.kill()
+    log.close()
