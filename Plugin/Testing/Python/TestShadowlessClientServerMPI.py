@@ -39,7 +39,9 @@ port = free_port()
 os.makedirs(pc.TEMP, exist_ok=True)
 log_path = os.path.join(pc.TEMP, "pvserver.log")
 log = open(log_path, "w")
-env = dict(os.environ, PARAVIEW_LOG_RENDERING_VERBOSITY="INFO")
+# pvpython runs as an MPI singleton: its Open MPI / PMIx variables would make mpiexec fail.
+env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "OPAL_", "PRTE_"))}
+env["PARAVIEW_LOG_RENDERING_VERBOSITY"] = "INFO"
 server = subprocess.Popen([mpiexec, *mpi_options, "-n", str(ranks), pvserver, f"--server-port={port}"],
                           stdout=log, stderr=subprocess.STDOUT, env=env)
 
@@ -119,14 +121,16 @@ try:
     seen = []
     window = vtkOutputWindow.GetInstance()
     tag = window.AddObserver("ErrorEvent", lambda o, e: seen.append(e))
-    display.BlendMode = "Maximum Intensity"
+    display.BlendMode = "Isosurface"
     simple.Render(view)
     time.sleep(1.0)
     window.RemoveObserver(tag)
     text = open(log_path).read()
-    print(f"after an unsupported blend mode: {len(seen)} error event(s) on the client", flush=True)
-    if "blend mode 1 is not supported" not in text:
-        pc.fail("the server did not report the unsupported blend mode")
+    ranks_reporting = sorted(set(re.findall(r"\[pvserver\.(\d+)\s*\].*blend mode 5 is not supported", text)))
+    print(f"after an unsupported blend mode: {len(seen)} error event(s) on the client; the server's "
+          f"ranks {ranks_reporting} logged it", flush=True)
+    if "blend mode 5 is not supported" not in text or not seen:
+        pc.fail("the unsupported blend mode's error did not reach the server's log and the client")
     display.BlendMode = "Composite"
     simple.Render(view)
     simple.Disconnect()
