@@ -289,6 +289,20 @@ public:
   vtkBooleanMacro(AsynchronousPrecompute, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * Clamp each pixel's colour to its opacity, so the image is valid premultiplied RGBA
+   * (default off). The ambient term reaches 2 (V / AmbientNormalisation), so a bright,
+   * partly transparent pixel can be brighter than its opacity; one window clamps it at 1,
+   * but a host compositing 8-bit premultiplied images (IceT in ParaView's parallel
+   * rendering) adds the images behind it and overflows: such pixels wrap and show cyan.
+   * ParaView's representation turns it on when the volume is split across ranks.
+   */
+  vtkSetMacro(ClampColorToOpacity, vtkTypeBool);
+  vtkGetMacro(ClampColorToOpacity, vtkTypeBool);
+  vtkBooleanMacro(ClampColorToOpacity, vtkTypeBool);
+  ///@}
+
   /**
    * The interactor whose timers poll an asynchronous precompute and whose Render() is
    * called when it finishes; its event loop must be running (Start(), or a GUI toolkit's
@@ -344,6 +358,31 @@ public:
   vtkGetVector3Macro(FieldDimensions, int);
   /// Cell size per axis of the current field, dataset units.
   vtkGetVector3Macro(FieldSpacing, double);
+  /// Min corner of the current field's grid, dataset units (of the part kept with a
+  /// whole volume, see SetWholeVolume()).
+  vtkGetVector3Macro(FieldOrigin, double);
+
+  ///@{
+  /**
+   * Distributed rendering (a rank of a ParaView MPI run): the whole volume of which the
+   * input is a piece, on the same grid (same spacing; the input's values are the whole's
+   * at the input's extent). The field is then the whole volume's, computed here from
+   * this image exactly as one process would, and the mapper keeps its cells that cover
+   * the input plus one cell (all that interpolation reads there); the transfer-function
+   * tables span the whole volume's scalar range, as in one process. Changing it (another
+   * image, or its array's MTime) recomputes the field. nullptr (default): the field of
+   * the input itself. A whole volume the input is not a piece of is an error.
+   */
+  void SetWholeVolume(vtkImageData* whole);
+  vtkImageData* GetWholeVolume();
+  ///@}
+
+  /**
+   * The current field's value in the cell of its grid that contains the dataset point
+   * (x, y, z); NaN without a field or outside its grid. Lets tests compare the fields of
+   * different processes (the whole-volume field in one process and its pieces).
+   */
+  double GetFieldValueAt(double x, double y, double z);
 
   /**
    * Whether the field must be recomputed for this volume as it is now: its property's
@@ -456,12 +495,14 @@ protected:
   int RenderBackend;
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
+  vtkTypeBool ClampColorToOpacity;
   double MemoryLimitGiB;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
   int PrecomputeCount;
   int FieldDimensions[3];
   double FieldSpacing[3];
+  double FieldOrigin[3];
 
 private:
   vtkAmbientFieldVolumeMapper(const vtkAmbientFieldVolumeMapper&) = delete;
@@ -478,6 +519,8 @@ private:
   bool SelectScalars(vtkImageData* image, ScalarInput& input);
   bool ConvertScalars(const ScalarInput& input);
   bool UpdateTables(vtkVolume* vol, vtkDataArray* scalars);
+  /// With a whole volume: checks that the input is its piece and converts its scalars.
+  bool ConvertWholeVolume(const ScalarInput& piece, ScalarInput& whole);
   /// ValidateInput() to UpdateTables(): everything the field is computed from, current.
   bool PrepareFieldInputs(vtkVolume* vol, ScalarInput& input);
   /// The field of the current inputs: kept, computed now, or started on a worker.
