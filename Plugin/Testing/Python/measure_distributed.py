@@ -7,7 +7,7 @@ figures (piece, kept field, whole volume held, peak resident memory).
 
 Usage (from the repository root; the .vti from make_ct_piece_data.py):
     for P in 1 2 3 4; do
-      SHADOWLESS_PLUGIN=build/lib/paraview-5.11/plugins/ShadowlessPlugin/ShadowlessPlugin.so \\
+      PARAVIEW_LOG_RENDERING_VERBOSITY=INFO SHADOWLESS_PLUGIN=build/lib/paraview-5.11/plugins/ShadowlessPlugin/ShadowlessPlugin.so \\
       SHADOWLESS_CT=.cache/data/lung1_image.nrrd SHADOWLESS_CT_VTI=<ct.vti> \\
       PYTHONPATH=build/lib/python3.11/site-packages xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \\
       mpiexec --oversubscribe -n $P pvbatch --symmetric Plugin/Testing/Python/measure_distributed.py <scale>
@@ -39,6 +39,19 @@ def largest(values):
     return [result.GetValue(i) for i in range(len(values))]
 
 
+# The representation logs its gather in ParaView's rendering category (the command line
+# sets PARAVIEW_LOG_RENDERING_VERBOSITY=INFO); each rank reads its own log file.
+from vtkmodules.vtkCommonCore import vtkLogger  # noqa: E402
+LOG = os.path.join(os.environ.get("SHADOWLESS_TEMP", "/tmp"), f"measure_distributed.{rank}.log")
+vtkLogger.LogToFile(LOG, vtkLogger.TRUNCATE, vtkLogger.VERBOSITY_INFO)
+
+
+def gather_seconds():
+    import re
+    found = re.findall(r"whole volume gathered on rank \d+ of \d+ \(([0-9.]+) s\)", open(LOG).read())
+    return float(found[-1]) if found else 0.0
+
+
 pc.load_plugin()
 view, display, source, lut, pwf = pc.show_ct(source=pc.open_ct_pieces())
 display.FieldResolutionScale = scale
@@ -47,7 +60,7 @@ rep, mapper = pc.server_mapper(display)
 t = time.time()
 simple.Render(view)
 first = time.time() - t
-gather = rep.GetLastGatherSeconds()
+gather = gather_seconds()
 pwf.Points = [-1024, 0, 0.5, 0, 160, 0, 0.5, 0, 320, 0.2, 0.5, 0, 3071, 0.9, 0.5, 0]
 t = time.time()
 simple.Render(view)
@@ -60,8 +73,7 @@ values = [gather, pre, edit, first, piece.GetNumberOfPoints() if piece else 0, m
           resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0]
 g, p, e, f, n, kept, held, rss = largest(values)
 if rank == 0:
-    d = source.GetDataInformation().GetExtent()
-    vox = (d[1] - d[0] + 1) * (d[3] - d[2] + 1) * (d[5] - d[4] + 1)
+    vox = (whole or piece).GetNumberOfPoints()
     fd = "x".join(str(v) for v in mapper.GetFieldDimensions())
     if ranks == 1:
         print("| ranks | voxels | FieldResolutionScale | largest piece, voxels | rank 0's field kept, cells "
