@@ -349,5 +349,9 @@ void main()
       break;
     }
   }
-  gl_FragData[0] = vec4(in_clampToAlpha == 1 ? min(C, vec3(A)) : C, A);
+  if (in_clampToAlpha == 1)
+  {
+    C = min(C, vec3(A)); // valid premultiplied colour for 8-bit compositing
+  }
+  gl_FragData[0] = vec4(C, A);
 }
