@@ -129,7 +129,7 @@ if (SHADOWLESS_MPIEXEC)
       COMMAND "${_display}" "${SHADOWLESS_MPIEXEC}" ${_mpi_root} --oversubscribe -n ${_n}
         "${SHADOWLESS_PVBATCH}" --symmetric "${_dir}/TestShadowlessMPI.py" "${_mpi_ref}"
       PASS "rank 0/${_n}.[ 0-9.]+ s: TestShadowlessMPI: ok"
-      FIXTURES "shadowless_ct_pieces;shadowless_mpi_reference")
+      FIXTURES shadowless_ct_pieces shadowless_mpi_reference)
   endforeach ()
   # A pvpython client with a 2-rank pvserver: the image against the one-process ones,
   # per-rank precompute counts from the server's log.
@@ -137,7 +137,7 @@ if (SHADOWLESS_MPIEXEC)
     COMMAND "${_display}" "${SHADOWLESS_PVPYTHON}" "${_dir}/TestShadowlessClientServerMPI.py" "${_mpi_ref}"
       "${SHADOWLESS_MPIEXEC}" 2 ${_mpi_root} --oversubscribe -- "${SHADOWLESS_PVSERVER}"
     PASS "TestShadowlessClientServerMPI: ok"
-    FIXTURES "shadowless_ct_pieces;shadowless_mpi_reference")
+    FIXTURES shadowless_ct_pieces shadowless_mpi_reference)
   foreach (_t mpi1.pvbatch mpi2.pvbatch mpi3.pvbatch mpi2.client_server)
     set_tests_properties(paraview.${_t} PROPERTIES FAIL_REGULAR_EXPRESSION "${_crash};FAILED")
   endforeach ()
