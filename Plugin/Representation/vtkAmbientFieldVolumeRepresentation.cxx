@@ -327,6 +327,17 @@ int vtkAmbientFieldVolumeRepresentation::GetFieldPrecision()
 }
 
 //----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetFieldSampling(int value)
+{
+  this->Mapper->SetFieldSampling(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetFieldSampling()
+{
+  return this->Mapper->GetFieldSampling();
+}
+
+//----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::SetAmbientInterpolation(int value)
 {
   this->Mapper->SetAmbientInterpolation(value);

@@ -84,6 +84,8 @@ public:
   double GetFieldResolutionScale();
   void SetFieldPrecision(int value);
   int GetFieldPrecision();
+  void SetFieldSampling(int value);
+  int GetFieldSampling();
   void SetAmbientInterpolation(int value);
   int GetAmbientInterpolation();
   void SetDim1(double value);

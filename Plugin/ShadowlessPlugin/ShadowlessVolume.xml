@@ -85,6 +85,19 @@
         </EnumerationDomain>
         <Documentation>Storage of the field: Float32, or Float16 for half the memory. Recomputes the field.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="FieldSampling"
+                            command="SetFieldSampling"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Slab entry" />
+          <Entry value="1" text="Entry-exit mean" />
+          <Entry value="2" text="Cell centre" />
+          <Entry value="3" text="Slab mean" />
+          <Entry value="4" text="Visible depth" />
+        </EnumerationDomain>
+        <Documentation>What a field cell records of each light's path through it: the light entering the cell (too bright at opaque surfaces thinner than a field cell), the mean of the light entering and leaving it (what the viewer sees there), the light at the cell centre, averaged over the path, or weighted as a viewer along the sweep axis sees it. Recomputes the field.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="AmbientInterpolation"
                             command="SetAmbientInterpolation"
                             number_of_elements="1"
@@ -216,6 +229,7 @@
           <Property name="ReflectionGenerations" />
           <Property name="FieldResolutionScale" />
           <Property name="FieldPrecision" />
+          <Property name="FieldSampling" />
           <Property name="AmbientInterpolation" />
           <Property name="Dim1" />
           <Property name="Dim2" />

@@ -52,6 +52,15 @@ const EnumSpec& fieldPrecisionSpec()
   return spec;
 }
 
+const EnumSpec& fieldSamplingSpec()
+{
+  static const EnumSpec spec{ "FieldSampling", "field sampling",
+    { { 0, "SLAB_ENTRY", "slab-entry" }, { 1, "ENTRY_EXIT_MEAN", "entry-exit-mean" },
+      { 2, "CELL_CENTRE", "cell-centre" }, { 3, "SLAB_MEAN", "slab-mean" }, { 4, "VISIBLE_DEPTH", "visible-depth" } },
+    true };
+  return spec;
+}
+
 const EnumSpec& ambientInterpolationSpec()
 {
   static const EnumSpec spec{ "AmbientInterpolation", "ambient interpolation",
@@ -77,7 +86,7 @@ const EnumSpec& renderBackendSpec()
 
 std::vector<const EnumSpec*> enumSpecs()
 {
-  return { &lightSetSpec(), &fieldPrecisionSpec(), &ambientInterpolationSpec(), &shadingModeSpec(),
-    &renderBackendSpec() };
+  return { &lightSetSpec(), &fieldPrecisionSpec(), &fieldSamplingSpec(), &ambientInterpolationSpec(),
+    &shadingModeSpec(), &renderBackendSpec() };
 }
 } // namespace shadowless

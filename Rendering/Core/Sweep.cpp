@@ -87,25 +87,62 @@ struct Stencil
 #define SHADOWLESS_TARGET_CLONES __attribute__((target_clones("avx2", "default")))
 #endif
 
-// The hot loop: T_cur = T_up * e^(l t), V += T_up, for one row of one light.
-SHADOWLESS_TARGET_CLONES void rowPlain(const float* __restrict p0,
+// What a cell records of one light: recordLight (SweepInternal.h) with the sweep's
+// vectorisable exponential.
+struct SweepExp
+{
+  float operator()(float x) const { return expNonPositive(x); }
+};
+
+template <FieldSampling Sampling>
+inline float recordAndPass(float up, float lt, float mu, float& out)
+{
+  return recordLight<Sampling>(up, lt, mu, out, SweepExp{});
+}
+
+// The hot loop: T_cur = T_up * e^(l t), V += what the cell records, for one row of one light.
+template <FieldSampling Sampling>
+inline __attribute__((always_inline)) void rowPlainT(const float* __restrict p0,
   const float* __restrict p1, const Stencil& s, const float* __restrict logT, float t,
-  float* __restrict out, float* __restrict acc, int n)
+  float* __restrict out, float* __restrict acc, int n, float mu)
 {
   const float w00 = s.w00, w01 = s.w01, w10 = s.w10, w11 = s.w11;
   for (int c = 0; c < n; ++c)
   {
     const float up = w00 * p0[c] + w01 * p0[c + 1] + w10 * p1[c] + w11 * p1[c + 1];
-    out[c] = up * expNonPositive(logT[c] * t);
-    acc[c] += up;
+    acc[c] += recordAndPass<Sampling>(up, logT[c] * t, mu, out[c]);
+  }
+}
+
+SHADOWLESS_TARGET_CLONES void rowPlain(FieldSampling sampling, const float* __restrict p0,
+  const float* __restrict p1, const Stencil& s, const float* __restrict logT, float t, float* __restrict out,
+  float* __restrict acc, int n, float mu)
+{
+  switch (sampling)
+  {
+    case FieldSampling::EntryExitMean:
+      rowPlainT<FieldSampling::EntryExitMean>(p0, p1, s, logT, t, out, acc, n, mu);
+      break;
+    case FieldSampling::CellCentre:
+      rowPlainT<FieldSampling::CellCentre>(p0, p1, s, logT, t, out, acc, n, mu);
+      break;
+    case FieldSampling::SlabMean:
+      rowPlainT<FieldSampling::SlabMean>(p0, p1, s, logT, t, out, acc, n, mu);
+      break;
+    case FieldSampling::VisibleDepth:
+      rowPlainT<FieldSampling::VisibleDepth>(p0, p1, s, logT, t, out, acc, n, mu);
+      break;
+    default:
+      rowPlainT<FieldSampling::SlabEntry>(p0, p1, s, logT, t, out, acc, n, mu);
   }
 }
 
 // Rim-aware variant for disc radius scale < 1 and for reflections: cells outside the
 // disc's beam get no light, and T_up is kept for the reflection pass.
-void rowGeneral(const float* __restrict p0, const float* __restrict p1, const Stencil& s,
+template <FieldSampling Sampling>
+void rowGeneralT(const float* __restrict p0, const float* __restrict p1, const Stencil& s,
   const float* __restrict logT, float t, float* __restrict out, float* __restrict acc,
-  float* __restrict upOut, const std::uint8_t* __restrict covered, int n)
+  float* __restrict upOut, const std::uint8_t* __restrict covered, int n, float mu)
 {
   for (int c = 0; c < n; ++c)
   {
@@ -114,9 +151,30 @@ void rowGeneral(const float* __restrict p0, const float* __restrict p1, const St
     {
       up = 0.0f;
     }
-    out[c] = up * expNonPositive(logT[c] * t);
-    acc[c] += up;
+    acc[c] += recordAndPass<Sampling>(up, logT[c] * t, mu, out[c]);
     upOut[c] = up;
+  }
+}
+
+void rowGeneral(FieldSampling sampling, const float* p0, const float* p1, const Stencil& s, const float* logT,
+  float t, float* out, float* acc, float* upOut, const std::uint8_t* covered, int n, float mu)
+{
+  switch (sampling)
+  {
+    case FieldSampling::EntryExitMean:
+      rowGeneralT<FieldSampling::EntryExitMean>(p0, p1, s, logT, t, out, acc, upOut, covered, n, mu);
+      break;
+    case FieldSampling::CellCentre:
+      rowGeneralT<FieldSampling::CellCentre>(p0, p1, s, logT, t, out, acc, upOut, covered, n, mu);
+      break;
+    case FieldSampling::SlabMean:
+      rowGeneralT<FieldSampling::SlabMean>(p0, p1, s, logT, t, out, acc, upOut, covered, n, mu);
+      break;
+    case FieldSampling::VisibleDepth:
+      rowGeneralT<FieldSampling::VisibleDepth>(p0, p1, s, logT, t, out, acc, upOut, covered, n, mu);
+      break;
+    default:
+      rowGeneralT<FieldSampling::SlabEntry>(p0, p1, s, logT, t, out, acc, upOut, covered, n, mu);
   }
 }
 
@@ -152,6 +210,7 @@ struct GroupLight
   int index; // in the rig
   glm::dvec3 omega;
   float t; // slab thickness along the beam (slabStep)
+  float mu; // |omega_a| / |omega| in cell units: the cosine to the sweep axis
   Stencil stencil;
   double fluxArea; // h_r h_c |omega_a|: flux per unit intensity through one slice cell
 };
@@ -170,6 +229,7 @@ GroupLight makeGroupLight(int index, const glm::dvec3& w, int a, const FieldGrid
   gl.index = index;
   gl.omega = w;
   gl.t = static_cast<float>(t);
+  gl.mu = static_cast<float>(grid.spacing[a] / t);
   gl.stencil = { static_cast<int>(fr0), static_cast<int>(fc0), static_cast<float>((1 - fr) * (1 - fc)),
     static_cast<float>((1 - fr) * fc), static_cast<float>(fr * (1 - fc)), static_cast<float>(fr * fc) };
   gl.fluxArea = grid.spacing[L.rowAxis] * grid.spacing[L.colAxis] * std::abs(w[a]);
@@ -443,11 +503,11 @@ void sweepRow(GroupSweep& g, int block, int slice, int parity, std::size_t r, Ro
     if (g.s.rim)
     {
       markCovered(g, gl, slice, static_cast<int>(r), scratch.covered.data());
-      rowGeneral(b.p0, b.p1, gl.stencil, lt, gl.t, b.out, ac, scratch.up.data(), scratch.covered.data(), C);
+      rowGeneral(g.s.params.sampling, b.p0, b.p1, gl.stencil, lt, gl.t, b.out, ac, scratch.up.data(), scratch.covered.data(), C, gl.mu);
     }
     else
     {
-      rowPlain(b.p0, b.p1, gl.stencil, lt, gl.t, b.out, ac, C);
+      rowPlain(g.s.params.sampling, b.p0, b.p1, gl.stencil, lt, gl.t, b.out, ac, C, gl.mu);
     }
     if (g.s.reflect)
     {

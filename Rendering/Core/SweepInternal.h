@@ -13,6 +13,62 @@ namespace shadowless
 {
 namespace detail
 {
+/**
+ * What a field cell records of one light (FieldSampling, AmbientFieldParams::sampling):
+ * from the light entering its slab, up = T_up, and lt = l t <= 0 (minus the slab's
+ * optical depth along the light), with out set to the light leaving it, T_up e^(lt);
+ * mu is the light's cosine to the sweep axis. SlabEntry and EntryExitMean cost one
+ * exponential, as the sweep itself. The sweep calls it with its vectorised float
+ * exponential, the gather reference (Testing/Core/Reference.cpp) in double.
+ */
+template <FieldSampling Sampling, typename Real, typename Exp>
+inline Real recordLight(Real up, Real lt, Real mu, Real& out, const Exp& ex)
+{
+  const Real one(1), half(0.5);
+  if (Sampling == FieldSampling::CellCentre)
+  {
+    const Real h = ex(half * lt);
+    const Real mid = up * h;
+    out = mid * h;
+    return mid;
+  }
+  const Real e = ex(lt);
+  out = up * e;
+  if (Sampling == FieldSampling::EntryExitMean)
+  {
+    return half * (up + out);
+  }
+  if (Sampling == FieldSampling::SlabMean)
+  {
+    return lt > Real(-1e-4) ? up * (one + half * lt) : up * (one - e) / (-lt);
+  }
+  if (Sampling == FieldSampling::VisibleDepth)
+  {
+    const Real ea = ex(lt * mu);
+    return ea > Real(0.9999) ? up * (one + half * lt) : up * (mu / (one + mu)) * (one - ea * e) / (one - ea);
+  }
+  return up;
+}
+
+/// recordLight for a sampling chosen at run time (the references).
+template <typename Real, typename Exp>
+inline Real recordLight(FieldSampling s, Real up, Real lt, Real mu, Real& out, const Exp& ex)
+{
+  switch (s)
+  {
+    case FieldSampling::EntryExitMean:
+      return recordLight<FieldSampling::EntryExitMean>(up, lt, mu, out, ex);
+    case FieldSampling::CellCentre:
+      return recordLight<FieldSampling::CellCentre>(up, lt, mu, out, ex);
+    case FieldSampling::SlabMean:
+      return recordLight<FieldSampling::SlabMean>(up, lt, mu, out, ex);
+    case FieldSampling::VisibleDepth:
+      return recordLight<FieldSampling::VisibleDepth>(up, lt, mu, out, ex);
+    default:
+      return recordLight<FieldSampling::SlabEntry>(up, lt, mu, out, ex);
+  }
+}
+
 /// Per-cell interface data for reflected rays (only built when F0 > 0): unit gradient
 /// normal and the interface weight g = smoothstep(tau0, tau1, |grad s|) (A6).
 struct InterfaceField

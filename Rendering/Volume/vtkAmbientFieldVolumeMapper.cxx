@@ -131,6 +131,7 @@ double vtkAmbientFieldVolumeMapper::GetMemoryLimitGiBMaxValue()
   }
 SHADOWLESS_ENUM_SETTER(LightSet, ANTIPODAL, FIBONACCI)
 SHADOWLESS_ENUM_SETTER(FieldPrecision, FLOAT32, FLOAT16)
+SHADOWLESS_ENUM_SETTER(FieldSampling, SLAB_ENTRY, VISIBLE_DEPTH)
 SHADOWLESS_ENUM_SETTER(AmbientInterpolation, INVERSE_DISTANCE, TRILINEAR)
 SHADOWLESS_ENUM_SETTER(ShadingMode, FUSION, PLAIN_DVR)
 SHADOWLESS_ENUM_SETTER(RenderBackend, GPU, CPU)
@@ -151,7 +152,7 @@ double parameterValue(vtkAmbientFieldVolumeMapper* m, const std::string& name)
     SHADOWLESS_GETTER(LightSet), SHADOWLESS_GETTER(DiscRadiusScale), SHADOWLESS_GETTER(F0),
     SHADOWLESS_GETTER(Epsilon), SHADOWLESS_GETTER(SpawnEpsilon),
     SHADOWLESS_GETTER(ReflectionGenerations), SHADOWLESS_GETTER(FieldResolutionScale),
-    SHADOWLESS_GETTER(FieldPrecision) };
+    SHADOWLESS_GETTER(FieldPrecision), SHADOWLESS_GETTER(FieldSampling) };
 #undef SHADOWLESS_GETTER
   const auto it = getters.find(name);
   if (it == getters.end())
@@ -298,6 +299,7 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , ReflectionGenerations(lim::ReflectionGenerationsDefault)
   , FieldResolutionScale(1.0 / lim::FieldResolutionDivisorDefault)
   , FieldPrecision(FLOAT32)
+  , FieldSampling(static_cast<int>(shadowless::AmbientFieldParams{}.sampling))
   , AmbientInterpolation(
       shadowless::RenderParams{}.interpolation == shadowless::AmbientInterpolation::MaskedTrilinear
         ? MASKED_TRILINEAR
@@ -358,6 +360,7 @@ shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
   p.reflectionGenerations = m->GetReflectionGenerations();
   p.resolutionDivisor = static_cast<int>(std::lround(1.0 / m->GetFieldResolutionScale()));
   p.precision = static_cast<shadowless::FieldPrecision>(m->GetFieldPrecision());
+  p.sampling = static_cast<shadowless::FieldSampling>(m->GetFieldSampling());
   p.threads = m->GetNumberOfThreads();
   p.memoryLimitBytes = shadowless::memoryLimitBytes(m->GetMemoryLimitGiB()); // 0: automatic, now
   return p;
@@ -1176,6 +1179,7 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ReflectionGenerations: " << this->ReflectionGenerations << "\n";
   os << indent << "FieldResolutionScale: " << this->FieldResolutionScale << "\n";
   os << indent << "FieldPrecision: " << (this->FieldPrecision == FLOAT32 ? "Float32" : "Float16") << "\n";
+  os << indent << "FieldSampling: " << shadowless::fieldSamplingSpec().nameOf(this->FieldSampling) << "\n";
   os << indent << "AmbientInterpolation: " << this->AmbientInterpolation << "\n";
   os << indent << "Dim1: " << this->Dim1 << "\n";
   os << indent << "Dim2: " << this->Dim2 << "\n";

@@ -71,6 +71,14 @@ public:
     FLOAT32 = 0,
     FLOAT16 = 1
   };
+  enum FieldSamplings
+  {
+    SLAB_ENTRY = 0,      ///< the light entering a cell's slab (the rule before the surface bias was measured)
+    ENTRY_EXIT_MEAN = 1, ///< the mean of the light entering and leaving it
+    CELL_CENTRE = 2,     ///< the light at the cell centre
+    SLAB_MEAN = 3,       ///< the light averaged over the slab's path
+    VISIBLE_DEPTH = 4    ///< weighted as a viewer along the sweep axis sees the slab
+  };
   enum AmbientInterpolations
   {
     INVERSE_DISTANCE = 0, ///< Eq 13: inverse-distance weights, zero neighbours excluded
@@ -185,6 +193,21 @@ public:
   vtkGetMacro(FieldPrecision, int);
   void SetFieldPrecisionToFloat32() { this->SetFieldPrecision(FLOAT32); }
   void SetFieldPrecisionToFloat16() { this->SetFieldPrecision(FLOAT16); }
+  ///@}
+
+  ///@{
+  /**
+   * What a field cell records of each light's path through it (default: the core's,
+   * shadowless::AmbientFieldParams::sampling): SLAB_ENTRY the light entering the cell's
+   * slab (1.4x too bright at opaque surfaces whose penetration depth is below a field
+   * cell, docs/core.md "The surface bias"); ENTRY_EXIT_MEAN the mean of the light
+   * entering and leaving it, which the viewer's samples there read to within a few
+   * percent; CELL_CENTRE,
+   * SLAB_MEAN and VISIBLE_DEPTH, the alternatives that section measures. Invalidates the
+   * field.
+   */
+  virtual void SetFieldSampling(int);
+  vtkGetMacro(FieldSampling, int);
   ///@}
 
   ///@{
@@ -447,6 +470,7 @@ protected:
   int ReflectionGenerations;
   double FieldResolutionScale;
   int FieldPrecision;
+  int FieldSampling;
   int AmbientInterpolation;
   double Dim1;
   double Dim2;

@@ -1,6 +1,6 @@
 # Core unit tests: plain C++ executables, one per group of properties (algorithm.md
 # section 5), no GL. The reference implementations live here, not in the library.
-add_library(shadowless_reference STATIC Reference.cpp)
+add_library(shadowless_reference STATIC Reference.cpp SurfaceBias.cpp)
 target_include_directories(shadowless_reference PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/Rendering/Core)
 target_link_libraries(shadowless_reference PUBLIC shadowless_core)
@@ -20,6 +20,7 @@ set(shadowless_core_tests
   TestOccupancy
   TestFusionPass
   TestMemoryLimit
+  TestSurfaceBias
 )
 # The fusion pass's description is checked against the shader's own text.
 set(TestFusionPass_ARGS "${PROJECT_SOURCE_DIR}/Rendering/VolumeOpenGL2/glsl/shadowlessFusionFS.glsl")

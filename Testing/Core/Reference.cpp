@@ -57,6 +57,30 @@ bool clipToBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t
   }
   return t1 > t0;
 }
+// Optical depth of the continuous medium from `start` along w, over at most `maxLen`
+// (clipped to the box), midpoint rule with steps of at most `step`.
+double opticalDepth(const VolumeView& volume, const TransferTable& table, const Box& box, const glm::dvec3& start,
+  const glm::dvec3& w, double maxLen, double step)
+{
+  double t0, t1;
+  double tau = 0.0;
+  if (clipToBox(box, start, w, t0, t1) && t1 > 0.0)
+  {
+    const double b = std::max(t0, 0.0);
+    const double len = std::min(t1, maxLen) - b;
+    if (len <= 0.0)
+    {
+      return 0.0;
+    }
+    const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+    const double dt = len / n;
+    for (int m = 0; m < n && std::isfinite(tau); ++m)
+    {
+      tau += extinction(volume, table, box, start + (b + (m + 0.5) * dt) * w) * dt;
+    }
+  }
+  return tau;
+}
 } // namespace
 
 ReferenceResult gatherReference(const VolumeView& volume, const TransferTable& table,
@@ -87,20 +111,15 @@ ReferenceResult gatherReference(const VolumeView& volume, const TransferTable& t
             continue;
           }
           const glm::dvec3 w = rig.light(l).omega;
-          const glm::dvec3 start = x + 0.5 * slabStep(grid, w) * w;
-          double t0, t1;
-          double tau = 0.0;
-          if (clipToBox(box, start, w, t0, t1) && t1 > 0.0)
-          {
-            const double len = t1 - std::max(t0, 0.0);
-            const int n = std::max(1, static_cast<int>(std::ceil(len / (stepLength * h))));
-            const double dt = len / n;
-            for (int m = 0; m < n && std::isfinite(tau); ++m)
-            {
-              tau += extinction(volume, table, box, start + (std::max(t0, 0.0) + (m + 0.5) * dt) * w) * dt;
-            }
-          }
-          sum += std::exp(-tau);
+          const double t = slabStep(grid, w);
+          // The light entering the cell's slab (half a slab upstream of the centre) and
+          // the slab's own optical depth, recorded by the field's rule.
+          const double tau = opticalDepth(volume, table, box, x + 0.5 * t * w, w, 1e300, stepLength * h);
+          const double tauCell = opticalDepth(volume, table, box, x - 0.5 * t * w, w, t, stepLength * h);
+          const double mu = grid.spacing[sweepAxis(grid, w)] / t;
+          double out = 0.0;
+          sum += detail::recordLight(params.sampling, std::exp(-tau), std::isfinite(tauCell) ? -tauCell : -1e300,
+            mu, out, [](double v) { return std::exp(v); });
         }
         out.values[idx] = static_cast<float>(sum / rig.count());
       }

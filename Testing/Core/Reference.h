@@ -25,7 +25,9 @@ ReferenceResult shootingReference(const shadowless::VolumeView& volume, const sh
 
 /// Gather: for every masked cell and light, the transmittance of the continuous medium
 /// (trilinear scalars, post-classified) from half a sweep slab upstream of the cell
-/// centre to the grid's boundary, midpoint rule with step stepLength * h. F0 = 0 only.
+/// centre to the grid's boundary and the optical depth of the cell's own slab (the
+/// sweep's segment through the centre), midpoint rule with step stepLength * h, recorded
+/// by params.sampling's rule as the sweep does (FieldSampling). F0 = 0 only.
 ReferenceResult gatherReference(const shadowless::VolumeView& volume, const shadowless::TransferTable& table,
   const shadowless::AmbientFieldParams& params, double stepLength = 0.125);
 } // namespace shadowless_test

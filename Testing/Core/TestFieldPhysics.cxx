@@ -3,9 +3,11 @@
 
 #include "Phantoms.h"
 #include "Reference.h"
+#include "SweepInternal.h"
 #include "TestHarness.h"
 
 #include "shadowless/AmbientField.h"
+#include "shadowless/Enums.h"
 
 #include <algorithm>
 #include <cmath>
@@ -86,32 +88,44 @@ void bounds()
 void beerLambert()
 {
   // One light along +z (antipodal N = 1), axis aligned, a slab of constant opacity per
-  // unit distance: V at depth k slabs is exactly (1 - alpha)^k.
+  // unit distance: the light entering the cell at depth k slabs is exactly (1 - alpha)^k;
+  // the field records it (SlabEntry) or its mean with the light leaving the cell,
+  // (1 - alpha)^k (1 + (1 - alpha)) / 2 (EntryExitMean, the default; docs/core.md, "The
+  // surface bias").
   Phantom slab(6, 5, 20);
   const double alpha = 0.1;
   const TransferTable table = constantTable(alpha);
-  const AmbientField field = computeAmbientField(slab.view, table, fieldParams(1));
-  double worst = 0.0;
-  for (int k = 0; k < 20; ++k)
+  for (FieldSampling rule : { FieldSampling::SlabEntry, FieldSampling::EntryExitMean })
   {
-    const int depth = 19 - k;
-    const double expect = std::pow(1.0 - alpha, depth);
-    for (int j = 0; j < 5; ++j)
-      for (int i = 0; i < 6; ++i)
-      {
-        worst = std::max(worst, std::abs(field.at(i, j, k) - expect) / expect);
-      }
-  }
-  check(worst < 1e-5, fmt("V(depth k) = (1 - alpha)^k to float precision (max relative error %.2e)", worst));
+    const bool mean = rule == FieldSampling::EntryExitMean;
+    AmbientFieldParams p = fieldParams(1);
+    p.sampling = rule;
+    const AmbientField field = computeAmbientField(slab.view, table, p);
+    double worst = 0.0;
+    for (int k = 0; k < 20; ++k)
+    {
+      const int depth = 19 - k;
+      const double expect = std::pow(1.0 - alpha, depth) * (mean ? 0.5 * (2.0 - alpha) : 1.0);
+      for (int j = 0; j < 5; ++j)
+        for (int i = 0; i < 6; ++i)
+        {
+          worst = std::max(worst, std::abs(field.at(i, j, k) - expect) / expect);
+        }
+    }
+    check(worst < 1e-5, fmt("%s: V(depth k) = (1 - alpha)^k%s to float precision (max relative error %.2e)",
+      fieldSamplingSpec().nameOf(static_cast<int>(rule)), mean ? " (2 - alpha) / 2" : "", worst));
 
-  // The same with a unit distance of 2: the opacity is per 2 units.
-  TransferFunction tf;
-  tf.opacity = { { 0.0, alpha }, { 1.0, alpha } };
-  tf.unitDistance = 2.0;
-  const AmbientField f2 = computeAmbientField(slab.view, TransferTable(tf, 0.0, 1.0), fieldParams(1));
-  const double expect10 = std::pow(1.0 - alpha, 10 / 2.0);
-  check(std::abs(f2.at(2, 2, 9) - expect10) / expect10 < 1e-5,
-    fmt("unit distance 2: V after 10 slabs = (1 - a)^(10/2) (%.6f vs %.6f)", f2.at(2, 2, 9), expect10));
+    // The same with a unit distance of 2: the opacity is per 2 units.
+    TransferFunction tf;
+    tf.opacity = { { 0.0, alpha }, { 1.0, alpha } };
+    tf.unitDistance = 2.0;
+    const AmbientField f2 = computeAmbientField(slab.view, TransferTable(tf, 0.0, 1.0), p);
+    const double expect10 = std::pow(1.0 - alpha, 10 / 2.0) * (mean ? 0.5 * (1.0 + std::sqrt(1.0 - alpha)) : 1.0);
+    check(std::abs(f2.at(2, 2, 9) - expect10) / expect10 < 1e-5,
+      fmt("%s, unit distance 2: V after 10 slabs = (1 - a)^(10/2)%s (%.6f vs %.6f)",
+        fieldSamplingSpec().nameOf(static_cast<int>(rule)), mean ? " (1 + (1 - a)^(1/2)) / 2" : "", f2.at(2, 2, 9),
+        expect10));
+  }
 }
 
 void homogeneous()
@@ -133,7 +147,8 @@ void homogeneous()
     check(cv < 1e-3, fmt("nearly transparent medium: coefficient of variation %.2e < 0.1%%", cv));
   }
   {
-    // Constant finite opacity: V equals the mean over lights of (1 - a)^(chord / unit).
+    // Constant finite opacity: V equals the mean over lights of what the field's rule
+    // records of the light (1 - a)^(chord / unit) entering each cell's slab.
     const double alpha = 0.05;
     const AmbientFieldParams p = fieldParams(72);
     const AmbientField f = computeAmbientField(box.view, constantTable(alpha), p);
@@ -157,7 +172,14 @@ void homogeneous()
               else if (l.omega[a] < -1e-12)
                 chord = std::min(chord, (b.min[a] - start[a]) / l.omega[a]);
             }
-            s += std::pow(1.0 - alpha, std::max(0.0, chord));
+            // The light entering the cell's slab, recorded by the field's rule with the
+            // slab's own optical depth along the light (docs/core.md, "The surface bias").
+            const double t = slabStep(f.grid(), l.omega);
+            const double lt = t * std::log1p(-alpha);
+            const double mu = f.grid().spacing[sweepAxis(f.grid(), l.omega)] / t;
+            double out = 0.0;
+            s += detail::recordLight(p.sampling, std::pow(1.0 - alpha, std::max(0.0, chord)), lt, mu, out,
+              [](double v) { return std::exp(v); });
           }
           analytic[f.index(i, j, k)] = static_cast<float>(s / rig.count());
         }

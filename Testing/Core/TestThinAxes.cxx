@@ -6,6 +6,7 @@
 // Also: spacings at and beyond the limits the core accepts.
 
 #include "Phantoms.h"
+#include "SweepInternal.h"
 #include "TestHarness.h"
 
 #include "shadowless/LightRig.h"
@@ -114,13 +115,18 @@ void transparentSlab()
 // crosses cells fastest along z (|w_z| / h_z the largest of |w_a| / h_a) meets each cell
 // unattenuated; a grazing light's upstream point lies a fraction (|w_z| / h_z) /
 // (|w_a| / h_a) of a cell outside the slab, the rest in the opaque neighbour upstream.
+// The field records that light by its rule (the default's, FieldSampling), the slab
+// being opaque (nothing leaves it).
 double opaqueSlabInterior(const FieldGrid& g, const LightRig& rig)
 {
   double sum = 0.0;
   for (const DiscLight& l : rig.lights())
   {
     const glm::dvec3 rate = glm::abs(l.omega) / g.spacing;
-    sum += rate.z / std::max({ rate.x, rate.y, rate.z });
+    const double entering = rate.z / std::max({ rate.x, rate.y, rate.z });
+    double out = 0.0;
+    sum += detail::recordLight(AmbientFieldParams{}.sampling, entering, -1e30, 1.0, out,
+      [](double v) { return std::exp(v); });
   }
   return sum / rig.count();
 }

@@ -32,7 +32,8 @@ def ball(n=12):
 
 
 def test_one_table_per_enumerated_mapper_property():
-    assert set(ENUMS) == {"LightSet", "FieldPrecision", "AmbientInterpolation", "ShadingMode", "RenderBackend"}
+    assert set(ENUMS) == {"LightSet", "FieldPrecision", "FieldSampling", "AmbientInterpolation", "ShadingMode",
+                          "RenderBackend"}
     for spec in ENUMS.values():
         assert [e["value"] for e in spec["entries"]] == list(range(len(spec["entries"]))), spec["name"]
 
@@ -71,6 +72,8 @@ def test_cli_choices_and_defaults_are_the_tables():
     for flag in ("--light-set", "--precision", "--mode", "--backend"):
         assert options[flag].default == names(cli.ENUM_OPTIONS[flag])[0], flag
     assert options["--interpolation"].default == core.render_defaults()["interpolation"]
+    assert options["--field-sampling"].default == core.field_defaults()["sampling"]
+    assert core.field_defaults()["sampling"] in names("FieldSampling")
 
 
 def test_core_accepts_exactly_the_table_names():
@@ -79,6 +82,11 @@ def test_core_accepts_exactly_the_table_names():
         for precision in names("FieldPrecision"):
             f = core.compute_field(v, opacity=OPACITY, lights=4, light_set=light_set, precision=precision)
             assert f.precision == precision
+    for sampling in names("FieldSampling"):
+        g = core.compute_field(v, opacity=OPACITY, lights=4, sampling=sampling)
+        assert g.parameters["sampling"] == sampling
+    with pytest.raises(ValueError, match="allowed: " + ", ".join(names("FieldSampling")) + "$"):
+        core.compute_field(v, opacity=OPACITY, lights=4, sampling="corner")
     for mode in names("ShadingMode"):
         for interpolation in names("AmbientInterpolation"):
             core.render(v, opacity=OPACITY, field=f, mode=mode, interpolation=interpolation, width=4, height=4)

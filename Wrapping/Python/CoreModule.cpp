@@ -384,6 +384,7 @@ E choiceArg(const std::string& fn, const char* arg, const std::string& value, co
 
 const Choices<LightSet> LightSets{ lightSetSpec() };
 const Choices<FieldPrecision> Precisions{ fieldPrecisionSpec() };
+const Choices<FieldSampling> Samplings{ fieldSamplingSpec() };
 const Choices<ShadingMode> Modes{ shadingModeSpec() };
 const Choices<AmbientInterpolation> Interpolations{ ambientInterpolationSpec() };
 
@@ -520,8 +521,8 @@ struct PendingError
 FieldHandle computeField(py::object volume, py::object spacing, py::object origin,
   py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
   const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
-  double f0, double epsilon, double spawnEpsilon, int generations, int threads, bool audit,
-  py::object progress, double memoryLimitGiB)
+  const std::string& sampling, double f0, double epsilon, double spawnEpsilon, int generations, int threads,
+  bool audit, py::object progress, double memoryLimitGiB)
 {
   const std::string fn = "compute_field";
   VolumeArg vol = volumeArg(fn, volume, spacing, origin);
@@ -554,6 +555,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   params.reflectionGenerations = generations;
   params.resolutionDivisor = divisorArg(fn, fieldScale);
   params.precision = choiceArg(fn, "precision", precision, Precisions);
+  params.sampling = choiceArg(fn, "sampling", sampling, Samplings);
   params.threads = threads;
   params.energyAudit = audit;
   params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB); // 0: automatic
@@ -628,6 +630,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   p["radius_scale"] = radiusScale;
   p["field_scale"] = 1.0 / params.resolutionDivisor;
   p["precision"] = precision;
+  p["sampling"] = sampling;
   p["f0"] = f0;
   p["epsilon"] = epsilon;
   p["spawn_epsilon"] = spawnEpsilon;
@@ -1151,6 +1154,11 @@ lights, radius_scale, f0, epsilon, spawn_epsilon, generations: NumberOfLights,
   DiscRadiusScale, F0, Epsilon, SpawnEpsilon, ReflectionGenerations of parameter_specs().
 light_set: 'antipodal' or 'fibonacci'. field_scale: one of field_scales() (1, 0.5, 0.25).
 precision: field storage, 'float32' or 'float16'.
+sampling: what a cell records of each light's path through it (enum_specs()
+  'FieldSampling'; default field_defaults()['sampling']): 'slab-entry' (the light entering
+  the cell's slab; 1.4x too bright at opaque surfaces thinner than a cell, docs/core.md
+  "The surface bias"), 'entry-exit-mean' (the mean of the light entering and leaving it),
+  'cell-centre', 'slab-mean', 'visible-depth'.
 threads: 0 for all cores. audit: fill Field.audit (energy bookkeeping).
 progress: None or callable(fraction) returning None/True to go on, False to cancel (raises
   Cancelled); Ctrl-C cancels too (raises KeyboardInterrupt).
@@ -1172,7 +1180,8 @@ void defineComputeField(py::module_& m)
     py::arg("lights") = limits::NumberOfLightsDefault, py::arg("light_set") = lightSetName(d.lightSet),
     py::arg("radius_scale") = limits::DiscRadiusScaleDefault,
     py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault,
-    py::arg("precision") = precisionName(d.precision), py::arg("f0") = limits::F0Default,
+    py::arg("precision") = precisionName(d.precision),
+    py::arg("sampling") = fieldSamplingSpec().nameOf(static_cast<int>(d.sampling)), py::arg("f0") = limits::F0Default,
     py::arg("epsilon") = limits::EpsilonDefault, py::arg("spawn_epsilon") = limits::SpawnEpsilonDefault,
     py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = d.threads,
     py::arg("audit") = d.energyAudit, py::arg("progress") = py::none(),
@@ -1365,6 +1374,16 @@ PYBIND11_MODULE(core, m)
     py::arg("elevation") = 0.0, py::arg("view_angle") = Camera{}.viewAngle,
     "The camera render() frames a box with (vtkRenderer::ResetCamera, then vtkCamera::Azimuth and "
     "Elevation with the view up turned along): position, focal_point, view_up, view_angle.");
+  m.def("field_defaults",
+    []()
+    {
+      const AmbientFieldParams p;
+      py::dict d;
+      d["sampling"] = fieldSamplingSpec().nameOf(static_cast<int>(p.sampling));
+      return d;
+    },
+    "The core's defaults of compute_field's enumerated choices without a parameter_specs() "
+    "entry: {'sampling': ...} (AmbientFieldParams).");
   m.def("render_defaults",
     []()
     {

@@ -25,6 +25,33 @@ const char* precisionName(FieldPrecision p);
 FieldPrecision precisionFromName(const std::string& name);
 
 /**
+ * What a field cell records of each light's path through it (the value the renderer's
+ * interpolation places at the cell centre), from the light T_up entering the cell's slab
+ * and T_out = T_up e^(-tau) leaving it, tau the slab's optical depth along the light
+ * (docs/core.md, "The surface bias"). The default is AmbientFieldParams::sampling.
+ */
+enum class FieldSampling
+{
+  /// T_up, the light entering the slab (Eq 11's L_C = L_in; the rule before the surface
+  /// bias was measured): 1.4x too bright at opaque surfaces.
+  SlabEntry,
+  /// (T_up + T_out) / 2: the light over the slab as a viewer facing the light sees it (the
+  /// transmittance averaged with the viewer's weights alpha T). The cell centre's value
+  /// to first order in tau, half the entering light in an opaque cell.
+  EntryExitMean,
+  /// T_up e^(-tau / 2), the light at the cell centre: exact in thin media, too dark where
+  /// a cell is opaque (0 for a fully opaque one).
+  CellCentre,
+  /// T_up (1 - e^(-tau)) / tau, the light averaged over the path.
+  SlabMean,
+  /// The light averaged with the weights of a viewer looking along the sweep axis into a
+  /// slab parallel to the cell's face: T_up (mu / (1 + mu)) (1 - e_a e^(-tau)) / (1 - e_a),
+  /// mu the light's cosine to the axis, e_a the cell's transmittance across it. One more
+  /// exponential per update.
+  VisibleDepth
+};
+
+/**
  * The field grid: Eq 7 times a resolution divisor. Isotropic cells of size
  * h = Ps * divisor (Ps the smallest in-plane spacing) cover the volume's cell box,
  * V_a = max(1, round(extent_a / h)) cells per axis, so at divisor 1 the field of a
@@ -90,6 +117,7 @@ struct AmbientFieldParams
   int reflectionGenerations = limits::ReflectionGenerationsDefault;
   int resolutionDivisor = limits::FieldResolutionDivisorDefault;
   FieldPrecision precision = FieldPrecision::Float32;
+  FieldSampling sampling = FieldSampling::SlabEntry; ///< what a cell records (FieldSampling)
   int threads = 0; ///< 0: all hardware threads
   bool energyAudit = false;
   /// The precompute's estimate must fit under it; by default the automatic limit as it

@@ -39,6 +39,8 @@ struct EnumSpec
 
 const EnumSpec& lightSetSpec();
 const EnumSpec& fieldPrecisionSpec();
+/// Where the field records a light along its path through a cell (FieldSampling).
+const EnumSpec& fieldSamplingSpec();
 const EnumSpec& ambientInterpolationSpec();
 const EnumSpec& shadingModeSpec();
 /// The mapper's RenderBackend: GPU (the fusion shader) or CPU (the core's ray caster).

@@ -58,6 +58,7 @@ FIELD_SCALE_SPEC = "FieldResolutionScale"
 ENUM_OPTIONS = {
     "--light-set": "LightSet",
     "--precision": "FieldPrecision",
+    "--field-sampling": "FieldSampling",
     "--interpolation": "AmbientInterpolation",
     "--mode": "ShadingMode",
     "--backend": "RenderBackend",
@@ -307,6 +308,10 @@ def build_parser(core):
             help=f"field resolution relative to the Eq 7 grid (default {_fmt(default_scale)})",
         )
         enum_option(fld, "--precision", "field storage (default %(default)s)")
+        enum_option(fld, "--field-sampling",
+                    "what a field cell records of each light's path through it (default %(default)s; "
+                    "docs/core.md, \"The surface bias\")",
+                    default=core.field_defaults()["sampling"])
         spec_option(fld, "--f0")
         spec_option(fld, "--epsilon")
         spec_option(fld, "--spawn-epsilon")
@@ -505,6 +510,7 @@ def _field_kwargs(args):
         radius_scale=args.radius_scale,
         field_scale=args.field_scale,
         precision=args.precision,
+        sampling=args.field_sampling,
         f0=args.f0,
         epsilon=args.epsilon,
         spawn_epsilon=args.spawn_epsilon,
@@ -611,6 +617,7 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     m.SetDiscRadiusScale(args.radius_scale)
     m.SetFieldResolutionScale(args.field_scale)
     _set_enum(m, core, "--precision", args.precision)
+    _set_enum(m, core, "--field-sampling", args.field_sampling)
     m.SetF0(args.f0)
     m.SetEpsilon(args.epsilon)
     m.SetSpawnEpsilon(args.spawn_epsilon)
