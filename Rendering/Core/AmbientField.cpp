@@ -153,8 +153,10 @@ double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
 }
 
 ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
-  const FieldGrid& grid, int divisor, int threads)
+  const FieldGrid& grid, int divisor, int threads, const CutRegion* cut)
 {
+  // The sub-samples a cut removes are empty (LightCutFaces): their light passes unabsorbed.
+  const bool cutting = cut && !cut->empty();
   ClassifiedMedium m;
   m.grid = grid;
   const std::size_t n = grid.cellCount();
@@ -194,12 +196,14 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   // Per cell and x sub-sample: image x index and weight (shared by every row).
   std::vector<int> xi0(static_cast<std::size_t>(grid.dims[0]) * k), xi1(xi0.size());
   std::vector<float> xf(xi0.size());
+  std::vector<double> xpos(xi0.size());
   for (int ix = 0; ix < grid.dims[0]; ++ix)
     for (int sx = 0; sx < k; ++sx)
     {
       const double px = grid.origin.x + (ix + (sx + 0.5) / k) * grid.spacing.x;
       const std::size_t q = static_cast<std::size_t>(ix) * k + sx;
       axisWeights(px, 0, xi0[q], xi1[q], xf[q]);
+      xpos[q] = px;
     }
   dispatchScalars(volume,
     [&](const auto* data)
@@ -223,8 +227,10 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
               {
                 int y0, y1, z0, z1;
                 float fy, fz;
-                axisWeights(grid.origin.y + (jy + (sy + 0.5) / k) * grid.spacing.y, 1, y0, y1, fy);
-                axisWeights(grid.origin.z + (kz + (sz + 0.5) / k) * grid.spacing.z, 2, z0, z1, fz);
+                const double py = grid.origin.y + (jy + (sy + 0.5) / k) * grid.spacing.y;
+                const double pz = grid.origin.z + (kz + (sz + 0.5) / k) * grid.spacing.z;
+                axisWeights(py, 1, y0, y1, fy);
+                axisWeights(pz, 2, z0, z1, fz);
                 const auto* r00 = data + (static_cast<std::size_t>(z0) * vy + y0) * vx;
                 const auto* r10 = data + (static_cast<std::size_t>(z0) * vy + y1) * vx;
                 const auto* r01 = data + (static_cast<std::size_t>(z1) * vy + y0) * vx;
@@ -241,6 +247,10 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
                   for (int sx = 0; sx < k; ++sx)
                   {
                     const std::size_t q = static_cast<std::size_t>(ix) * k + sx;
+                    if (cutting && !cut->keeps(glm::dvec3(xpos[q], py, pz)))
+                    {
+                      continue; // clipped or cropped away
+                    }
                     const Sample sv = line[xi0[q]] + xf[q] * (line[xi1[q]] - line[xi0[q]]);
                     if (floatingData && !std::isfinite(sv))
                     {
@@ -305,6 +315,27 @@ double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParam
 }
 
 
+namespace
+{
+/// No reflection off an interface in the region a cut removed (its medium is empty too).
+void removeCutInterfaces(const FieldGrid& grid, const CutRegion& cut, detail::InterfaceField& f)
+{
+  if (cut.empty())
+  {
+    return;
+  }
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i)
+      {
+        if (!cut.keeps(grid.cellCenter(i, j, k)))
+        {
+          f.g[(static_cast<std::size_t>(k) * grid.dims[1] + j) * grid.dims[0] + i] = 0.0f;
+        }
+      }
+}
+} // namespace
+
 AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& table,
   const AmbientFieldParams& params)
 {
@@ -318,7 +349,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   const double need = checkPrecomputeMemory(volume, params);
   const int threads = detail::resolveThreads(params.threads);
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
-  ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads);
+  ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads, &params.cut);
   const auto classified = std::chrono::steady_clock::now();
   const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
 
@@ -328,6 +359,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   if (reflect)
   {
     interfaces = detail::computeInterfaces(volume, grid, threads);
+    removeCutInterfaces(grid, params.cut, interfaces);
     fluence.assign(grid.cellCount(), 0);
   }
   std::vector<float> incident(grid.cellCount(), 0.0f);

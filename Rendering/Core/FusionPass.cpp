@@ -135,6 +135,10 @@ void addRayUniforms(const FusionPassScene& s, UniformList& u)
   u.vec4Array("in_clipPlanes", MaxClipPlanes, s.clipPlanes);
   u.real("in_sampleDistance", s.sampleDistance);
   u.real("in_threshold", s.earlyTermination);
+  u.integer("in_cropping", s.crop.enabled ? 1 : 0);
+  u.vec3("in_cropLo", s.crop.lo);
+  u.vec3("in_cropHi", s.crop.hi);
+  u.integer("in_cropFlags", s.crop.flags);
 }
 
 /// Classification, empty-space skipping, the ambient field and the fusion weights.

@@ -115,9 +115,10 @@ double resolveSampleDistance(const VolumeView& volume, double requested)
     thinnest / limits::SamplesAcrossThinnestExtent);
 }
 
-bool shadingReadsField(ShadingMode mode, double dim1)
+bool shadingReadsField(ShadingMode mode, double dim1, BlendMode blend)
 {
-  return (mode == ShadingMode::Fusion || mode == ShadingMode::AmbientOnly) && dim1 > 0.0;
+  return blend == BlendMode::Composite && (mode == ShadingMode::Fusion || mode == ShadingMode::AmbientOnly) &&
+    dim1 > 0.0;
 }
 
 namespace
@@ -447,6 +448,7 @@ struct FusionCaster
   double sampleDistance;
   double earlyTermination;
   glm::dvec3 background;
+  CropRegion crop; ///< samples in a region it removes are skipped (the shader's cropKeeps)
 
   /// Samples one ray into C and A; returns the number of samples taken. The first sample
   /// is one full step inside (VTK), then every step, t from the step count as the shader
@@ -465,6 +467,10 @@ struct FusionCaster
       }
       const glm::dvec3 p = ray.origin + t * ray.dir;
       ++samples;
+      if (!this->crop.keeps(p))
+      {
+        continue;
+      }
       float alpha = 0.0f;
       glm::dvec3 rgb;
       if (!this->tables.classify(sampleScalar(p), alpha, rgb))
@@ -534,7 +540,7 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   checkRenderInputs(volume, table, field, params);
   const double sd = resolveSampleDistance(volume, params.sampleDistance);
   const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
-    Shading::forParams(params, field), sd, params.earlyTermination, params.background };
+    Shading::forParams(params, field), sd, params.earlyTermination, params.background, params.crop };
 
   Image img;
   img.width = params.width;

@@ -46,6 +46,11 @@ const std::vector<ParameterSpec>& parameterSpecs()
     { "EarlyTerminationThreshold", EarlyTerminationThresholdMin, EarlyTerminationThresholdMax,
       EarlyTerminationThresholdDefault, false, false,
       "Accumulated opacity at which a ray stops." },
+    // Not a field input itself: the cut region it passes to the precompute is (the key's cut).
+    { "LightCutFaces", LightCutFacesMin, LightCutFacesMax, LightCutFacesDefault, true, false,
+      "1: the region clipping planes and cropping remove is empty to the light too, so a cut "
+      "face is lit as if the data were removed (a plane change then recomputes the field); "
+      "0: only the rays are cut." },
     // Not a field input: it decides whether a precompute may run, not what it computes.
     { "MemoryLimitGiB", MemoryLimitGiBMin, MemoryLimitGiBMax, MemoryLimitGiBDefault, false, false,
       memoryLimitDoc() },

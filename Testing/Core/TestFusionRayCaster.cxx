@@ -100,6 +100,12 @@ void fieldRule()
       !shadingReadsField(ShadingMode::Fusion, 0.0) && !shadingReadsField(ShadingMode::AmbientOnly, 0.0) &&
       !shadingReadsField(ShadingMode::TransmittedOnly, 1.0) && !shadingReadsField(ShadingMode::PlainDVR, 1.0),
     "the field is read by fusion and ambient-only with dim1 > 0, by nothing else");
+  check(shadingReadsField(ShadingMode::Fusion, 0.6, BlendMode::Composite) &&
+      !shadingReadsField(ShadingMode::Fusion, 0.6, BlendMode::MaximumIntensity) &&
+      !shadingReadsField(ShadingMode::Fusion, 0.6, BlendMode::MinimumIntensity) &&
+      !shadingReadsField(ShadingMode::AmbientOnly, 1.0, BlendMode::AverageIntensity) &&
+      !shadingReadsField(ShadingMode::Fusion, 0.6, BlendMode::Additive),
+    "only the composite blend reads the field: the intensity projections are unlit");
   Phantom slab(8, 8, 11);
   const TransferTable t = constantTable(0.08);
   RenderParams rp;
@@ -332,10 +338,78 @@ void cameraCases()
 }
 } // namespace
 
+// vtkVolumeMapper's 27 cropping regions (CropRegion, as VTK's shader numbers them): the
+// CPU caster skips the samples of a region whose flag is clear, and the precompute's
+// classification sees the region a CutRegion removes as empty (LightCutFaces).
+void cropAndCut()
+{
+  CropRegion c;
+  c.enabled = true;
+  c.lo = glm::dvec3(2.0, 2.0, -1.0);
+  c.hi = glm::dvec3(5.0, 5.0, 100.0);
+  c.flags = 1 << 13; // VTK_CROP_SUBVOLUME: the middle region only
+  check(c.region({ 3, 3, 3 }) == 13 && c.region({ 1, 3, 3 }) == 12 && c.region({ 5, 3, 3 }) == 14 &&
+      c.region({ 1, 1, -2 }) == 0 && c.region({ 6, 6, 200 }) == 26,
+    "regions: r = rx + 3 ry + 9 rz, a plane's own value in the region above it");
+  check(c.keeps({ 3, 3, 3 }) && !c.keeps({ 1, 3, 3 }) && CropRegion{}.keeps({ 1, 3, 3 }),
+    "a region is kept when its flag is set; without cropping, everything");
+
+  Phantom slab(8, 8, 11);
+  const TransferTable t = constantTable(0.3);
+  RenderParams rp;
+  rp.width = rp.height = 33;
+  rp.mode = ShadingMode::PlainDVR;
+  rp.crop = c;
+  const Image img = renderFusion(slab.view, t, nullptr, topDown(slab.view.pointBox()), rp);
+  int keptOpaque = 0, cutTransparent = 0, kept = 0, cut = 0;
+  const glm::dmat4 toData = ndcToDataMatrix(slab.view.pointBox(), topDown(slab.view.pointBox()), rp);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+    {
+      const glm::dvec4 p = toData * glm::dvec4((x + 0.5) * 2.0 / rp.width - 1.0, (y + 0.5) * 2.0 / rp.height - 1.0, 0, 1);
+      const glm::dvec3 q = glm::dvec3(p) / p.w;
+      const bool inBox = q.x > 0.5 && q.x < 6.5 && q.y > 0.5 && q.y < 6.5;
+      if (!inBox || std::abs(q.x - 2.0) < 0.6 || std::abs(q.x - 5.0) < 0.6 || std::abs(q.y - 2.0) < 0.6 ||
+        std::abs(q.y - 5.0) < 0.6)
+      {
+        continue; // away from the planes and the box's rim
+      }
+      const bool inside = c.keeps({ q.x, q.y, 3.0 });
+      (inside ? kept : cut) += 1;
+      (inside ? keptOpaque : cutTransparent) += inside ? img.pixel(x, y)[3] > 0.5f : img.pixel(x, y)[3] == 0.0f;
+    }
+  check(kept > 0 && cut > 0 && keptOpaque == kept && cutTransparent == cut,
+    fmt("the CPU caster draws the kept column only (%d/%d kept pixels opaque, %d/%d cut ones empty)", keptOpaque,
+      kept, cutTransparent, cut));
+
+  CutRegion region;
+  region.planes.emplace_back(1.0, 0.0, 0.0, -3.5); // keep x >= 3.5
+  const FieldGrid grid = FieldGrid::forVolume(slab.view, 1);
+  for (float& v : slab.values)
+  {
+    v = 0.5f;
+  }
+  const ClassifiedMedium whole = classifyMedium(slab.view, t, grid, 1, 1);
+  const ClassifiedMedium cutMedium = classifyMedium(slab.view, t, grid, 1, 1, &region);
+  bool emptyBeyond = true, sameKept = true;
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i)
+      {
+        const std::size_t idx = (static_cast<std::size_t>(k) * grid.dims[1] + j) * grid.dims[0] + i;
+        const double x = grid.cellCenter(i, j, k).x;
+        emptyBeyond = emptyBeyond && (x > 3.5 || (cutMedium.mask[idx] == 0 && cutMedium.logTransmittance[idx] == 0.0f));
+        sameKept = sameKept && (x < 3.5 || (cutMedium.mask[idx] == whole.mask[idx] &&
+                                             cutMedium.logTransmittance[idx] == whole.logTransmittance[idx]));
+      }
+  check(emptyBeyond && sameKept, "the classification is empty where the cut removes the data, unchanged elsewhere");
+}
+
 int main()
 {
   return runTests("TestFusionRayCaster",
     { { "closed forms of Eqs 14-16", closedForms }, { "accumulated opacity", accumulatedOpacity },
       { "early termination", earlyTermination }, { "Fig 11 ablation", ablation }, { "view consistency", viewConsistency },
-      { "camera cases and bad input", cameraCases }, { "field rule", fieldRule }, { "thin slabs", thinSlabs } });
+      { "camera cases and bad input", cameraCases }, { "field rule", fieldRule }, { "thin slabs", thinSlabs },
+      { "cropping and cut regions", cropAndCut } });
 }

@@ -1,6 +1,7 @@
 // Shadowless: the precomputed ambient light field (Eqs 7 to 12, algorithm.md 2.2).
 #pragma once
 
+#include "shadowless/CutRegion.h"
 #include "shadowless/LightRig.h"
 #include "shadowless/Limits.h"
 #include "shadowless/TransferFunction.h"
@@ -92,6 +93,10 @@ struct AmbientFieldParams
   FieldPrecision precision = FieldPrecision::Float32;
   int threads = 0; ///< 0: all hardware threads
   bool energyAudit = false;
+  /// The region clipping planes and cropping remove, in the volume's dataset
+  /// coordinates: empty to the light (classifyMedium), so a cut face is lit as if the
+  /// data beyond it were gone. Empty (the default): the whole volume absorbs.
+  CutRegion cut;
   /// The precompute's estimate must fit under it; by default the automatic limit as it
   /// stands when the params are made (Limits.h, memoryLimitBytes()).
   double memoryLimitBytes = shadowless::memoryLimitBytes(limits::MemoryLimitGiBDefault);
@@ -173,7 +178,7 @@ double checkPrecomputeMemory(const VolumeView& volume, const AmbientFieldParams&
  * The classified medium on the field grid: for every cell, log transmittance per unit
  * length l = ln(1 - alpha_tf) / unitDistance (<= 0; -inf for alpha 1), averaged over
  * divisor^3 sub-samples of the scalars (trilinear, clamped to the volume), and the mask
- * alpha > 0.
+ * alpha > 0. Sub-samples outside `cut` (when given) count as empty.
  */
 struct ClassifiedMedium
 {
@@ -182,7 +187,7 @@ struct ClassifiedMedium
   std::vector<std::uint8_t> mask;
 };
 ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
-  const FieldGrid& grid, int divisor, int threads);
+  const FieldGrid& grid, int divisor, int threads, const CutRegion* cut = nullptr);
 
 /// Trilinear sample of the scalars at a dataset point, clamped to the volume (VTK's
 /// clamp-to-edge); NaN propagates.

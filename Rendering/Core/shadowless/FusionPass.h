@@ -75,6 +75,7 @@ struct FusionPassScene
   ShadingMode mode = ShadingMode::Fusion;
   AmbientInterpolation interpolation = AmbientInterpolation::MaskedTrilinear;
   std::vector<glm::dvec4> clipPlanes; ///< dataset coordinates, at most MaxClipPlanes
+  CropRegion crop;                    ///< vtkVolumeMapper's cropping, dataset coordinates
 
   /// Change counters of the texels, for a host that keeps textures between frames (the
   /// VTK mapper re-uploads a texture only when its counter, size, format or filter

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "shadowless/AmbientField.h"
+#include "shadowless/CutRegion.h"
 #include "shadowless/Interpolation.h"
 #include "shadowless/TransferFunction.h"
 #include "shadowless/Volume.h"
@@ -61,12 +62,30 @@ const char* shadingModeName(ShadingMode m);
 ShadingMode shadingModeFromName(const std::string& name);
 
 /**
- * Whether a render reads the ambient field: exactly when the mode uses the ambient term
- * (Fusion, AmbientOnly) and its weight dim1 (Eq 15) is above 0. The one rule for the CPU
- * ray caster, the mapper, the GL host and the Python module; TransmittedOnly, PlainDVR
- * and dim1 = 0 render without a field.
+ * How the samples of a ray make a pixel: vtkVolumeMapper's blend modes, with VTK's values
+ * (the mapper static_asserts them). Only Composite is lit by the field: the intensity
+ * projections (maximum, minimum, average, additive) take no lighting at all, and the
+ * VTK mapper draws them with VTK's own ray caster (docs/mapper.md, "Blend modes").
  */
-bool shadingReadsField(ShadingMode mode, double dim1);
+enum class BlendMode
+{
+  Composite = 0,
+  MaximumIntensity = 1,
+  MinimumIntensity = 2,
+  AverageIntensity = 3,
+  Additive = 4,
+  Isosurface = 5,
+  Slice = 6
+};
+
+/**
+ * Whether a render reads the ambient field: exactly when the samples are composited
+ * (BlendMode::Composite), the mode uses the ambient term (Fusion, AmbientOnly) and its
+ * weight dim1 (Eq 15) is above 0. The one rule for the CPU ray caster, the mapper, the GL
+ * host and the Python module; TransmittedOnly, PlainDVR, dim1 = 0 and every other blend
+ * mode render without a field.
+ */
+bool shadingReadsField(ShadingMode mode, double dim1, BlendMode blend = BlendMode::Composite);
 
 struct RenderParams
 {
@@ -91,6 +110,9 @@ struct RenderParams
   /// Clipping planes in dataset coordinates (a, b, c, d): samples with
   /// a x + b y + c z + d < 0 are cut away (VTK keeps the side the normal points to).
   std::vector<glm::dvec4> clipPlanes;
+  /// vtkVolumeMapper's cropping in dataset coordinates: samples in a region it removes
+  /// are skipped, as vtkOpenGLGPUVolumeRayCastMapper skips them. Off by default.
+  CropRegion crop;
 
   void validate() const;
 };

@@ -70,6 +70,15 @@ constexpr double EarlyTerminationThresholdMin = 0.5;
 constexpr double EarlyTerminationThresholdMax = 1.0;
 constexpr double EarlyTerminationThresholdDefault = 1.0 - 1.0 / 255.0;
 
+// Whether the region clipping planes and cropping remove is empty to the precompute too,
+// so that a cut face is lit as if the data beyond it were gone (1, the default), or only
+// to the rays (0: the cut face shows the unlit inside). A toggle (0 or 1). It is not in
+// the field key itself: the cut region it lets through is (so with nothing cut, toggling
+// it recomputes nothing).
+constexpr int LightCutFacesMin = 0;
+constexpr int LightCutFacesMax = 1;
+constexpr int LightCutFacesDefault = 1;
+
 // Normalisation of the ambient term: Ahat = V / VNorm (A5): an exposed flat opaque
 // surface sees half the lights, so it gets Ahat close to 1.
 constexpr double AmbientNormalisation = 0.5;
