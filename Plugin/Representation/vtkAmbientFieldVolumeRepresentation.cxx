@@ -382,6 +382,17 @@ double vtkAmbientFieldVolumeRepresentation::GetEarlyTerminationThreshold()
 }
 
 //----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetLightCutFaces(int value)
+{
+  this->Mapper->SetLightCutFaces(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetLightCutFaces()
+{
+  return this->Mapper->GetLightCutFaces();
+}
+
+//----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::SetShadingMode(int value)
 {
   this->Mapper->SetShadingMode(value);

@@ -94,6 +94,8 @@ public:
   double GetSampleDistance();
   void SetEarlyTerminationThreshold(double value);
   double GetEarlyTerminationThreshold();
+  void SetLightCutFaces(int value);
+  int GetLightCutFaces();
   void SetShadingMode(int value);
   int GetShadingMode();
   void SetRenderBackend(int value);

@@ -160,6 +160,13 @@
         <DoubleRangeDomain name="range" min="0" max="16384" />
         <Documentation>Memory one field precompute may take, in GiB; 0 chooses min(8 GiB, half the memory available when it starts). A field that would need more is not computed and the error says how to fit (a lower Field Resolution Scale or a higher limit). Does not recompute the field.</Documentation>
       </DoubleVectorProperty>
+      <IntVectorProperty name="LightCutFaces"
+                            command="SetLightCutFaces"
+                            number_of_elements="1"
+                            default_values="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="1" />
+        <Documentation>1: what the mapper's clipping planes and cropping remove is empty to the light too, so a cut face is lit as if the data beyond it were removed (a plane or crop change recomputes the field); 0: only the rays are cut.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="AsynchronousPrecompute"
                             command="SetAsynchronousPrecompute"
                             number_of_elements="1"
@@ -225,6 +232,7 @@
           <Property name="RenderBackend" />
           <Property name="NumberOfThreads" />
           <Property name="MemoryLimitGiB" />
+          <Property name="LightCutFaces" />
           <Property name="AsynchronousPrecompute" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"

@@ -17,11 +17,13 @@
 #include "vtkRenderWindow.h"
 #include "vtkRenderWindowInteractor.h"
 #include "vtkRenderer.h"
+#include "vtkSmartPointer.h"
 #include "vtkWeakPointer.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
 #include "shadowless/AmbientField.h"
+#include "shadowless/CutRegion.h"
 #include "shadowless/Enums.h"
 #include "shadowless/FusionPass.h"
 #include "shadowless/FusionRayCaster.h"
@@ -39,6 +41,7 @@
 #include <future>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -80,6 +83,7 @@ SHADOWLESS_CLAMPED_SETTER(Dim1, double)
 SHADOWLESS_CLAMPED_SETTER(Dim2, double)
 SHADOWLESS_CLAMPED_SETTER(SampleDistance, double)
 SHADOWLESS_CLAMPED_SETTER(EarlyTerminationThreshold, double)
+SHADOWLESS_CLAMPED_SETTER(LightCutFaces, vtkTypeBool)
 
 #undef SHADOWLESS_CLAMPED_SETTER
 
@@ -196,11 +200,12 @@ struct vtkAmbientFieldVolumeMapper::FieldKey
   vtkMTimeType dataTime = 0;                // the later of the image's and the array's MTime
   std::uint64_t opacityHash = 0;            // opacity table, its range and unit distance
   std::map<std::string, double> parameters; // fieldParameterValues()
+  std::vector<double> cut; // what LightCutFaces makes empty to the light (CutRegion::values())
 
   bool operator==(const FieldKey& o) const
   {
-    return std::tie(image, array, dataTime, opacityHash, parameters) ==
-      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters);
+    return std::tie(image, array, dataTime, opacityHash, parameters, cut) ==
+      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters, o.cut);
   }
   /// Whether a field made for `o` lies on the grid of this key over the same data (the
   /// grid follows from the data and FieldResolutionScale alone).
@@ -219,6 +224,7 @@ struct vtkAmbientFieldVolumeMapper::ScalarInput
   int dims[3] = { 0, 0, 0 };
   double origin[3] = { 0, 0, 0 }; // of the first value (a cell centre for cell data)
   double spacing[3] = { 1, 1, 1 };
+  bool cellData = false; // values at cell centres
 };
 
 struct vtkAmbientFieldVolumeMapper::Internals
@@ -241,6 +247,11 @@ struct vtkAmbientFieldVolumeMapper::Internals
   double stepOpacityDistance = -1.0; // the resolved sample distance it is corrected for
   unsigned long stepOpacityTableVersion = 0;
 
+  // What the clipping planes and the cropping leave, in dataset coordinates (UpdateCut),
+  // and the part of it the precompute sees: all of it with LightCutFaces on, else nothing.
+  shadowless::CutRegion cut;
+  shadowless::CutRegion lightingCut;
+
   // Empty-space skipping: per block of BlockSize^3 cells, whether any opacity is possible.
   std::vector<unsigned char> occupancy;
   int blockDims[3] = { 0, 0, 0 };
@@ -255,6 +266,9 @@ struct vtkAmbientFieldVolumeMapper::Internals
   unsigned long fieldVersion = 0;
 
   std::string lastError;
+  double requestedSampleDistance = 0.0; // RequestedSampleDistance() of the current input
+  vtkSmartPointer<vtkImageData> mask;   // SetMaskInput(): refused by the fusion ray caster
+  std::set<std::string> warned;         // the unsupported settings already warned about
 
   // Asynchronous precompute: at most one job; a newer key cancels it (the latest wins).
   struct Job
@@ -311,6 +325,10 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , NumberOfThreads(0)
   , AsynchronousPrecompute(0)
   , MemoryLimitGiB(lim::MemoryLimitGiBDefault)
+  , LightCutFaces(lim::LightCutFacesDefault)
+  , AutoAdjustSampleDistances(0)
+  , LockSampleDistanceToInputSpacing(0)
+  , UseJittering(0)
   , LastPrecomputeSeconds(0.0)
   , FieldMemoryBytes(0)
   , PrecomputeCount(0)
@@ -437,13 +455,23 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
 {
   this->Internal->lastError.clear();
   ScalarInput input;
-  if (!this->PrepareFieldInputs(vol, input))
+  if (this->DelegatesBlendMode())
+  {
+    // VTK's ray caster draws it from the input: no scalar copy, tables, field or occupancy.
+    if (!this->ValidateInput(vol, input))
+    {
+      return false;
+    }
+    this->DescribeDelegatedView(input, out);
+    return true;
+  }
+  if (!this->PrepareFieldInputs(vol, input) || !this->CheckUnsupportedInputs(vol))
   {
     return false;
   }
   // The field, only when the shading reads it (no work a scene does not need).
-  const bool usesField =
-    shadowless::shadingReadsField(static_cast<shadowless::ShadingMode>(this->ShadingMode), this->Dim1);
+  const bool usesField = shadowless::shadingReadsField(static_cast<shadowless::ShadingMode>(this->ShadingMode),
+    this->Dim1, static_cast<shadowless::BlendMode>(this->BlendMode));
   if (usesField && !this->RefreshField())
   {
     return false;
@@ -451,6 +479,7 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
   this->DescribeView(vol, usesField, out);
   this->DirectionMatrix(vol, input.image, out);
   this->ClipPlanesInData(out);
+  this->DescribeCrop(out);
   this->UpdateOccupancy(out);
   return true;
 }
@@ -459,7 +488,7 @@ bool vtkAmbientFieldVolumeMapper::PrepareInput(vtkVolume* vol, PreparedView& out
 bool vtkAmbientFieldVolumeMapper::PrepareFieldInputs(vtkVolume* vol, ScalarInput& input)
 {
   return this->ValidateInput(vol, input) && this->ConvertScalars(input) &&
-    this->UpdateTables(vol, input.scalars);
+    this->UpdateTables(vol, input.scalars) && this->UpdateCut(vol, input);
 }
 
 //------------------------------------------------------------------------------
@@ -485,15 +514,68 @@ bool vtkAmbientFieldVolumeMapper::ValidateInput(vtkVolume* vol, ScalarInput& inp
     this->SetLastError(msg.str());
     return false;
   }
-  if (this->BlendMode != vtkVolumeMapper::COMPOSITE_BLEND)
+  return this->CheckBlendMode() && this->SelectScalars(image, input);
+}
+
+//------------------------------------------------------------------------------
+// Blend modes (docs/mapper.md, "Blend modes"): COMPOSITE_BLEND is the fusion ray caster's;
+// the intensity projections need no lighting and are drawn by VTK's own ray caster (the
+// OpenGL class's delegate), so they render exactly as vtkGPUVolumeRayCastMapper does.
+namespace
+{
+const char* blendModeName(int mode)
+{
+  static const char* const names[] = { "COMPOSITE_BLEND", "MAXIMUM_INTENSITY_BLEND", "MINIMUM_INTENSITY_BLEND",
+    "AVERAGE_INTENSITY_BLEND", "ADDITIVE_BLEND", "ISOSURFACE_BLEND", "SLICE_BLEND" };
+  return mode >= 0 && mode <= 6 ? names[mode] : "an unknown blend mode";
+}
+} // namespace
+
+static_assert(vtkVolumeMapper::COMPOSITE_BLEND == static_cast<int>(shadowless::BlendMode::Composite) &&
+    vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND == static_cast<int>(shadowless::BlendMode::MaximumIntensity) &&
+    vtkVolumeMapper::MINIMUM_INTENSITY_BLEND == static_cast<int>(shadowless::BlendMode::MinimumIntensity) &&
+    vtkVolumeMapper::AVERAGE_INTENSITY_BLEND == static_cast<int>(shadowless::BlendMode::AverageIntensity) &&
+    vtkVolumeMapper::ADDITIVE_BLEND == static_cast<int>(shadowless::BlendMode::Additive) &&
+    vtkVolumeMapper::ISOSURFACE_BLEND == static_cast<int>(shadowless::BlendMode::Isosurface) &&
+    vtkVolumeMapper::SLICE_BLEND == static_cast<int>(shadowless::BlendMode::Slice),
+  "shadowless::BlendMode must have vtkVolumeMapper's values");
+
+bool vtkAmbientFieldVolumeMapper::DelegatesBlendMode() const
+{
+  return this->BlendMode == vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND ||
+    this->BlendMode == vtkVolumeMapper::MINIMUM_INTENSITY_BLEND ||
+    this->BlendMode == vtkVolumeMapper::AVERAGE_INTENSITY_BLEND || this->BlendMode == vtkVolumeMapper::ADDITIVE_BLEND;
+}
+
+bool vtkAmbientFieldVolumeMapper::CheckBlendMode()
+{
+  if (this->BlendMode == vtkVolumeMapper::COMPOSITE_BLEND || this->DelegatesBlendMode())
   {
-    std::ostringstream msg;
-    msg << "vtkAmbientFieldVolumeMapper: blend mode " << this->BlendMode
-        << " is not supported; only COMPOSITE_BLEND (0) is";
-    this->SetLastError(msg.str());
-    return false;
+    return true;
   }
-  return this->SelectScalars(image, input);
+  std::ostringstream msg;
+  msg << "vtkAmbientFieldVolumeMapper: blend mode " << blendModeName(this->BlendMode) << " (" << this->BlendMode
+      << ") is not supported: the ambient field lights composited samples only (COMPOSITE_BLEND), and "
+         "the intensity projections (MAXIMUM, MINIMUM, AVERAGE_INTENSITY_BLEND, ADDITIVE_BLEND) are unlit; "
+         "for an isosurface use COMPOSITE_BLEND with a steep opacity step at the iso-value";
+  this->SetLastError(msg.str());
+  return false;
+}
+
+void vtkAmbientFieldVolumeMapper::DescribeDelegatedView(const ScalarInput& input, PreparedView& out)
+{
+  shadowless::VolumeView grid; // the geometry only: resolveSampleDistance reads no values
+  grid.dims = { input.dims[0], input.dims[1], input.dims[2] };
+  grid.spacing = glm::dvec3(input.spacing[0], input.spacing[1], input.spacing[2]);
+  grid.origin = glm::dvec3(input.origin[0], input.origin[1], input.origin[2]);
+  for (int a = 0; a < 3; ++a)
+  {
+    out.Dims[a] = input.dims[a];
+    out.Origin[a] = input.origin[a];
+    out.Spacing[a] = input.spacing[a];
+  }
+  out.UsesField = false;
+  out.SampleDistance = shadowless::resolveSampleDistance(grid, this->Internal->requestedSampleDistance);
 }
 
 //------------------------------------------------------------------------------
@@ -554,6 +636,8 @@ bool vtkAmbientFieldVolumeMapper::SelectScalars(vtkImageData* image, ScalarInput
   }
   input.image = image;
   input.scalars = scalars;
+  input.cellData = cellFlag != 0;
+  this->Internal->requestedSampleDistance = this->RequestedSampleDistance(input);
   return true;
 }
 
@@ -632,7 +716,7 @@ bool vtkAmbientFieldVolumeMapper::UpdateTables(vtkVolume* vol, vtkDataArray* sca
     in.tableRange[1] = range[1];
     ++in.tableVersion;
   }
-  const double sd = shadowless::resolveSampleDistance(in.view, this->SampleDistance);
+  const double sd = shadowless::resolveSampleDistance(in.view, in.requestedSampleDistance);
   if (in.stepOpacityDistance != sd || in.stepOpacityTableVersion != in.tableVersion)
   {
     in.stepOpacity = in.table.correctedOpacityTable(sd);
@@ -743,6 +827,184 @@ void vtkAmbientFieldVolumeMapper::ClipPlanesInData(PreparedView& out)
 }
 
 //------------------------------------------------------------------------------
+// Settings of vtkGPUVolumeRayCastMapper Slicer calls, and inputs the fusion ray caster does
+// not honour (docs/mapper.md, "Shading inputs" and "Settings Slicer calls").
+void vtkAmbientFieldVolumeMapper::SetMaskInput(vtkImageData* mask)
+{
+  if (this->Internal->mask != mask)
+  {
+    this->Internal->mask = mask;
+    this->Modified();
+  }
+}
+
+vtkImageData* vtkAmbientFieldVolumeMapper::GetMaskInput()
+{
+  return this->Internal->mask;
+}
+
+double vtkAmbientFieldVolumeMapper::RequestedSampleDistance(const ScalarInput& input)
+{
+  if (!this->LockSampleDistanceToInputSpacing || this->AutoAdjustSampleDistances)
+  {
+    return this->SampleDistance;
+  }
+  int extent[6];
+  input.image->GetExtent(extent);
+  double spacing[3] = { input.spacing[0], input.spacing[1], input.spacing[2] };
+  return this->SpacingAdjustedSampleDistance(spacing, extent); // as vtkOpenGLGPUVolumeRayCastMapper
+}
+
+void vtkAmbientFieldVolumeMapper::WarnOnce(const std::string& what, const std::string& text)
+{
+  if (this->Internal->warned.insert(what).second)
+  {
+    vtkWarningMacro(<< "vtkAmbientFieldVolumeMapper: " << text);
+  }
+}
+
+bool vtkAmbientFieldVolumeMapper::CheckUnsupportedInputs(vtkVolume* vol)
+{
+  if (this->Internal->mask)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper: a mask input (SetMaskInput) is not supported by the "
+                       "fusion ray caster (COMPOSITE_BLEND); remove it, or mask the scalars upstream");
+    return false;
+  }
+  vtkVolumeProperty* prop = vol->GetProperty();
+  if (prop->GetTransferFunctionMode() != vtkVolumeProperty::TF_1D)
+  {
+    this->SetLastError("vtkAmbientFieldVolumeMapper: the volume property's TransferFunctionMode is TF_2D; "
+                       "only 1D transfer functions (TF_1D) are supported");
+    return false;
+  }
+  if (this->AutoAdjustSampleDistances)
+  {
+    this->WarnOnce("AutoAdjustSampleDistances", "AutoAdjustSampleDistances is on but not supported by the fusion "
+                                               "ray caster; it samples at SampleDistance (docs/mapper.md)");
+  }
+  if (this->UseJittering)
+  {
+    this->WarnOnce("UseJittering", "UseJittering is on but not supported by the fusion ray caster; its rays are "
+                                   "not jittered (docs/mapper.md)");
+  }
+  if (prop->HasGradientOpacity(0) && !prop->GetDisableGradientOpacity(0))
+  {
+    this->WarnOnce("GradientOpacity", "the volume property's gradient opacity transfer function (component 0) is "
+                                      "ignored by the fusion ray caster and the precompute; set "
+                                      "DisableGradientOpacityOn() or remove it to silence this (docs/mapper.md)");
+  }
+  return true;
+}
+
+//------------------------------------------------------------------------------
+// Cropping and cut faces (docs/mapper.md, "Cropping" and "Cut faces are lit").
+namespace
+{
+// VTK 9.2 compares a point-data sample's texel coordinate, (i + 1/2) / N for the
+// continuous point index i, with the plane's point-box coordinate, i_p / (N - 1): the
+// plane at index i_p acts at index i_p N / (N - 1) - 1/2. With one point the sample is at
+// texel 1/2 on that axis whatever its position: the plane is then below or above it all.
+double vtkTexelCentredPlane(double u, double origin, double spacing, int n)
+{
+  const double ip = (u - origin) / spacing;
+  if (n < 2)
+  {
+    return 0.5 < ip ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  }
+  return origin + spacing * (ip * n / (n - 1.0) - 0.5);
+}
+} // namespace
+
+bool vtkAmbientFieldVolumeMapper::CropRegionInData(const ScalarInput& input, shadowless::CropRegion& crop)
+{
+  vtkImageData* image = input.image;
+  const double* origin = input.origin;
+  crop = shadowless::CropRegion{};
+  if (!this->Cropping)
+  {
+    return true;
+  }
+  const double* cp = this->CroppingRegionPlanes;
+  if (!(cp[0] < cp[1] && cp[2] < cp[3] && cp[4] < cp[5]))
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: CroppingRegionPlanes (" << cp[0] << ", " << cp[1] << ", " << cp[2] << ", "
+        << cp[3] << ", " << cp[4] << ", " << cp[5]
+        << ") enclose no volume; each min must be below its max (nothing is drawn, as VTK's mapper draws nothing)";
+    this->SetLastError(msg.str());
+    return false;
+  }
+  // As vtkOpenGLGPUVolumeRayCastMapper (VTK 9.2): each plane clamped to the input's
+  // bounds, then (plane value on its axis, 0 on the others) taken to the texture space of
+  // the unrotated grid, which is our dataset space up to scale: u_a = o_a + [D^T (x - o)]_a
+  // with o the first point and D the direction matrix (the identity: u_a = the plane).
+  // A plane min above its max (a flipped axis) is kept so: VTK's region rule then has no
+  // middle region on that axis, and CropRegion::region reproduces it.
+  double bounds[6];
+  image->GetBounds(bounds);
+  const double* dir = image->GetDirectionMatrix()->GetData();
+  double u[6];
+  for (int q = 0; q < 6; ++q)
+  {
+    const int a = q / 2;
+    double x[3] = { 0.0, 0.0, 0.0 };
+    x[a] = std::min(std::max(cp[q], bounds[2 * a]), bounds[2 * a + 1]);
+    u[q] = origin[a];
+    for (int r = 0; r < 3; ++r)
+    {
+      u[q] += dir[3 * r + a] * (x[r] - origin[r]);
+    }
+    u[q] = input.cellData ? u[q] : vtkTexelCentredPlane(u[q], origin[a], input.spacing[a], input.dims[a]);
+  }
+  if (!image->GetDirectionMatrix()->IsIdentity())
+  {
+    this->WarnOnce("CroppingDirection",
+      "cropping an image with a direction matrix: the planes act as in VTK 9.2's vtkGPUVolumeRayCastMapper, "
+      "taken to the image's index axes (on a flipped axis the planes swap, so that axis has no middle "
+      "region); docs/mapper.md, \"Cropping\"");
+  }
+  crop.enabled = true;
+  crop.lo = glm::dvec3(u[0], u[2], u[4]);
+  crop.hi = glm::dvec3(u[1], u[3], u[5]);
+  crop.flags = this->CroppingRegionFlags;
+  return true;
+}
+
+bool vtkAmbientFieldVolumeMapper::UpdateCut(vtkVolume* vol, const ScalarInput& input)
+{
+  Internals& in = *this->Internal;
+  PreparedView scratch; // the data-to-world matrix and the planes, as PrepareInput() makes them
+  std::copy(input.origin, input.origin + 3, scratch.Origin);
+  this->DirectionMatrix(vol, input.image, scratch);
+  this->ClipPlanesInData(scratch);
+  in.cut.planes.clear();
+  for (int i = 0; i < scratch.NumberOfClipPlanes; ++i)
+  {
+    const double* c = scratch.ClipPlanes[i];
+    in.cut.planes.emplace_back(c[0], c[1], c[2], c[3]);
+  }
+  if (!this->CropRegionInData(input, in.cut.crop))
+  {
+    return false;
+  }
+  in.lightingCut = this->LightCutFaces ? in.cut : shadowless::CutRegion{};
+  return true;
+}
+
+void vtkAmbientFieldVolumeMapper::DescribeCrop(PreparedView& out)
+{
+  const shadowless::CropRegion& crop = this->Internal->cut.crop;
+  out.Cropping = crop.enabled ? 1 : 0;
+  out.CropFlags = crop.flags;
+  for (int a = 0; a < 3; ++a)
+  {
+    out.CropLo[a] = crop.lo[a];
+    out.CropHi[a] = crop.hi[a];
+  }
+}
+
+//------------------------------------------------------------------------------
 void vtkAmbientFieldVolumeMapper::UpdateOccupancy(PreparedView& out)
 {
   // Occupancy of blocks (exact empty-space skipping): the core's, shared with the GL host.
@@ -779,6 +1041,7 @@ vtkAmbientFieldVolumeMapper::FieldKey vtkAmbientFieldVolumeMapper::CurrentFieldK
   k.dataTime = in.scalarsTime;
   k.opacityHash = in.table.opacityHash();
   k.parameters = fieldParameterValues(this);
+  k.cut = in.lightingCut.values();
   return k;
 }
 
@@ -850,6 +1113,7 @@ void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
   job->table = in.table;
   Internals::Job* j = job.get();
   shadowless::AmbientFieldParams p = fieldParams(this);
+  p.cut = in.lightingCut;
   if (this->NumberOfThreads == 0)
   {
     // Leave one core to the thread that keeps drawing (and to a software rasteriser).
@@ -881,6 +1145,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
 {
   Internals& in = *this->Internal;
   shadowless::AmbientFieldParams p = fieldParams(this);
+  p.cut = in.lightingCut;
   this->AbortExecute = 0;
   p.progress = [this](double f)
   {
@@ -1091,6 +1356,14 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
     this->SetLastError("vtkAmbientFieldVolumeMapper::RenderCPU: needs a renderer and an image buffer");
     return false;
   }
+  if (this->DelegatesBlendMode())
+  {
+    std::ostringstream msg;
+    msg << "vtkAmbientFieldVolumeMapper: blend mode " << blendModeName(this->BlendMode) << " (" << this->BlendMode
+        << ") renders with RenderBackend GPU only (VTK's own ray caster draws it); the CPU backend composites";
+    this->SetLastError(msg.str());
+    return false;
+  }
   if (!this->PrepareInput(vol, v))
   {
     return false;
@@ -1121,6 +1394,7 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   {
     rp.clipPlanes.emplace_back(v.ClipPlanes[i][0], v.ClipPlanes[i][1], v.ClipPlanes[i][2], v.ClipPlanes[i][3]);
   }
+  rp.crop = in.cut.crop;
   try
   {
     const shadowless::Image img =
@@ -1188,6 +1462,11 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")
      << "\n";
+  os << indent << "LightCutFaces: " << this->LightCutFaces << "\n";
+  os << indent << "AutoAdjustSampleDistances: " << this->AutoAdjustSampleDistances << "\n";
+  os << indent << "LockSampleDistanceToInputSpacing: " << this->LockSampleDistanceToInputSpacing << "\n";
+  os << indent << "UseJittering: " << this->UseJittering << "\n";
+  os << indent << "MaskInput: " << this->Internal->mask.Get() << "\n";
   os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";
   os << indent << "FieldMemoryBytes: " << this->FieldMemoryBytes << "\n";
   os << indent << "PrecomputeCount: " << this->PrecomputeCount << "\n";

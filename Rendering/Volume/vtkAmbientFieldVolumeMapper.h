@@ -34,10 +34,16 @@
  * It reads what VTK users set: the vtkVolumeProperty's colour and scalar opacity
  * transfer functions, ScalarOpacityUnitDistance and InterpolationType; the mapper's
  * scalar mode and array selection; the vtkVolume's matrix; the image's origin, spacing
- * and direction; the mapper's clipping planes (up to 6). Cropping is not supported.
+ * and direction; the mapper's clipping planes (up to 6) and cropping (Cropping,
+ * CroppingRegionPlanes, CroppingRegionFlags, as vtkGPUVolumeRayCastMapper draws them).
+ * With LightCutFaces on (the default) what the planes and the cropping remove is empty to
+ * the precompute too, so a cut face is lit as if the data beyond it were removed.
  *
- * @warning Only single-component scalars and the composite blend mode are supported;
- * other blend modes report an error and render nothing.
+ * The blend modes MAXIMUM_INTENSITY_BLEND, MINIMUM_INTENSITY_BLEND, AVERAGE_INTENSITY_BLEND
+ * and ADDITIVE_BLEND are drawn by VTK's own GPU ray caster (see DelegatesBlendMode()).
+ *
+ * @warning Only single-component scalars are supported; ISOSURFACE_BLEND and SLICE_BLEND
+ * report an error and render nothing.
  */
 #ifndef vtkAmbientFieldVolumeMapper_h
 #define vtkAmbientFieldVolumeMapper_h
@@ -53,6 +59,10 @@ class vtkDataArray;
 class vtkImageData;
 class vtkRenderer;
 class vtkVolume;
+namespace shadowless
+{
+struct CropRegion;
+}
 
 class SHADOWLESSRENDERINGVOLUME_EXPORT vtkAmbientFieldVolumeMapper : public vtkVolumeMapper
 {
@@ -277,6 +287,52 @@ public:
 
   ///@{
   /**
+   * Whether clipping planes and cropping cut the light too (default on): the region they
+   * remove is empty to the precompute as well, so a cut face is lit as if the data beyond
+   * it were removed (its ambient term that of the remaining data), instead of showing the
+   * dark inside of the tissue. The cut region then enters the field key (in dataset
+   * coordinates: a camera move changes nothing, a plane or crop change recomputes the
+   * field, asynchronously with AsynchronousPrecompute). Off: only the rays are cut and the
+   * field ignores the planes (no recompute on a plane change). Toggling it recomputes only
+   * where something is cut.
+   */
+  virtual void SetLightCutFaces(vtkTypeBool);
+  vtkGetMacro(LightCutFaces, vtkTypeBool);
+  vtkBooleanMacro(LightCutFaces, vtkTypeBool);
+  static vtkTypeBool GetLightCutFacesMinValue();
+  static vtkTypeBool GetLightCutFacesMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Settings of vtkGPUVolumeRayCastMapper that Slicer's volume-rendering displayable
+   * manager sets (docs/mapper.md, "Settings Slicer calls"). With the blend modes VTK's ray
+   * caster draws (DelegatesBlendMode()) each is handed to it and behaves as there. On the
+   * fusion ray caster (COMPOSITE_BLEND):
+   * - LockSampleDistanceToInputSpacing (default off) is honoured as VTK does it: while
+   *   AutoAdjustSampleDistances is off, the rays sample at
+   *   vtkVolumeMapper::SpacingAdjustedSampleDistance() of the input instead of SampleDistance;
+   * - AutoAdjustSampleDistances (default off here; on in VTK) and UseJittering (default off)
+   *   are not supported: turned on, they warn once per mapper and the rays sample at the
+   *   fixed distance, unjittered (the field and the GPU = CPU agreement rest on it);
+   * - a mask (SetMaskInput) is refused: the render reports an error and draws nothing,
+   *   rather than drawing the unmasked volume.
+   */
+  vtkSetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkGetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkSetMacro(LockSampleDistanceToInputSpacing, vtkTypeBool);
+  vtkGetMacro(LockSampleDistanceToInputSpacing, vtkTypeBool);
+  vtkBooleanMacro(LockSampleDistanceToInputSpacing, vtkTypeBool);
+  vtkSetMacro(UseJittering, vtkTypeBool);
+  vtkGetMacro(UseJittering, vtkTypeBool);
+  vtkBooleanMacro(UseJittering, vtkTypeBool);
+  void SetMaskInput(vtkImageData* mask);
+  vtkImageData* GetMaskInput();
+  ///@}
+
+  ///@{
+  /**
    * Run the precompute on a worker thread (default off). It is asynchronous only when an
    * interactor is known (the render window's, noted by Render(), or one given with
    * SetPrecomputeInteractor()): its event loop's timers poll the worker and re-render.
@@ -351,7 +407,8 @@ public:
    * since the last render counts. The field depends on the values of the parameters whose
    * entry of shadowless::parameterSpecs() or shadowless::enumSpecs() says
    * invalidatesField (one with an enabledBy entry only while that parameter is > 0), the
-   * input image and scalar array (identity and MTime) and the opacity table. An input
+   * input image and scalar array (identity and MTime), the opacity table and, with
+   * LightCutFaces on, the region the clipping planes and the cropping remove. An input
    * that cannot be rendered reports its error and counts as out of date.
    */
   bool FieldNeedsUpdate(vtkVolume* vol);
@@ -381,6 +438,18 @@ public:
    */
   bool RenderCPU(vtkRenderer* ren, vtkVolume* vol, float* rgba, int width, int height,
     const float* depth = nullptr);
+
+  /**
+   * Whether the blend mode is one VTK's own ray caster draws for this mapper:
+   * MAXIMUM_INTENSITY_BLEND, MINIMUM_INTENSITY_BLEND, AVERAGE_INTENSITY_BLEND and
+   * ADDITIVE_BLEND (unlit intensity projections, which need no field: none is computed).
+   * The OpenGL class renders them through an internal vtkOpenGLGPUVolumeRayCastMapper
+   * given this mapper's input, scalar selection, sample distance, clipping planes and
+   * cropping, so they look exactly as with vtkGPUVolumeRayCastMapper; RenderBackend CPU
+   * refuses them with an error. COMPOSITE_BLEND is the fusion ray caster's; the
+   * ISOSURFACE_BLEND and SLICE_BLEND modes report an error and draw nothing.
+   */
+  bool DelegatesBlendMode() const;
 
   /**
    * The last error message (empty when the last render succeeded).
@@ -425,6 +494,9 @@ protected:
     double SampleDistance;        ///< resolved (automatic mode applied)
     int NumberOfClipPlanes;       ///< up to shadowless::MaxClipPlanes (6)
     double ClipPlanes[6][4];      ///< dataset coordinates: keep a x + b y + c z + d >= 0
+    int Cropping;                 ///< 1: skip samples in the regions CropFlags leaves out
+    double CropLo[3], CropHi[3];  ///< the cropping planes, dataset coordinates
+    int CropFlags;                ///< bit r kept (shadowless::CropRegion)
     int BlockSize;                ///< empty-space skipping: points per block edge
     int BlockDims[3];
     const unsigned char* Occupancy; ///< 1 where a block can have non-zero opacity
@@ -432,6 +504,8 @@ protected:
   };
   /// Validates the input and the volume property, builds the TF tables and, when the
   /// shading needs it, the field. Returns false (error reported) when nothing can render.
+  /// With DelegatesBlendMode() it only validates: then only Dims, Origin, Spacing,
+  /// UsesField (false) and SampleDistance of the view are filled.
   bool PrepareInput(vtkVolume* vol, PreparedView& view);
   void SetLastError(const std::string& text);
   /// Render() calls it first: notes the window's interactor and, when a precompute is
@@ -457,6 +531,10 @@ protected:
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
   double MemoryLimitGiB;
+  vtkTypeBool LightCutFaces;
+  vtkTypeBool AutoAdjustSampleDistances;
+  vtkTypeBool LockSampleDistanceToInputSpacing;
+  vtkTypeBool UseJittering;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
   int PrecomputeCount;
@@ -475,6 +553,10 @@ private:
   // The steps of PrepareInput(), in order. Those returning bool report the error and
   // return false when the input cannot be rendered.
   bool ValidateInput(vtkVolume* vol, ScalarInput& input);
+  /// A blend mode this mapper draws (composite, or one DelegatesBlendMode()); else the error.
+  bool CheckBlendMode();
+  /// PrepareInput() for a delegated blend mode: the grid and the resolved sample distance only.
+  void DescribeDelegatedView(const ScalarInput& input, PreparedView& out);
   bool SelectScalars(vtkImageData* image, ScalarInput& input);
   bool ConvertScalars(const ScalarInput& input);
   bool UpdateTables(vtkVolume* vol, vtkDataArray* scalars);
@@ -486,6 +568,19 @@ private:
   void DirectionMatrix(vtkVolume* vol, vtkImageData* image, PreparedView& out);
   void ClipPlanesInData(PreparedView& out);
   void UpdateOccupancy(PreparedView& out);
+  /// The clipping planes and the cropping in dataset coordinates (Internals::cut), and the
+  /// part of them the precompute sees (LightCutFaces); false when the cropping is invalid.
+  bool UpdateCut(vtkVolume* vol, const ScalarInput& input);
+  /// vtkVolumeMapper's cropping as VTK's GPU mapper applies it, in dataset coordinates.
+  bool CropRegionInData(const ScalarInput& input, shadowless::CropRegion& crop);
+  void DescribeCrop(PreparedView& out);
+  /// The sample distance asked for: SampleDistance, or VTK's spacing-adjusted one while
+  /// LockSampleDistanceToInputSpacing (0: automatic, resolveSampleDistance).
+  double RequestedSampleDistance(const ScalarInput& input);
+  /// The fusion ray caster's checks of the inputs it does not honour (docs/mapper.md):
+  /// a warning once for each unsupported setting, false (error) for a mask.
+  bool CheckUnsupportedInputs(vtkVolume* vol);
+  void WarnOnce(const std::string& what, const std::string& text);
 
   /// The key of the inputs PrepareFieldInputs() made current.
   FieldKey CurrentFieldKey();

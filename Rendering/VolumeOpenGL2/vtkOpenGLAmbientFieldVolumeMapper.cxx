@@ -1,6 +1,7 @@
 #include "vtkOpenGLAmbientFieldVolumeMapper.h"
 
 #include "vtkCamera.h"
+#include "vtkOpenGLGPUVolumeRayCastMapper.h"
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
 #include "vtkOpenGLError.h"
@@ -361,10 +362,20 @@ vtkOpenGLAmbientFieldVolumeMapper::vtkOpenGLAmbientFieldVolumeMapper()
 {
 }
 
-vtkOpenGLAmbientFieldVolumeMapper::~vtkOpenGLAmbientFieldVolumeMapper() = default;
+vtkOpenGLAmbientFieldVolumeMapper::~vtkOpenGLAmbientFieldVolumeMapper()
+{
+  if (this->BlendDelegate)
+  {
+    this->BlendDelegate->Delete();
+  }
+}
 
 void vtkOpenGLAmbientFieldVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
+  if (this->BlendDelegate)
+  {
+    this->BlendDelegate->ReleaseGraphicsResources(window);
+  }
   this->GL->release(window);
   this->Superclass::ReleaseGraphicsResources(window);
 }
@@ -390,6 +401,11 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   {
     return;
   }
+  if (this->DelegatesBlendMode() && this->RenderBackend == GPU)
+  {
+    this->DrawDelegatedBlend(ren, vol, v);
+    return;
+  } // with RenderBackend CPU, RenderCPU() refuses the blend mode
   const auto start = std::chrono::steady_clock::now();
   int viewport[4]; // x, y, width, height
   ren->GetTiledSizeAndOrigin(&viewport[2], &viewport[3], &viewport[0], &viewport[1]);
@@ -462,6 +478,10 @@ void vtkOpenGLAmbientFieldVolumeMapper::FillFusionScene(
   {
     s.clipPlanes.emplace_back(v.ClipPlanes[i][0], v.ClipPlanes[i][1], v.ClipPlanes[i][2], v.ClipPlanes[i][3]);
   }
+  s.crop.enabled = v.Cropping != 0;
+  s.crop.lo = glm::dvec3(v.CropLo[0], v.CropLo[1], v.CropLo[2]);
+  s.crop.hi = glm::dvec3(v.CropHi[0], v.CropHi[1], v.CropHi[2]);
+  s.crop.flags = v.CropFlags;
   s.scalarsVersion = v.ScalarsVersion;
   s.tableVersion = v.TableVersion;
   s.fieldVersion = v.FieldVersion;
@@ -519,6 +539,49 @@ bool vtkOpenGLAmbientFieldVolumeMapper::DrawCPUImage(
   }
   this->GL->drawImage(renWin, rgba.data(), width, height);
   return true;
+}
+
+//------------------------------------------------------------------------------
+// Blend modes VTK's ray caster draws (docs/mapper.md, "Blend modes"). The delegate reads
+// this mapper's input connection (no copy of the data here; it uploads its own texture),
+// scalar selection, clipping planes, cropping, average-intensity range, mask, jittering and
+// sample-distance settings, and samples at this mapper's resolved SampleDistance.
+void vtkOpenGLAmbientFieldVolumeMapper::ConfigureBlendDelegate(const PreparedView& v)
+{
+  if (!this->BlendDelegate)
+  {
+    this->BlendDelegate = vtkOpenGLGPUVolumeRayCastMapper::New();
+  }
+  vtkGPUVolumeRayCastMapper* d = this->BlendDelegate;
+  d->SetInputConnection(this->GetInputConnection(0, 0));
+  d->SetBlendMode(this->BlendMode);
+  d->SetScalarMode(this->ScalarMode);
+  if (this->ArrayAccessMode == VTK_GET_ARRAY_BY_NAME)
+  {
+    d->SelectScalarArray(this->ArrayName);
+  }
+  else
+  {
+    d->SelectScalarArray(this->ArrayId);
+  }
+  d->SetClippingPlanes(this->ClippingPlanes);
+  d->SetCropping(this->Cropping);
+  d->SetCroppingRegionPlanes(this->CroppingRegionPlanes);
+  d->SetCroppingRegionFlags(this->CroppingRegionFlags);
+  d->SetAverageIPScalarRange(this->AverageIPScalarRange);
+  d->SetAutoAdjustSampleDistances(this->AutoAdjustSampleDistances);
+  d->SetLockSampleDistanceToInputSpacing(this->LockSampleDistanceToInputSpacing);
+  d->SetUseJittering(this->UseJittering);
+  d->SetMaskInput(this->GetMaskInput());
+  d->SetSampleDistance(static_cast<float>(v.SampleDistance));
+}
+
+void vtkOpenGLAmbientFieldVolumeMapper::DrawDelegatedBlend(vtkRenderer* ren, vtkVolume* vol, const PreparedView& v)
+{
+  const auto start = std::chrono::steady_clock::now();
+  this->ConfigureBlendDelegate(v);
+  this->BlendDelegate->Render(ren, vol);
+  this->LastRenderSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void vtkOpenGLAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)

@@ -9,7 +9,9 @@
  * occupancy grid as R8) are described by the core's shadowless::buildFusionPass, which
  * the VTK-free GL host applies too; this class only hands them to vtkShaderProgram and
  * vtkTextureObject, re-uploading a texture only when its source changes. With
- * RenderBackend CPU it draws the core's CPU reference image instead.
+ * RenderBackend CPU it draws the core's CPU reference image instead. The unlit blend modes
+ * (MAXIMUM/MINIMUM/AVERAGE_INTENSITY_BLEND, ADDITIVE_BLEND) are drawn by an internal
+ * vtkOpenGLGPUVolumeRayCastMapper with this mapper's settings (DelegatesBlendMode()).
  */
 #ifndef vtkOpenGLAmbientFieldVolumeMapper_h
 #define vtkOpenGLAmbientFieldVolumeMapper_h
@@ -20,6 +22,7 @@
 #include <memory> // for std::unique_ptr
 #include <string> // for std::string
 
+class vtkGPUVolumeRayCastMapper;
 class vtkOpenGLRenderWindow;
 class vtkWindow;
 namespace shadowless
@@ -70,6 +73,12 @@ private:
   void FillFusionScene(vtkRenderer* ren, const PreparedView& v, const int viewport[4], shadowless::FusionPassScene& s);
   bool DrawFusionQuad(vtkRenderer* ren, vtkOpenGLRenderWindow* renWin, const PreparedView& v, const int viewport[4]);
   bool DrawCPUImage(vtkRenderer* ren, vtkVolume* vol, vtkOpenGLRenderWindow* renWin, const int viewport[4]);
+
+  // Blend modes VTK's ray caster draws (DelegatesBlendMode()): this mapper's settings
+  // handed to an internal vtkOpenGLGPUVolumeRayCastMapper, made on first use.
+  vtkGPUVolumeRayCastMapper* BlendDelegate = nullptr;
+  void ConfigureBlendDelegate(const PreparedView& v);
+  void DrawDelegatedBlend(vtkRenderer* ren, vtkVolume* vol, const PreparedView& v);
 };
 
 #endif

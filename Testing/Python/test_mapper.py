@@ -432,11 +432,11 @@ def test_bad_input_empty_extent():
 
 def test_bad_input_blend_mode():
     m = new_mapper()
-    m.SetBlendModeToMaximumIntensity()
+    m.SetBlendModeToIsoSurface()  # the projections render (test_mapper_vtk_features.py)
     _Errors(m)
     s = Scene(m, image_data(shell_phantom(16)))
     out = s.render()
-    assert "blend mode 1 is not supported" in m.GetLastErrorText()
+    assert "blend mode ISOSURFACE_BLEND (5) is not supported" in m.GetLastErrorText()
     assert out[..., 3].max() == 0
 
 
@@ -471,7 +471,7 @@ def test_nan_scalars_render_without_nan_pixels():
 def test_clipping_plane_cuts_the_volume_on_gpu_and_cpu():
     from vtkmodules.vtkCommonDataModel import vtkPlane
 
-    m = new_mapper()
+    m = new_mapper(LightCutFaces=0)  # the rays only (test_mapper_vtk_features.py: the light too)
     s = Scene(m, image_data(shell_phantom(40)), azimuth=0, elevation=0)
     full = s.render()
     plane = vtkPlane()
@@ -488,7 +488,7 @@ def test_clipping_plane_cuts_the_volume_on_gpu_and_cpu():
     assert gpu[:, : c - 2, 3].max() == 0, "the clipped half is empty"
     assert gpu[:, c + 2:, 3].max() > 100, "the kept half is drawn"
     assert full[:, : c - 2, 3].max() > 100, "without the plane the left half is drawn"
-    assert m.GetPrecomputeCount() == 1, "clipping does not recompute the field"
+    assert m.GetPrecomputeCount() == 1, "with LightCutFaces off, clipping does not recompute the field"
 
 
 def test_empty_space_skipping_changes_no_sample():

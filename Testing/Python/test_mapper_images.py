@@ -74,6 +74,7 @@ def test_regression_image_clipping_plane():
     plane.SetOrigin(19.5, 19.5, 19.5)
     plane.SetNormal(0.3, 0.0, 1.0)
     s.mapper.AddClippingPlane(plane)
+    s.mapper.SetLightCutFaces(0)  # the baseline predates LightCutFaces: the plane cuts the rays only
     s.render()
     assert_matches_baseline(s, "MapperClippingPlane")
 

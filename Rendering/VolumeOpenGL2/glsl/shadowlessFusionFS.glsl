@@ -106,6 +106,30 @@ bool entryExit(out Ray ray)
   return true;
 }
 
+// ---- Cropping: vtkVolumeMapper's 27 regions, as vtkOpenGLGPUVolumeRayCastMapper ------
+uniform int in_cropping;         // 1: skip the samples of the regions in_cropFlags leaves out
+uniform vec3 in_cropLo;          // dataset coordinates: the lower plane of each axis
+uniform vec3 in_cropHi;          // the upper plane of each axis
+uniform int in_cropFlags;        // bit r kept, r = rx + 3 ry + 9 rz (shadowless::CropRegion)
+
+bool cropKeeps(vec3 p)
+{
+  if (in_cropping == 0)
+  {
+    return true;
+  }
+  // Per axis 0 below lo, 1 in [lo, hi), 2 from hi on; a lo above hi (a flipped axis) has
+  // no 1, as in VTK's computeRegionCoord and shadowless::CropRegion::region.
+  int region = 0;
+  int scale = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    region += scale * (p[a] < in_cropLo[a] ? 0 : (p[a] < in_cropHi[a] ? 1 : 2));
+    scale *= 3;
+  }
+  return ((in_cropFlags >> region) & 1) != 0;
+}
+
 // ---- The volume's grid ------------------------------------------------------------
 uniform vec3 in_dataOrigin;
 uniform vec3 in_dataSpacing;
@@ -338,7 +362,7 @@ void main()
       continue;
     }
     vec4 tf;
-    if (!classify(p, tf))
+    if (!cropKeeps(p) || !classify(p, tf))
     {
       continue;
     }
