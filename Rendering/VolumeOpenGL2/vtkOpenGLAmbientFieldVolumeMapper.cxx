@@ -1,11 +1,11 @@
 #include "vtkOpenGLAmbientFieldVolumeMapper.h"
 
 #include "vtkCamera.h"
-#include "vtkOpenGLGPUVolumeRayCastMapper.h"
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
 #include "vtkOpenGLError.h"
 #include "vtkOpenGLFramebufferObject.h"
+#include "vtkOpenGLGPUVolumeRayCastMapper.h"
 #include "vtkOpenGLQuadHelper.h"
 #include "vtkOpenGLRenderWindow.h"
 #include "vtkOpenGLShaderCache.h"
@@ -588,4 +588,6 @@ void vtkOpenGLAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "LastRenderSeconds: " << this->LastRenderSeconds << "\n";
+  os << indent << "BlendDelegate: " << (this->BlendDelegate ? "made (an intensity projection was drawn)" : "none")
+     << "\n";
 }
