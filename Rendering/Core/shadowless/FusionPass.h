@@ -78,6 +78,7 @@ struct FusionPassScene
   /// Clamp each pixel's colour to its opacity (valid premultiplied alpha) for hosts that
   /// composite 8-bit premultiplied images (ParaView under MPI, docs/distributed.md).
   bool clampColorToOpacity = false;
+  CropRegion crop;                    ///< vtkVolumeMapper's cropping, dataset coordinates
 
   /// Change counters of the texels, for a host that keeps textures between frames (the
   /// VTK mapper re-uploads a texture only when its counter, size, format or filter
