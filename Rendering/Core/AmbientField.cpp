@@ -152,17 +152,9 @@ double slabStep(const FieldGrid& grid, const glm::dvec3& omega)
   return grid.spacing[a] / std::abs(omega[a]);
 }
 
-ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
-  const FieldGrid& grid, int divisor, int threads)
+std::vector<float> logTransmittanceTable(const TransferTable& table)
 {
-  ClassifiedMedium m;
-  m.grid = grid;
-  const std::size_t n = grid.cellCount();
-  m.logTransmittance.assign(n, 0.0f);
-  m.mask.assign(n, 0);
-  const int k = std::max(1, divisor);
-  // Log transmittance per unit length for every table entry, interpolated like the
-  // opacity table (ln(1 - a) is monotone in a, so a > 0 exactly where l < 0).
+  // ln(1 - a) is monotone in a, so a > 0 exactly where l < 0.
   const std::vector<float>& alpha = table.opacityTable();
   const int w = table.width();
   std::vector<float> logTable(w);
@@ -174,6 +166,20 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
     logTable[i] = a <= 0.0 ? 0.0f
       : (a >= 1.0 ? -1e30f : static_cast<float>(std::max(std::log1p(-a) / table.unitDistance(), -1e30)));
   }
+  return logTable;
+}
+
+ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
+  const FieldGrid& grid, int divisor, int threads)
+{
+  ClassifiedMedium m;
+  m.grid = grid;
+  const std::size_t n = grid.cellCount();
+  m.logTransmittance.assign(n, 0.0f);
+  m.mask.assign(n, 0);
+  const int k = std::max(1, divisor);
+  const std::vector<float> logTable = logTransmittanceTable(table);
+  const int w = table.width();
   const double r0 = table.rangeMin();
   const double scale = w / (table.rangeMax() - table.rangeMin());
   const float invSamples = 1.0f / static_cast<float>(k * k * k);

@@ -2,6 +2,7 @@
 #include "shadowless/Enums.h"
 #include "shadowless/Limits.h"
 
+#include "AmbientSource.h"
 #include "Parallel.h"
 #include "SweepInternal.h"
 
@@ -16,6 +17,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace shadowless
 {
@@ -378,6 +380,26 @@ private:
   glm::dmat4 NdcToData;
 };
 
+/// The field lookup: V at p over its normalisation (Eq 13, or the interpolation asked for).
+class FieldAmbient : public detail::AmbientSource
+{
+public:
+  FieldAmbient(const AmbientField& field, AmbientInterpolation interpolation)
+    : Field(field)
+    , Interpolation(interpolation)
+  {
+  }
+  double ambient(const glm::dvec3& p) const override
+  {
+    constexpr double invNorm = 1.0 / limits::AmbientNormalisation;
+    return interpolateField(this->Field, p, this->Interpolation) * invNorm;
+  }
+
+private:
+  const AmbientField& Field;
+  AmbientInterpolation Interpolation;
+};
+
 /// Shading: the fusion of the ambient and the transmitted light (Eqs 13 to 15), with the
 /// weights the shading mode leaves.
 struct Shading
@@ -385,26 +407,20 @@ struct Shading
   double dim1; ///< weight of the ambient light
   double dim2; ///< weight of the transmitted light
   bool plain;  ///< emission-absorption only
-  const AmbientField* field; ///< null: no ambient term (shadingReadsField is false)
-  AmbientInterpolation interpolation;
+  const detail::AmbientSource* source; ///< null: no ambient term (shadingReadsField is false)
 
-  static Shading forParams(const RenderParams& params, const AmbientField* field)
+  static Shading forParams(const RenderParams& params, const detail::AmbientSource* source)
   {
     Shading s;
     s.dim1 = params.mode == ShadingMode::TransmittedOnly ? 0.0 : params.dim1;
     s.dim2 = params.mode == ShadingMode::AmbientOnly ? 0.0 : params.dim2;
     s.plain = params.mode == ShadingMode::PlainDVR;
-    s.field = shadingReadsField(params.mode, params.dim1) ? field : nullptr;
-    s.interpolation = params.interpolation;
+    s.source = shadingReadsField(params.mode, params.dim1) ? source : nullptr;
     return s;
   }
 
-  /// The ambient lookup: V at p over its normalisation (Eq 13, or the interpolation asked for).
-  double ambient(const glm::dvec3& p) const
-  {
-    constexpr double invNorm = 1.0 / limits::AmbientNormalisation;
-    return this->field ? interpolateField(*this->field, p, this->interpolation) * invNorm : 0.0;
-  }
+  /// The ambient term Ahat at p: the source's, 0 without one.
+  double ambient(const glm::dvec3& p) const { return this->source ? this->source->ambient(p) : 0.0; }
 
   /// The colour of the sample at p lit by the fusion (Eq 15), A being the opacity in
   /// front of it, so that 1 - A is the transmitted headlight (Eq 14).
@@ -507,13 +523,18 @@ struct FusionCaster
 void checkRenderInputs(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
   const RenderParams& params)
 {
-  volume.validate();
-  params.validate();
+  detail::checkRenderInputsButField(volume, table, params);
   if (shadingReadsField(params.mode, params.dim1) && field == nullptr)
   {
     throw std::invalid_argument(
       std::string("shading mode '") + shadingModeName(params.mode) + "' with dim1 > 0 needs an ambient field");
   }
+}
+
+void detail::checkRenderInputsButField(const VolumeView& volume, const TransferTable& table, const RenderParams& params)
+{
+  volume.validate();
+  params.validate();
   if (table.width() < 2)
   {
     throw std::invalid_argument("transfer table is empty");
@@ -530,26 +551,63 @@ void checkRenderInputs(const VolumeView& volume, const TransferTable& table, con
 Image renderFusion(const VolumeView& volume, const TransferTable& table, const AmbientField* field,
   const Camera& camera, const RenderParams& params, RenderStats* stats)
 {
-  const auto start = std::chrono::steady_clock::now();
   checkRenderInputs(volume, table, field, params);
+  if (field == nullptr)
+  {
+    return detail::renderWithAmbient(volume, table, nullptr, camera, params, stats);
+  }
+  const FieldAmbient lookup(*field, params.interpolation);
+  return detail::renderWithAmbient(volume, table, &lookup, camera, params, stats);
+}
+
+Image detail::renderWithAmbient(const VolumeView& volume, const TransferTable& table, const AmbientSource* ambient,
+  const Camera& camera, const RenderParams& params, RenderStats* stats, std::size_t rowGrain,
+  const ProgressCallback& progress)
+{
+  const auto start = std::chrono::steady_clock::now();
   const double sd = resolveSampleDistance(volume, params.sampleDistance);
   const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
-    Shading::forParams(params, field), sd, params.earlyTermination, params.background };
+    Shading::forParams(params, ambient), sd, params.earlyTermination, params.background };
 
   Image img;
   img.width = params.width;
   img.height = params.height;
   img.rgba.assign(4 * static_cast<std::size_t>(params.width) * params.height, 0.0f);
   std::atomic<std::uint64_t> totalSamples{ 0 };
+  // Progress: rows done, reported by the calling thread (thread 0 of the team) only.
+  std::atomic<std::size_t> rowsDone{ 0 };
+  std::atomic<bool> cancelled{ false };
+  const std::thread::id caller = std::this_thread::get_id();
+  const double rows = static_cast<double>(params.height);
   dispatchScalars(volume,
     [&](const auto* data)
     {
       const auto trilinear = detail::makeSampler(volume, data);
       const auto sampleScalar = [&](const glm::dvec3& p)
       { return params.linearScalars ? trilinear(p) : sampleNearest(volume, data, p); };
-      detail::parallelFor(detail::resolveThreads(params.threads), static_cast<std::size_t>(params.height), 4,
-        [&](std::size_t yb, std::size_t ye) { totalSamples += caster.renderRows(yb, ye, sampleScalar, img); });
+      detail::parallelFor(detail::resolveThreads(params.threads), static_cast<std::size_t>(params.height), rowGrain,
+        [&](std::size_t yb, std::size_t ye)
+        {
+          if (!progress)
+          {
+            totalSamples += caster.renderRows(yb, ye, sampleScalar, img);
+            return;
+          }
+          for (std::size_t y = yb; y < ye && !cancelled.load(std::memory_order_relaxed); ++y)
+          {
+            totalSamples += caster.renderRows(y, y + 1, sampleScalar, img);
+            const std::size_t done = ++rowsDone;
+            if (std::this_thread::get_id() == caller && !progress(done / rows))
+            {
+              cancelled = true;
+            }
+          }
+        });
     });
+  if (cancelled || (progress && !progress(1.0)))
+  {
+    throw Cancelled("render cancelled");
+  }
   if (stats)
   {
     stats->samples = totalSamples;

@@ -4,6 +4,8 @@
 //   render(volume, *, ...) -> (image, stats) CPU fusion ray caster (Eqs 13-16), or the
 //                                            fusion shader through the headless GL host
 //                                            (backend='egl' | 'osmesa' | 'auto')
+//   render_reference(volume, *, ...)         the reference renderer: the fusion with the
+//                                            ambient term gathered, no field (docs/reference.md)
 //   gl_backends()                            which GL host backends work here
 //   presets(), preset(), parameter_specs(), check_parameter(), enum_specs(),
 //   shading_reads_field(), resolve_sample_distance(), check_spacing(), volume_limits(),
@@ -20,6 +22,7 @@
 #include "shadowless/Interpolation.h"
 #include "shadowless/LightRig.h"
 #include "shadowless/Limits.h"
+#include "shadowless/ReferenceRenderer.h"
 #include "shadowless/TransferFunction.h"
 #include "shadowless/Volume.h"
 #ifdef SHADOWLESS_WITH_GLHOST
@@ -515,54 +518,13 @@ struct PendingError
   }
 };
 
-// ---- compute_field ------------------------------------------------------------------------
-
-FieldHandle computeField(py::object volume, py::object spacing, py::object origin,
-  py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
-  const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
-  double f0, double epsilon, double spawnEpsilon, int generations, int threads, bool audit,
-  py::object progress, double memoryLimitGiB)
+/// The core's progress callback for a Python `progress` (None or callable(fraction)
+/// returning None/True to go on, False to cancel). The core calls it from the thread that
+/// released the GIL; it takes the GIL back. Pending signals (Ctrl-C) cancel too; an
+/// exception the callable raises cancels and is kept in `pending`.
+ProgressCallback pythonProgress(PendingError& pending, const py::object& progress)
 {
-  const std::string fn = "compute_field";
-  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
-  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
-  const auto range = rangeArg(fn, scalarRange, vol.view);
-
-  checkParameterArg(fn, "lights", "NumberOfLights", lights);
-  checkParameterArg(fn, "radius_scale", "DiscRadiusScale", radiusScale);
-  checkParameterArg(fn, "f0", "F0", f0);
-  checkParameterArg(fn, "epsilon", "Epsilon", epsilon);
-  checkParameterArg(fn, "spawn_epsilon", "SpawnEpsilon", spawnEpsilon);
-  checkParameterArg(fn, "generations", "ReflectionGenerations", generations);
-  if (threads < 0)
-  {
-    valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
-  }
-  checkParameterArg(fn, "memory_limit_gib", "MemoryLimitGiB", memoryLimitGiB);
-  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
-  {
-    throw py::type_error(fn + ": progress must be None or a callable(fraction), got " + reprOf(progress));
-  }
-
-  AmbientFieldParams params;
-  params.numberOfLights = lights;
-  params.lightSet = choiceArg(fn, "light_set", lightSet, LightSets);
-  params.discRadiusScale = radiusScale;
-  params.f0 = f0;
-  params.epsilon = epsilon;
-  params.spawnEpsilon = spawnEpsilon;
-  params.reflectionGenerations = generations;
-  params.resolutionDivisor = divisorArg(fn, fieldScale);
-  params.precision = choiceArg(fn, "precision", precision, Precisions);
-  params.threads = threads;
-  params.energyAudit = audit;
-  params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB); // 0: automatic
-  prefixed(fn, [&] { params.validate(); });
-
-  // The core calls progress from this thread; the GIL is released around the
-  // computation and taken back here. Pending signals (Ctrl-C) cancel too.
-  PendingError pending;
-  params.progress = [&pending, &progress](double fraction) -> bool {
+  return [&pending, &progress](double fraction) -> bool {
     py::gil_scoped_acquire gil;
     if (pending.set())
     {
@@ -596,6 +558,61 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
     }
     return keep != 0;
   };
+}
+
+void checkProgressArg(const std::string& fn, const py::object& progress)
+{
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+  {
+    throw py::type_error(fn + ": progress must be None or a callable(fraction), got " + reprOf(progress));
+  }
+}
+
+// ---- compute_field ------------------------------------------------------------------------
+
+FieldHandle computeField(py::object volume, py::object spacing, py::object origin,
+  py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
+  const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
+  double f0, double epsilon, double spawnEpsilon, int generations, int threads, bool audit,
+  py::object progress, double memoryLimitGiB)
+{
+  const std::string fn = "compute_field";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+
+  checkParameterArg(fn, "lights", "NumberOfLights", lights);
+  checkParameterArg(fn, "radius_scale", "DiscRadiusScale", radiusScale);
+  checkParameterArg(fn, "f0", "F0", f0);
+  checkParameterArg(fn, "epsilon", "Epsilon", epsilon);
+  checkParameterArg(fn, "spawn_epsilon", "SpawnEpsilon", spawnEpsilon);
+  checkParameterArg(fn, "generations", "ReflectionGenerations", generations);
+  if (threads < 0)
+  {
+    valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
+  }
+  checkParameterArg(fn, "memory_limit_gib", "MemoryLimitGiB", memoryLimitGiB);
+  checkProgressArg(fn, progress);
+
+  AmbientFieldParams params;
+  params.numberOfLights = lights;
+  params.lightSet = choiceArg(fn, "light_set", lightSet, LightSets);
+  params.discRadiusScale = radiusScale;
+  params.f0 = f0;
+  params.epsilon = epsilon;
+  params.spawnEpsilon = spawnEpsilon;
+  params.reflectionGenerations = generations;
+  params.resolutionDivisor = divisorArg(fn, fieldScale);
+  params.precision = choiceArg(fn, "precision", precision, Precisions);
+  params.threads = threads;
+  params.energyAudit = audit;
+  params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB); // 0: automatic
+  prefixed(fn, [&] { params.validate(); });
+
+  // The core calls progress from this thread; the GIL is released around the
+  // computation and taken back here. Pending signals (Ctrl-C) cancel too.
+  PendingError pending;
+  params.progress = pythonProgress(pending, progress);
 
   FieldHandle h;
   try
@@ -842,6 +859,64 @@ py::dict glRender(const std::string& backend, const VolumeView& view, const Tran
 }
 #endif
 
+/// The render parameters render() and render_reference() share, checked (ValueError
+/// naming the argument, the value and the limit).
+RenderParams renderParamsArg(const std::string& fn, int width, int height, double azimuth, double elevation,
+  double viewAngle, double dim1, double dim2, const std::string& mode, double sampleDistance,
+  double earlyTermination, bool linear, py::object background, int threads)
+{
+  RenderParams rp;
+  if (width < 1 || height < 1 || width > limits::ImageSizeMax || height > limits::ImageSizeMax)
+  {
+    valueError(fn + ": width and height must be in [1, " + std::to_string(limits::ImageSizeMax) + "], got " + std::to_string(width) +
+      " x " + std::to_string(height));
+  }
+  rp.width = width;
+  rp.height = height;
+  checkParameterArg(fn, "dim1", "Dim1", dim1);
+  checkParameterArg(fn, "dim2", "Dim2", dim2);
+  checkParameterArg(fn, "sample_distance", "SampleDistance", sampleDistance);
+  checkParameterArg(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
+  checkFraming(fn, azimuth, elevation, viewAngle);
+  if (threads < 0)
+  {
+    valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
+  }
+  rp.dim1 = dim1;
+  rp.dim2 = dim2;
+  rp.sampleDistance = sampleDistance;
+  rp.earlyTermination = earlyTermination;
+  rp.mode = choiceArg(fn, "mode", mode, Modes);
+  rp.linearScalars = linear;
+  rp.background = vec3Arg(fn, "background", background);
+  rp.threads = threads;
+  prefixed(fn, [&] { rp.validate(); });
+  return rp;
+}
+
+/// The core's image (rows bottom to top) as a numpy (height, width, 4) float32 array,
+/// rows top to bottom.
+py::array_t<float> imageArray(const std::string& fn, const Image& image, int width, int height)
+{
+  if (image.width != width || image.height != height ||
+    image.rgba.size() != 4 * static_cast<std::size_t>(width) * height)
+  {
+    raise(PyExc_RuntimeError, fn + ": the core returned a " + std::to_string(image.width) + " x " +
+      std::to_string(image.height) + " image for a " + std::to_string(width) + " x " +
+      std::to_string(height) + " request");
+  }
+  py::array_t<float> out({ static_cast<py::ssize_t>(height), static_cast<py::ssize_t>(width),
+    static_cast<py::ssize_t>(4) });
+  float* dst = out.mutable_data();
+  const std::size_t row = 4 * static_cast<std::size_t>(width);
+  for (int y = 0; y < height; ++y)
+  {
+    std::memcpy(dst + static_cast<std::size_t>(height - 1 - y) * row,
+      image.rgba.data() + static_cast<std::size_t>(y) * row, row * sizeof(float));
+  }
+  return out;
+}
+
 py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
   py::object color, double unitDistance, py::object scalarRange, py::object field, int width,
   int height, double azimuth, double elevation, double viewAngle, double dim1, double dim2,
@@ -870,33 +945,9 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
-  RenderParams rp;
-  if (width < 1 || height < 1 || width > limits::ImageSizeMax || height > limits::ImageSizeMax)
-  {
-    valueError(fn + ": width and height must be in [1, " + std::to_string(limits::ImageSizeMax) + "], got " + std::to_string(width) +
-      " x " + std::to_string(height));
-  }
-  rp.width = width;
-  rp.height = height;
-  checkParameterArg(fn, "dim1", "Dim1", dim1);
-  checkParameterArg(fn, "dim2", "Dim2", dim2);
-  checkParameterArg(fn, "sample_distance", "SampleDistance", sampleDistance);
-  checkParameterArg(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
-  checkFraming(fn, azimuth, elevation, viewAngle);
-  if (threads < 0)
-  {
-    valueError(fn + ": threads=" + std::to_string(threads) + " must be >= 0 (0: all cores)");
-  }
-  rp.dim1 = dim1;
-  rp.dim2 = dim2;
-  rp.sampleDistance = sampleDistance;
-  rp.earlyTermination = earlyTermination;
-  rp.mode = choiceArg(fn, "mode", mode, Modes);
+  RenderParams rp = renderParamsArg(fn, width, height, azimuth, elevation, viewAngle, dim1, dim2, mode,
+    sampleDistance, earlyTermination, linear, background, threads);
   rp.interpolation = choiceArg(fn, "interpolation", interpolation, Interpolations);
-  rp.linearScalars = linear;
-  rp.background = vec3Arg(fn, "background", background);
-  rp.threads = threads;
-  prefixed(fn, [&] { rp.validate(); });
 
   const AmbientField* f = nullptr;
   std::uint64_t fieldOpacityHash = 0;
@@ -968,23 +1019,8 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
       throw py::error_already_set();
     }
   }
-  if (image.width != width || image.height != height ||
-    image.rgba.size() != 4 * static_cast<std::size_t>(width) * height)
-  {
-    raise(PyExc_RuntimeError, fn + ": the core returned a " + std::to_string(image.width) + " x " +
-      std::to_string(image.height) + " image for a " + std::to_string(width) + " x " +
-      std::to_string(height) + " request");
-  }
   // The core's rows run bottom to top (OpenGL); numpy images run top to bottom.
-  py::array_t<float> out({ static_cast<py::ssize_t>(height), static_cast<py::ssize_t>(width),
-    static_cast<py::ssize_t>(4) });
-  float* dst = out.mutable_data();
-  const std::size_t row = 4 * static_cast<std::size_t>(width);
-  for (int y = 0; y < height; ++y)
-  {
-    std::memcpy(dst + static_cast<std::size_t>(height - 1 - y) * row,
-      image.rgba.data() + static_cast<std::size_t>(y) * row, row * sizeof(float));
-  }
+  py::array_t<float> out = imageArray(fn, image, width, height);
   py::dict s;
   s["seconds"] = stats.seconds;
   s["samples"] = onGL ? py::object(py::none()) : py::object(py::int_(stats.samples));
@@ -995,6 +1031,69 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
     s[item.first] = item.second;
   }
   return py::make_tuple(out, s);
+}
+
+// ---- render_reference -------------------------------------------------------------------
+
+py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object origin, py::object opacity,
+  py::object color, double unitDistance, py::object scalarRange, int width, int height, double azimuth,
+  double elevation, double viewAngle, double dim1, double dim2, const std::string& mode,
+  double sampleDistance, double earlyTermination, bool linear, py::object background, int threads,
+  py::object camera, int directions, double shadowStep, double shadowCutoff, py::object progress)
+{
+  const std::string fn = "render_reference";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+  const RenderParams rp = renderParamsArg(fn, width, height, azimuth, elevation, viewAngle, dim1, dim2, mode,
+    sampleDistance, earlyTermination, linear, background, threads);
+  ReferenceParams ref;
+  ref.directions = directions;
+  ref.shadowStep = shadowStep;
+  ref.shadowCutoff = shadowCutoff;
+  prefixed(fn, [&] {
+    ref.validate();
+    resolveShadowStep(vol.view, shadowStep);
+  });
+  checkProgressArg(fn, progress);
+  const Camera cam = cameraArg(fn, camera, framingCamera(vol.view.pointBox(), azimuth, elevation, viewAngle));
+
+  PendingError pending;
+  ref.progress = pythonProgress(pending, progress);
+  Image image;
+  ReferenceStats st;
+  try
+  {
+    prefixed(fn, [&] {
+      py::gil_scoped_release release;
+      const TransferTable table(tf, range[0], range[1]);
+      image = renderReference(vol.view, table, cam, rp, ref, &st);
+    });
+  }
+  catch (const Cancelled&)
+  {
+    if (pending.set())
+    {
+      pending.restoreAndThrow(); // the callback's own exception, or KeyboardInterrupt
+    }
+    throw;
+  }
+  if (pending.set())
+  {
+    pending.restoreAndThrow();
+  }
+  py::dict s;
+  s["seconds"] = st.render.seconds;
+  s["samples"] = st.render.samples;
+  s["sample_distance"] = st.render.sampleDistance;
+  s["backend"] = "reference";
+  s["directions"] = st.directions;
+  s["shadow_step"] = st.shadowStep;
+  s["shadow_cutoff"] = st.shadowCutoff;
+  s["gathers"] = st.gathers;
+  s["shadow_rays"] = st.shadowRays;
+  s["shadow_samples"] = st.shadowSamples;
+  return py::make_tuple(imageArray(fn, image, width, height), s);
 }
 
 // ---- EXR output ---------------------------------------------------------------------------
@@ -1230,6 +1329,63 @@ void defineRender(py::module_& m)
     py::arg("threads") = d.threads, py::arg("camera") = py::none(), py::arg("backend") = "cpu",
     py::arg("timed_frames") = 0, RenderDoc);
 }
+
+const char* const RenderReferenceDoc = R"doc(Render the reference image (docs/reference.md); returns (image, stats).
+
+The CPU fusion ray caster of render(backend='cpu') with no field: at every sample the
+ambient term is V_ref / V_norm, V_ref the mean over `directions` spherical-Fibonacci
+directions of the exact transmittance of a shadow ray from the sample to the volume's cell
+box (post-classified, the field's classification), marched with `shadow_step`.
+volume, spacing, origin, opacity, color, unit_distance, scalar_range, width, height,
+azimuth, elevation, view_angle, camera, dim1, dim2, mode, sample_distance,
+early_termination, linear, background, threads: as render().
+directions: M, in [reference_defaults()["directions_min"], ["directions_max"]].
+shadow_step: in dataset units, at most half the smallest spacing; 0 chooses that.
+shadow_cutoff: a shadow ray stops once its transmittance is below it and counts as 0
+  (Ahat is low by less than shadow_cutoff / 0.5); 0 never stops.
+progress: None or callable(fraction of the rows done) returning None/True to go on, False
+  to cancel (raises Cancelled); Ctrl-C cancels too (raises KeyboardInterrupt).
+
+image: as render(). stats: dict(seconds, samples, sample_distance, backend='reference',
+directions, shadow_step, shadow_cutoff, gathers (samples whose ambient term was gathered),
+shadow_rays, shadow_samples).)doc";
+
+void defineRenderReference(py::module_& m)
+{
+  const RenderParams d;
+  const VolumeView v;
+  const ReferenceParams r;
+  m.def("render_reference", &renderReferenceArg, py::arg("volume"), py::kw_only(),
+    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin),
+    py::arg("opacity") = py::none(), py::arg("color") = py::none(),
+    py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
+    py::arg("width") = d.width, py::arg("height") = d.height, py::arg("azimuth") = 0.0,
+    py::arg("elevation") = 0.0, py::arg("view_angle") = Camera{}.viewAngle,
+    py::arg("dim1") = limits::Dim1Default, py::arg("dim2") = limits::Dim2Default,
+    py::arg("mode") = std::string(shadingModeName(d.mode)),
+    py::arg("sample_distance") = limits::SampleDistanceDefault,
+    py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
+    py::arg("linear") = d.linearScalars, py::arg("background") = tuple3(d.background),
+    py::arg("threads") = d.threads, py::arg("camera") = py::none(),
+    py::arg("directions") = r.directions, py::arg("shadow_step") = r.shadowStep,
+    py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("progress") = py::none(), RenderReferenceDoc);
+  m.def("reference_defaults",
+    []()
+    {
+      py::dict d;
+      d["directions"] = limits::ReferenceDirectionsDefault;
+      d["directions_min"] = limits::ReferenceDirectionsMin;
+      d["directions_max"] = limits::ReferenceDirectionsMax;
+      d["shadow_cutoff"] = limits::ReferenceShadowCutoffDefault;
+      d["shadow_cutoff_min"] = limits::ReferenceShadowCutoffMin;
+      d["shadow_cutoff_max"] = limits::ReferenceShadowCutoffMax;
+      d["shadow_step_fraction_max"] = limits::ReferenceShadowStepFractionMax;
+      return d;
+    },
+    "The reference renderer's ranges and defaults (Limits.h): directions (M), shadow_cutoff, "
+    "and shadow_step_fraction_max, the most the shadow step may be as a fraction of the "
+    "smallest spacing.");
+}
 } // namespace
 
 PYBIND11_MODULE(core, m)
@@ -1319,6 +1475,7 @@ PYBIND11_MODULE(core, m)
 
   defineComputeField(m);
   defineRender(m);
+  defineRenderReference(m);
 
   m.def("presets", []() { return presetNames(); }, "Names of the transfer-function presets.");
   m.def("gl_backends",

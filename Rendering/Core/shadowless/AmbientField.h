@@ -101,10 +101,20 @@ struct AmbientFieldParams
   void validate() const;
 };
 
+/// Thrown when a progress callback returns false: by the precompute, and by the
+/// reference renderer (ReferenceRenderer.h) with its own message.
 class Cancelled : public std::exception
 {
 public:
-  const char* what() const noexcept override { return "ambient field precompute cancelled"; }
+  Cancelled() = default;
+  explicit Cancelled(const char* message)
+    : Message(message)
+  {
+  }
+  const char* what() const noexcept override { return this->Message; }
+
+private:
+  const char* Message = "ambient field precompute cancelled";
 };
 
 /**
@@ -181,6 +191,12 @@ struct ClassifiedMedium
   std::vector<float> logTransmittance;
   std::vector<std::uint8_t> mask;
 };
+/// Log transmittance per unit length of every opacity-table entry a, ln(1 - a) /
+/// unitDistance (<= 0; -1e30 stands in for -inf at a = 1), interpolated like the opacity
+/// table with texel-centre addressing: the field's classification (classifyMedium) and
+/// the reference renderer's (ReferenceRenderer.h).
+std::vector<float> logTransmittanceTable(const TransferTable& table);
+
 ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
   const FieldGrid& grid, int divisor, int threads);
 

@@ -74,6 +74,19 @@ constexpr double EarlyTerminationThresholdDefault = 1.0 - 1.0 / 255.0;
 // surface sees half the lights, so it gets Ahat close to 1.
 constexpr double AmbientNormalisation = 0.5;
 
+// The reference renderer (ReferenceRenderer.h, docs/reference.md), which is no VTK
+// property: M, the directions of its ambient gather at every sample (a spherical
+// Fibonacci set); the transmittance below which a shadow ray stops and counts as 0
+// (0: never stops; the bias of Ahat is at most cutoff / AmbientNormalisation); its shadow
+// step as a fraction of the smallest data spacing (the most it may be; 0 chooses that).
+constexpr int ReferenceDirectionsMin = 1;
+constexpr int ReferenceDirectionsMax = 4096;
+constexpr int ReferenceDirectionsDefault = 512;
+constexpr double ReferenceShadowCutoffMin = 0.0;
+constexpr double ReferenceShadowCutoffMax = 0.01;
+constexpr double ReferenceShadowCutoffDefault = 1e-4;
+constexpr double ReferenceShadowStepFractionMax = 0.5;
+
 // Upper bound on the memory one precompute may take (estimatePrecomputeBytes), in GiB.
 // 0 (the default) means automatic: min(MemoryLimitGiBAutomaticMax, MemoryLimitAvailableFraction
 // x the memory available when the precompute starts), automaticMemoryLimitBytes(). Half
