@@ -7,10 +7,10 @@
 // split into n = ceil(L / step) equal segments and sampled at their midpoints. Each
 // sample adds l(s) = ln(1 - alpha_tf(s)) / unitDistance from logTransmittanceTable (the
 // field's classification); T = exp(sum l dt). Two exact or bounded short cuts:
-// - empty-space skipping: a sample in an empty block of the occupancy grid (one whose
+// - empty-space skipping: a sample in an empty cell of the occupancy grid (one whose
 //   every trilinear sample reads only zero-opacity table entries) adds exactly 0, so the
-//   ray jumps to its first sample past the block; the samples taken and their sum are
-//   those of the full march;
+//   ray jumps to its first sample past the cell, or past the empty block of cells around
+//   it (EmptySpace); the samples taken and their sum are those of the full march;
 // - early termination: once T < shadowCutoff the ray stops and counts as 0, so each
 //   direction's T is low by less than the cut-off, and Ahat by less than
 //   cutoff / V_norm.
@@ -24,6 +24,7 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -81,8 +82,74 @@ bool clipToBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t
   return t1 > t0;
 }
 
-/// What a shadow ray marches through: the scalars, their classification and the
-/// occupancy grid, for scalars of type T.
+/**
+ * Empty space for shadow rays, two levels over the data's cells (cell i along an axis
+ * spans points i and i + 1, where a sample at continuous point index q in [i, i + 1)
+ * reads): a cell is empty where computeOccupancy at block size 1 says so (the one rule
+ * of what is empty), a block of about 8 of the finest spacing per axis (8 x 8 x 1 cells
+ * for the chest CT's 0.57 x 0.57 x 5 mm voxels) where all its cells are, so rays cross
+ * empty regions a block at a time and soft tissue between bones a cell at a time. The
+ * blocks take a byte each (small enough to stay in cache), the cells a bit.
+ */
+struct EmptySpace
+{
+  std::array<int, 3> dims{ 1, 1, 1 };       ///< cells per axis
+  std::array<int, 3> blockCells{ 1, 1, 1 }; ///< cells per block edge
+  std::array<int, 3> blockDims{ 1, 1, 1 };  ///< blocks per axis
+  std::vector<std::uint8_t> blocks;         ///< 1: occupied, x fastest
+  std::vector<std::uint64_t> cells;         ///< bit set: occupied, x fastest
+  std::array<std::vector<int>, 3> blockOf;  ///< per axis: the block of each cell
+
+  EmptySpace() = default;
+  EmptySpace(const VolumeView& volume, const TransferTable& table)
+  {
+    const OccupancyGrid grid = computeOccupancy(volume, table, 1);
+    this->dims = grid.dims;
+    const double finest = std::min({ volume.spacing.x, volume.spacing.y, volume.spacing.z });
+    for (int a = 0; a < 3; ++a)
+    {
+      this->blockCells[a] = std::max(1, static_cast<int>(std::lround(8.0 * finest / volume.spacing[a])));
+      this->blockDims[a] = (this->dims[a] + this->blockCells[a] - 1) / this->blockCells[a];
+      this->blockOf[a].resize(this->dims[a]);
+      for (int i = 0; i < this->dims[a]; ++i)
+      {
+        this->blockOf[a][i] = i / this->blockCells[a];
+      }
+    }
+    this->blocks.assign(static_cast<std::size_t>(this->blockDims[0]) * this->blockDims[1] * this->blockDims[2], 0);
+    this->cells.assign((grid.occupied.size() + 63) / 64, 0);
+    std::size_t c = 0;
+    for (int k = 0; k < this->dims[2]; ++k)
+      for (int j = 0; j < this->dims[1]; ++j)
+        for (int i = 0; i < this->dims[0]; ++i, ++c)
+        {
+          if (grid.occupied[c])
+          {
+            this->cells[c / 64] |= std::uint64_t(1) << (c % 64);
+            const int b[3] = { i / this->blockCells[0], j / this->blockCells[1], k / this->blockCells[2] };
+            this->blocks[this->blockIndex(b)] = 1;
+          }
+        }
+  }
+  std::size_t blockIndex(const int b[3]) const
+  {
+    return (static_cast<std::size_t>(b[2]) * this->blockDims[1] + b[1]) * this->blockDims[0] + b[0];
+  }
+  bool cellOccupied(const int c[3]) const
+  {
+    const std::size_t i = (static_cast<std::size_t>(c[2]) * this->dims[1] + c[1]) * this->dims[0] + c[0];
+    return (this->cells[i / 64] >> (i % 64)) & 1;
+  }
+};
+
+/// A shadow ray in continuous point-index space: q(t) = q0 + t dq.
+struct IndexRay
+{
+  glm::dvec3 q0, dq, invDq;
+};
+
+/// What a shadow ray marches through: the scalars, their classification and the empty
+/// space, for scalars of type T.
 template <typename T>
 class Gather final : public detail::ReferenceGatherBase
 {
@@ -91,18 +158,19 @@ public:
     : Sampler(detail::makeSampler(volume, data))
     , Domain(volume.cellBox())
     , Origin(volume.origin)
-    , Spacing(volume.spacing)
+    , InvSpacing(1.0 / volume.spacing)
     , LogTable(logTransmittanceTable(table))
     , R0(table.rangeMin())
     , InvRange(1.0 / (table.rangeMax() - table.rangeMin()))
     , Width(table.width())
     , LogCut(params.shadowCutoff > 0.0 ? std::log(params.shadowCutoff) : -Infinity)
+    , Skip(params.emptySpaceSkipping)
   {
     this->step = resolveShadowStep(volume, params.shadowStep);
     this->directions = referenceDirections(params.directions);
-    if (params.emptySpaceSkipping)
+    if (this->Skip)
     {
-      this->Occupancy = computeOccupancy(volume, table, DefaultOccupancyBlockSize);
+      this->Empty = EmptySpace(volume, table);
     }
   }
 
@@ -137,41 +205,54 @@ private:
     return this->LogTable[i] + f * (this->LogTable[j] - this->LogTable[i]);
   }
 
-  /// Whether the occupancy block holding x is empty; if so, the distance along w from p
-  /// at which the ray leaves it (blocks on the grid's faces reach to infinity there, as
-  /// the sampler clamps).
-  bool emptyBlock(const glm::dvec3& p, const glm::dvec3& w, const glm::dvec3& x, double& exit) const
+  /// Where the ray leaves the box of cells [lo, lo + size) along every axis (index
+  /// space), a box on the grid's faces reaching to infinity there as the sampler clamps.
+  static double exitOf(const IndexRay& r, const int lo[3], const int size[3], const int dims[3], const int b[3])
   {
-    const OccupancyGrid& g = this->Occupancy;
-    const double B = g.blockSize;
-    int b[3];
+    double exit = Infinity;
     for (int a = 0; a < 3; ++a)
     {
-      const double c = std::floor((x[a] - this->Origin[a]) / (this->Spacing[a] * B));
-      b[a] = c < 0.0 ? 0 : (c > g.dims[a] - 1 ? g.dims[a] - 1 : static_cast<int>(c));
+      if (r.dq[a] > 0.0 && b[a] < dims[a] - 1)
+      {
+        exit = std::min(exit, (lo[a] + size[a] - r.q0[a]) * r.invDq[a]);
+      }
+      else if (r.dq[a] < 0.0 && b[a] > 0)
+      {
+        exit = std::min(exit, (lo[a] - r.q0[a]) * r.invDq[a]);
+      }
     }
-    if (g.occupied[(static_cast<std::size_t>(b[2]) * g.dims[1] + b[1]) * g.dims[0] + b[0]])
-    {
-      return false;
-    }
-    exit = Infinity;
+    return exit;
+  }
+
+  /// Whether the sample at index q lies in empty space; if so, the distance along the ray
+  /// at which it leaves the empty block or cell holding it.
+  bool empty(const IndexRay& r, const glm::dvec3& q, double& exit) const
+  {
+    const EmptySpace& e = this->Empty;
+    int c[3], b[3];
     for (int a = 0; a < 3; ++a)
     {
-      const bool last = b[a] == g.dims[a] - 1, first = b[a] == 0;
-      if (w[a] > 0.0 && !last)
-      {
-        exit = std::min(exit, (this->Origin[a] + (b[a] + 1) * B * this->Spacing[a] - p[a]) / w[a]);
-      }
-      else if (w[a] < 0.0 && !first)
-      {
-        exit = std::min(exit, (this->Origin[a] + b[a] * B * this->Spacing[a] - p[a]) / w[a]);
-      }
+      const double f = std::floor(q[a]);
+      c[a] = f < 0.0 ? 0 : (f > e.dims[a] - 1 ? e.dims[a] - 1 : static_cast<int>(f));
+      b[a] = e.blockOf[a][c[a]];
     }
-    return true;
+    if (!e.blocks[e.blockIndex(b)])
+    {
+      const int lo[3] = { b[0] * e.blockCells[0], b[1] * e.blockCells[1], b[2] * e.blockCells[2] };
+      exit = exitOf(r, lo, e.blockCells.data(), e.blockDims.data(), b);
+      return true;
+    }
+    if (!e.cellOccupied(c))
+    {
+      const int one[3] = { 1, 1, 1 };
+      exit = exitOf(r, c, one, e.dims.data(), c);
+      return true;
+    }
+    return false;
   }
 
   /// T(p, w): midpoint rule over n = ceil(L / step) segments of the ray's path in the
-  /// domain, skipping empty blocks, stopping below the cut-off.
+  /// domain, skipping empty space, stopping below the cut-off.
   double march(const glm::dvec3& p, const glm::dvec3& w, std::uint64_t& samples) const
   {
     double t0, t1;
@@ -184,21 +265,24 @@ private:
     const long n = std::max(1L, static_cast<long>(std::ceil(length / this->step)));
     const double dt = length / static_cast<double>(n);
     const double cut = this->LogCut / dt; // sum l < cut <=> T < cutoff
-    const bool skip = !this->Occupancy.occupied.empty();
+    IndexRay r;
+    r.q0 = (p - this->Origin) * this->InvSpacing;
+    r.dq = w * this->InvSpacing;
+    r.invDq = 1.0 / r.dq;
     double sum = 0.0;
     for (long m = 0; m < n; ++m)
     {
       const double t = start + (static_cast<double>(m) + 0.5) * dt;
-      const glm::dvec3 x = p + t * w;
+      const glm::dvec3 q = r.q0 + t * r.dq;
       double exit;
-      if (skip && this->emptyBlock(p, w, x, exit))
+      if (this->Skip && this->empty(r, q, exit))
       {
-        // The first sample past the block: (m' + 0.5) dt >= exit - start.
+        // The first sample past the empty block or cell: (m' + 0.5) dt >= exit - start.
         const double next = std::ceil((std::min(exit, t1) - start) / dt - 0.5);
         m = std::max(m, static_cast<long>(next) - 1);
         continue;
       }
-      const double s = this->Sampler(x);
+      const double s = this->Sampler.atIndex(q);
       ++samples;
       if (!std::isfinite(s))
       {
@@ -215,12 +299,13 @@ private:
 
   detail::ScalarSampler<T> Sampler;
   Box Domain;
-  glm::dvec3 Origin, Spacing;
+  glm::dvec3 Origin, InvSpacing;
   std::vector<float> LogTable;
   double R0, InvRange;
   int Width;
   double LogCut;
-  OccupancyGrid Occupancy; // empty when skipping is off
+  bool Skip;
+  EmptySpace Empty;
 };
 } // namespace
 
@@ -238,7 +323,7 @@ std::vector<glm::dvec3> referenceDirections(int directions)
   return sphereDirections(directions, LightSet::Fibonacci);
 }
 
-double resolveShadowStep(const VolumeView& volume, double requested)
+double resolveShadowStep(const VolumeView& volume, double requested, const std::string& label)
 {
   const double most = limits::ReferenceShadowStepFractionMax *
     std::min({ volume.spacing.x, volume.spacing.y, volume.spacing.z });
@@ -250,7 +335,7 @@ double resolveShadowStep(const VolumeView& volume, double requested)
   {
     std::ostringstream msg;
     msg.precision(10);
-    msg << "ReferenceShadowStep is " << requested << "; it must be in (0, " << most << "] ("
+    msg << label << " is " << requested << "; it must be in (0, " << most << "] ("
         << limits::ReferenceShadowStepFractionMax << " x the smallest data spacing), or 0 for that";
     throw std::invalid_argument(msg.str());
   }

@@ -151,9 +151,11 @@ struct ScalarSampler
   int nx, ny, nz;
   glm::dvec3 origin, invSpacing;
 
-  double operator()(const glm::dvec3& p) const
+  double operator()(const glm::dvec3& p) const { return this->atIndex((p - origin) * invSpacing); }
+
+  /// The sample at continuous point index q (points at integers).
+  double atIndex(const glm::dvec3& q) const
   {
-    const glm::dvec3 q = (p - origin) * invSpacing;
     int i[3];
     double f[3];
     const int n[3] = { nx, ny, nz };

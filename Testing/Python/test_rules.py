@@ -66,7 +66,7 @@ def _render_options():
 def test_cli_choices_and_defaults_are_the_tables():
     options = _render_options()
     for flag, enum in cli.ENUM_OPTIONS.items():
-        extra = list(cli.GL_HOST_BACKENDS) if enum == "RenderBackend" else []
+        extra = list(cli.GL_HOST_BACKENDS) + [cli.REFERENCE_BACKEND] if enum == "RenderBackend" else []
         assert list(options[flag].choices) == names(enum) + extra, flag
     for flag in ("--light-set", "--precision", "--mode", "--backend"):
         assert options[flag].default == names(cli.ENUM_OPTIONS[flag])[0], flag

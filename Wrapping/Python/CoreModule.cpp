@@ -9,7 +9,7 @@
 //   gl_backends()                            which GL host backends work here
 //   presets(), preset(), parameter_specs(), check_parameter(), enum_specs(),
 //   shading_reads_field(), resolve_sample_distance(), check_spacing(), volume_limits(),
-//   camera_framing(), parse_opacity(), parse_color(), finite_range(), write_exr()
+//   camera_framing(), parse_opacity(), parse_color(), finite_range(), write_exr(), read_exr()
 //
 // Volumes are 3-D numpy arrays indexed [z, y, x] (C order, i.e. VTK's x-fastest point
 // order), used in place when C-contiguous. compute_field and render take everything but
@@ -38,6 +38,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 
 #include <algorithm>
@@ -1052,8 +1053,10 @@ py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object o
   ref.shadowStep = shadowStep;
   ref.shadowCutoff = shadowCutoff;
   prefixed(fn, [&] {
+    checkRange("directions", directions, limits::ReferenceDirectionsMin, limits::ReferenceDirectionsMax);
+    checkRange("shadow_cutoff", shadowCutoff, limits::ReferenceShadowCutoffMin, limits::ReferenceShadowCutoffMax);
+    resolveShadowStep(vol.view, shadowStep, "shadow_step");
     ref.validate();
-    resolveShadowStep(vol.view, shadowStep);
   });
   checkProgressArg(fn, progress);
   const Camera cam = cameraArg(fn, camera, framingCamera(vol.view.pointBox(), azimuth, elevation, viewAngle));
@@ -1161,6 +1164,56 @@ void writeExr(py::object path, py::object rgba)
   {
     raise(PyExc_OSError, fn + ": cannot write '" + p + "': " + error);
   }
+}
+
+/// An OpenEXR image as float32 (height, width, 4) when it has an A channel, else
+/// (height, width, 3); top row first; R, G or B missing read as 0 (OpenEXR's fill).
+py::array_t<float> readExr(py::object path)
+{
+  const std::string fn = "read_exr";
+  const std::string p = strOf(py::module_::import("os").attr("fspath")(path));
+  std::string error;
+  std::vector<float> pixels;
+  int w = 0, h = 0, channels = 4;
+  {
+    py::gil_scoped_release release;
+    try
+    {
+      Imf::InputFile file(p.c_str());
+      const Imath::Box2i dw = file.header().dataWindow();
+      w = dw.max.x - dw.min.x + 1;
+      h = dw.max.y - dw.min.y + 1;
+      channels = file.header().channels().findChannel("A") ? 4 : 3;
+      pixels.assign(static_cast<std::size_t>(w) * h * channels, 0.0f);
+      const std::size_t xStride = channels * sizeof(float);
+      const std::size_t yStride = xStride * static_cast<std::size_t>(w);
+      // Slices are addressed by (x, y) in the data window: shift the base to its corner.
+      char* base = reinterpret_cast<char*>(pixels.data()) - dw.min.x * xStride - dw.min.y * yStride;
+      const char* names[4] = { "R", "G", "B", "A" };
+      Imf::FrameBuffer fb;
+      for (int c = 0; c < channels; ++c)
+      {
+        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xStride, yStride, 1, 1, 0.0));
+      }
+      file.setFrameBuffer(fb);
+      file.readPixels(dw.min.y, dw.max.y);
+    }
+    catch (const std::exception& e)
+    {
+      error = e.what();
+      if (error.empty())
+      {
+        error = "unknown OpenEXR error";
+      }
+    }
+  }
+  if (!error.empty())
+  {
+    raise(PyExc_OSError, fn + ": cannot read '" + p + "': " + error);
+  }
+  py::array_t<float> out({ static_cast<py::ssize_t>(h), static_cast<py::ssize_t>(w), static_cast<py::ssize_t>(channels) });
+  std::memcpy(out.mutable_data(), pixels.data(), pixels.size() * sizeof(float));
+  return out;
 }
 
 py::list opacityList(const std::vector<OpacityPoint>& pts)
@@ -1613,6 +1666,9 @@ PYBIND11_MODULE(core, m)
     py::arg("volume"), "(min, max) of the finite values of a volume; (0, 0) when there are none.");
   m.def("write_exr", &writeExr, py::arg("path"), py::arg("rgba"),
     "Write a float32 RGBA OpenEXR image from an array (height, width, 4), top row first.");
+  m.def("read_exr", &readExr, py::arg("path"),
+    "Read an OpenEXR image as float32 (height, width, 4), or (height, width, 3) without an A "
+    "channel, top row first (write_exr's layout); OSError naming the file when it cannot.");
   m.def("field_scales",
     []() {
       py::list l;

@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace shadowless
@@ -78,8 +79,8 @@ std::vector<glm::dvec3> referenceDirections(int directions);
 
 /// The shadow-ray step: `requested` when above 0 (it must not exceed
 /// ReferenceShadowStepFractionMax x the smallest spacing), else that maximum.
-/// Throws std::invalid_argument naming the value and the limit.
-double resolveShadowStep(const VolumeView& volume, double requested);
+/// Throws std::invalid_argument naming the value (as `label`) and the limit.
+double resolveShadowStep(const VolumeView& volume, double requested, const std::string& label = "ReferenceShadowStep");
 
 /**
  * The gather alone, for points given by the caller (tests, the trade study's field error

@@ -2,12 +2,15 @@
 
     shadowless field  INPUT -o FIELD.vti   [options]   precompute the ambient light field
     shadowless render INPUT -o IMAGE.png   [options]   precompute it and render
+    shadowless compare IMAGE REFERENCE [--stats F.json]  RMSE, PSNR, SSIM over the object
 
 ``render --backend gpu`` (the default) renders through the VTK mapper
 (shadowless.vtkAmbientFieldVolumeMapper) in an off-screen vtkRenderWindow: an X window when
 DISPLAY is set, else the headless EGL window (no X server needed); ``--backend cpu`` renders with the
 core's CPU ray caster (numpy, no display); ``--backend egl`` and ``--backend osmesa`` run
-the mapper's fusion shader through the VTK-free headless GL host (no display, no VTK).
+the mapper's fusion shader through the VTK-free headless GL host (no display, no VTK);
+``--backend reference`` renders the ground truth the field approximates, with no field
+(shadowless.core.render_reference, docs/reference.md).
 All write the same PNG, EXR and --stats JSON.
 
 Run as ``python -m shadowless.cli`` (``.venv/bin/shadowless`` after scripts/setup.sh).
@@ -65,6 +68,11 @@ ENUM_OPTIONS = {
 # --backend beyond the mapper's RenderBackend: the headless GL host
 # (shadowless.core.render(backend=...)), whose names are gl::backendName's.
 GL_HOST_BACKENDS = ("egl", "osmesa")
+# --backend reference: the core's reference renderer (no field, docs/reference.md).
+REFERENCE_BACKEND = "reference"
+# Options of the field, which the reference backend does not compute (dest names).
+FIELD_OPTIONS = ("lights", "light_set", "radius_scale", "field_scale", "precision", "f0", "epsilon",
+                 "spawn_epsilon", "generations", "audit", "memory_limit_gib", "interpolation", "field")
 GPU_TIMED_RENDERS = 3  # render_ms: the median of these, after a first (upload, compile) render
 
 
@@ -183,6 +191,19 @@ def _field_scale(scales):
     return parse
 
 
+def _int_in(lo, hi, what):
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{what} is {value}; it must be in [{lo}, {hi}]")
+        return value
+
+    return parse
+
+
 def _tf_text(parse_fn):
     def parse(text):
         try:
@@ -252,7 +273,7 @@ def build_parser(core):
         "light field (after Yuan et al., PLoS ONE 2024).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {core.__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="{field,render}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{field,render,compare}", parser_class=_Parser)
     sub.required = True
 
     def common(p):
@@ -346,11 +367,23 @@ def build_parser(core):
     enum_option(
         rnd,
         "--backend",
-        extra=GL_HOST_BACKENDS,
+        extra=GL_HOST_BACKENDS + (REFERENCE_BACKEND,),
         help="gpu: vtkAmbientFieldVolumeMapper in an off-screen OpenGL window (X when DISPLAY "
         "is set, else headless EGL); cpu: the core's CPU ray caster; egl, osmesa: the mapper's fusion shader "
         "through the VTK-free headless GL host, on an EGL (NVIDIA or Mesa) or OSMesa context, "
-        "no display needed (default %(default)s)",
+        "no display needed; reference: the ground truth, the CPU ray caster with the ambient "
+        "term gathered from shadow rays at every sample, no field (docs/reference.md; minutes) "
+        "(default %(default)s)",
+    )
+    ref = core.reference_defaults()
+    rnd.add_argument(
+        "--reference-directions",
+        type=_int_in(ref["directions_min"], ref["directions_max"], "--reference-directions"),
+        default=ref["directions"],
+        metavar="M",
+        help="--backend reference: directions of the ambient gather at every sample, a "
+        f"spherical Fibonacci set [{ref['directions_min']}..{ref['directions_max']}, "
+        f"default {ref['directions']}]",
     )
     rnd.add_argument("--exr", metavar="IMAGE.exr", help="also write float32 RGBA OpenEXR")
     rnd.add_argument(
@@ -391,6 +424,24 @@ def build_parser(core):
     )
     rnd.add_argument(
         "--nearest", action="store_true", help="nearest-neighbour scalar sampling (default linear)"
+    )
+    pc = sub.add_parser(
+        "compare", help="RMSE, PSNR and SSIM of an image against a reference over the object's pixels",
+        description="Compare IMAGE with REFERENCE (PNG or EXR, the same size) over the object "
+        "pixels: where either image's alpha is above 0, or, for an image without alpha (the "
+        "RGB PNG of 'shadowless render'), its RGB differs from the background. RMSE and PSNR "
+        "(data range 1) over their R, G, B; SSIM (scikit-image, 7x7 window) averaged over them.",
+    )
+    pc.add_argument("image", metavar="IMAGE", help="image to judge (.png or .exr)")
+    pc.add_argument("reference", metavar="REFERENCE", help="reference image (.png or .exr)")
+    pc.add_argument("--stats", metavar="FILE.json",
+                    help="write the metrics as JSON (rmse, psnr (null when identical), ssim, ...)")
+    pc.add_argument(
+        "--background",
+        type=_numbers(3, "R,G,B", 0.0, 1.0),
+        default=(0.0, 0.0, 0.0),
+        metavar="R,G,B",
+        help="the background the images were rendered over, for images without alpha (default 0,0,0)",
     )
     return parser
 
@@ -711,9 +762,81 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     return image, stats
 
 
+def _check_reference_options(args, core):
+    """The reference backend computes no field: a field option set to other than its
+    default would be ignored, so it is refused; --reference-directions likewise needs
+    --backend reference."""
+    defaults = vars(build_parser(core).parse_args(["render", "IN", "-o", "OUT.png"]))
+    if args.backend != REFERENCE_BACKEND:
+        if args.reference_directions != defaults["reference_directions"]:
+            raise CLIError("--reference-directions needs --backend reference")
+        return
+    changed = [d for d in FIELD_OPTIONS if getattr(args, d) != defaults[d]]
+    if changed:
+        names = ", ".join("--" + d.replace("_", "-") for d in changed)
+        raise CLIError(f"{names}: no effect with --backend reference, which renders without a field")
+
+
+def _render_reference(args, core, volume, size, tf):
+    """The reference image and its stats (the render stats plus the gather's)."""
+    bar = ProgressBar("reference", enabled=not args.no_progress)
+    try:
+        return core.render_reference(
+            volume,
+            width=size[0],
+            height=size[1],
+            azimuth=args.azimuth,
+            elevation=args.elevation,
+            view_angle=args.view_angle,
+            dim1=args.dim1,
+            dim2=args.dim2,
+            mode=args.mode,
+            sample_distance=args.sample_distance,
+            early_termination=args.early_termination,
+            linear=not args.nearest,
+            background=args.background,
+            threads=args.threads,
+            directions=args.reference_directions,
+            progress=bar,
+            **tf,
+        )
+    finally:
+        bar.close()
+
+
+def run_compare(args):
+    """shadowless compare IMAGE REFERENCE: print the metrics, write them with --stats."""
+    from . import compare
+
+    stats_path = _check_output(args.stats, ("",), "--stats output") if args.stats else None
+    for what, path in (("image", args.image), ("reference", args.reference)):
+        if not os.path.exists(path):
+            raise CLIError(f"{what} '{path}' does not exist")
+    try:
+        result = compare.compare_files(args.image, args.reference, args.background)
+    except compare.CompareError as e:
+        raise CLIError(str(e)) from None
+    result["background"] = list(args.background)
+    if stats_path is not None:
+        try:
+            with open(stats_path, "w", encoding="utf-8") as f:
+                json.dump(_jsonable(result), f, indent=2, allow_nan=False)  # psnr inf: null
+                f.write("\n")
+        except OSError as e:
+            raise CLIError(f"--stats output '{stats_path}': {e.strerror or e}") from None
+    psnr = "inf" if math.isinf(result["psnr"]) else f"{result['psnr']:.2f}"
+    print(f"{PROG}: {args.image} against {args.reference} over {result['pixels']} object pixels "
+          f"of {result['pixels_total']}: RMSE {result['rmse']:.6g}, PSNR {psnr} dB, SSIM "
+          f"{result['ssim']:.6f}, max |difference| {result['max_abs_diff']:.6g}"
+          + (f" | wrote {stats_path}" if stats_path else ""), flush=True)
+    return 0
+
+
 def run(args, core, sio):
     t_start = time.perf_counter()
     command = args.command
+    if command == "compare":
+        return run_compare(args)
     backend = args.backend if command == "render" else "cpu"  # the precompute runs on the CPU
     out = _check_output(args.output, (".vti",) if command == "field" else (".png",),
                         "field output" if command == "field" else "output")
@@ -725,6 +848,8 @@ def run(args, core, sio):
         stats_path = _check_output(args.stats, ("",), "--stats output")
     if not os.path.exists(args.input):
         raise CLIError(f"input '{args.input}' does not exist")
+    if command == "render":
+        _check_reference_options(args, core)
     if backend == "gpu":
         if args.field:
             raise CLIError("--field needs --backend cpu (the gpu backend's mapper computes "
@@ -771,7 +896,8 @@ def run(args, core, sio):
 
     field = None
     field_source = None
-    needs_field = command == "field" or core.shading_reads_field(args.mode, args.dim1)
+    needs_field = command == "field" or (
+        backend != REFERENCE_BACKEND and core.shading_reads_field(args.mode, args.dim1))
     if command == "render" and args.field:
         if not os.path.exists(args.field):
             raise CLIError(f"--field '{args.field}' does not exist")
@@ -816,6 +942,8 @@ def run(args, core, sio):
                 for key in ("precompute_seconds", "field_dims", "field_spacing", "field_bytes",
                             "field_precision", "lights", "voxel_light_updates"):
                     finfo[key] = gpu_stats.get(key)
+        elif backend == REFERENCE_BACKEND:
+            image, render_stats = _render_reference(args, core, volume, size, tf)
         else:
             image, render_stats = core.render(
                 volume,
@@ -914,6 +1042,20 @@ def run(args, core, sio):
                         "precompute_count", "camera"):
                 stats[key] = gpu_stats.get(key)
             stats["exr_note"] = "read back from the 8-bit RGBA framebuffer (values k / 255)"
+        if backend == REFERENCE_BACKEND and command == "render":
+            for key in FIELD_OPTIONS:  # no field: their defaults took no part
+                params.pop(key, None)
+            params["reference_directions"] = args.reference_directions
+            stats["reference"] = dict(
+                directions=render_stats["directions"],
+                direction_set="spherical Fibonacci (sphereDirections(M, fibonacci))",
+                shadow_step=render_stats["shadow_step"],
+                shadow_cutoff=render_stats["shadow_cutoff"],
+                gathers=render_stats["gathers"],
+                shadow_rays=render_stats["shadow_rays"],
+                shadow_samples=render_stats["shadow_samples"],
+                seconds=render_stats["seconds"],
+            )
         if backend in GL_HOST_BACKENDS and command == "render":
             stats["first_render_ms"] = 1000.0 * render_stats["first_draw_seconds"]
             stats["upload_ms"] = 1000.0 * render_stats["upload_seconds"]
@@ -940,7 +1082,8 @@ def run(args, core, sio):
     elif field is not None:
         parts.append(f"field from {field_source}")
     if render_ms is not None:
-        how = f", median of {GPU_TIMED_RENDERS}" if backend != "cpu" else ""
+        how = (f", median of {GPU_TIMED_RENDERS}" if backend not in ("cpu", REFERENCE_BACKEND)
+               else f", {args.reference_directions} directions" if backend == REFERENCE_BACKEND else "")
         parts.append(f"render {size[0]}x{size[1]} {args.mode} ({backend}) {render_ms:.1f} ms{how}")
     outputs = [str(out)] + ([str(exr)] if exr else []) + ([str(stats_path)] if stats_path else [])
     parts.append(f"wrote {', '.join(outputs)}")

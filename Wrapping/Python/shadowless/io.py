@@ -43,6 +43,7 @@ __all__ = [
     "write_field_vti",
     "read_field_vti",
     "write_png",
+    "read_image",
     "FIELD_ARRAY_NAME",
 ]
 
@@ -700,3 +701,54 @@ def write_png(path, rgba):
     if error or not p.is_file():
         raise OSError(f"cannot write PNG '{p}': {error or 'vtkPNGWriter failed'}")
     return p
+
+
+# ---- images in --------------------------------------------------------------------------
+
+
+def read_image(path):
+    """Read a PNG or an OpenEXR image as float32 (height, width, channels), top row first.
+
+    PNG (vtkPNGReader): 8-bit values / 255 (16-bit ones / 65535), channels as stored
+    (grey, grey + alpha, RGB or RGBA). EXR (shadowless.core.read_exr): R, G, B and, when
+    the file has it, A, as float32. Returns (image, has_alpha); grey becomes RGB. Raises
+    FileNotFoundError for a missing file, ValueError for any other suffix, OSError when
+    the file cannot be read.
+    """
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"image '{path}' does not exist" if not p.exists() else f"image '{path}' is not a file")
+    name = p.name.lower()
+    if name.endswith(".exr"):
+        from . import core
+
+        image = np.asarray(core.read_exr(str(p)), dtype=np.float32)
+    elif name.endswith(".png"):
+        image = _read_png(p)
+    else:
+        raise ValueError(f"image '{path}' must end with .png or .exr")
+    if image.shape[2] in (1, 2):  # grey, grey + alpha
+        image = np.concatenate([np.repeat(image[..., :1], 3, axis=2), image[..., 1:]], axis=2)
+    return image, image.shape[2] == 4
+
+
+def _read_png(p):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOImage import vtkPNGReader
+
+    reader = vtkPNGReader()
+    if not reader.CanReadFile(str(p)):
+        raise OSError(f"cannot read PNG '{p}': not a PNG file")
+    reader.SetFileName(str(p))
+    with _watched(reader) as messages:
+        reader.Update()
+    error = messages.first_error()
+    out = reader.GetOutput()
+    scalars = out.GetPointData().GetScalars()
+    if error or scalars is None:
+        raise OSError(f"cannot read PNG '{p}': {error or 'vtkPNGReader failed'}")
+    w, h, _ = out.GetDimensions()
+    values = vtk_to_numpy(scalars)
+    scale = 65535.0 if values.dtype == np.uint16 else 255.0
+    image = values.reshape(h, w, -1).astype(np.float32) / np.float32(scale)
+    return np.ascontiguousarray(image[::-1])  # vtkImageData rows run bottom to top
