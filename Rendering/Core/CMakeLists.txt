@@ -11,6 +11,7 @@ add_library(shadowless_core SHARED
   Reflection.cpp
   Interpolation.cpp
   FusionRayCaster.cpp
+  KeyLights.cpp
   Occupancy.cpp
   FusionPass.cpp
 )

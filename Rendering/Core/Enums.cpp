@@ -75,9 +75,16 @@ const EnumSpec& renderBackendSpec()
   return spec;
 }
 
+const EnumSpec& transmittedReadingSpec()
+{
+  static const EnumSpec spec{ "TransmittedReading", "transmitted reading",
+    { { 0, "HEADLIGHT", "headlight" }, { 1, "SCHLICK", "schlick" }, { 2, "LAMBERT", "lambert" } } };
+  return spec;
+}
+
 std::vector<const EnumSpec*> enumSpecs()
 {
   return { &lightSetSpec(), &fieldPrecisionSpec(), &ambientInterpolationSpec(), &shadingModeSpec(),
-    &renderBackendSpec() };
+    &renderBackendSpec(), &transmittedReadingSpec() };
 }
 } // namespace shadowless

@@ -19,6 +19,9 @@ namespace
 const float NoFieldTexel = 0.0f;
 /// Its version, never a host's counter value.
 constexpr unsigned long NoFieldVersion = ~0ul;
+/// The in_shadow<k> texture of a headlight or an unused slot: one texel, fully lit.
+const float NoShadowTexel = 1.0f;
+constexpr unsigned long NoShadowVersion = ~0ul - 1;
 
 std::string dimsText(const std::array<int, 3>& d)
 {
@@ -63,6 +66,13 @@ void validate(const FusionPassScene& s)
   require(s.clipPlanes.size() <= static_cast<std::size_t>(MaxClipPlanes),
     "there are " + std::to_string(s.clipPlanes.size()) + " clipping planes; the shader takes at most " +
       std::to_string(MaxClipPlanes));
+  const ShadowVolume* first = nullptr;
+  for (const KeyLight& l : s.keyLights)
+  {
+    first = first ? first : l.shadow;
+  }
+  validateKeyLights(s.keyLights, first ? &first->grid : nullptr);
+  s.material.validate();
 }
 
 /// Whether the shader reads the ambient field: the shading asks for it and there is one.
@@ -160,6 +170,59 @@ void addSampleUniforms(const FusionPassScene& s, UniformList& u)
   u.integer("in_mode", static_cast<int>(s.mode));
   u.real("in_dim1", s.dim1);
   u.real("in_dim2", s.dim2);
+}
+
+/// The key lights (KeyLights.h): per light its direction (w = 1 for a headlight, whose
+/// direction is the ray's) and colour, the shadow grid, Shade and the material, the
+/// transmitted reading and its interface weight.
+void addKeyLightUniforms(const FusionPassScene& s, UniformList& u)
+{
+  std::vector<glm::dvec4> dirs, colours;
+  const ShadowVolume* grid = nullptr;
+  for (const KeyLight& l : s.keyLights)
+  {
+    const glm::dvec3 d = l.headlight ? glm::dvec3(0.0) : glm::normalize(l.direction);
+    dirs.emplace_back(d, l.headlight ? 1.0 : 0.0);
+    colours.emplace_back(l.color, 0.0);
+    grid = grid ? grid : l.shadow;
+  }
+  const FieldGrid g = grid ? grid->grid : FieldGrid{ { 1, 1, 1 }, glm::dvec3(1.0), glm::dvec3(0.0) };
+  u.integer("in_numKeyLights", static_cast<int>(s.keyLights.size()));
+  u.vec4Array("in_keyLightDir", limits::KeyLightsMax, dirs);
+  u.vec4Array("in_keyLightColor", limits::KeyLightsMax, colours);
+  u.vec3("in_shadowOrigin", g.origin);
+  u.vec3("in_shadowSpacing", g.spacing);
+  u.vec3("in_shadowDimsF", g.dims);
+  u.integer("in_shade", s.shade ? 1 : 0);
+  u.real("in_ambientK", s.material.ambient);
+  u.real("in_diffuseK", s.material.diffuse);
+  u.real("in_specularK", s.material.specular);
+  u.real("in_specularPower", s.material.specularPower);
+  u.integer("in_transmitted", static_cast<int>(s.transmitted));
+  u.real("in_tau0", s.interfaceWeight.tau0);
+  u.real("in_tau1", s.interfaceWeight.tau1);
+}
+
+/// The shadow volumes in_shadow0 ... on the units after the five of addTextures.
+void addShadowTextures(const FusionPassScene& s, FusionPassInputs& in)
+{
+  static const char* const names[] = { "in_shadow0", "in_shadow1", "in_shadow2", "in_shadow3", "in_shadow4",
+    "in_shadow5" };
+  static_assert(sizeof(names) / sizeof(names[0]) == limits::KeyLightsMax, "one sampler per key light");
+  for (int k = 0; k < limits::KeyLightsMax; ++k)
+  {
+    const ShadowVolume* v = k < static_cast<int>(s.keyLights.size()) ? s.keyLights[k].shadow : nullptr;
+    if (v && !s.keyLights[k].headlight)
+    {
+      in.textures.push_back({ names[k], 5 + k, 3, v->grid.dims, TexelFormat::R32F, true, v->transmittance.data(),
+        s.shadowVersions[k] });
+    }
+    else
+    {
+      in.textures.push_back({ names[k], 5 + k, 3, { 1, 1, 1 }, TexelFormat::R32F, false, &NoShadowTexel,
+        NoShadowVersion });
+    }
+  }
 }
 
 /// The five textures, on units 0 to 4 in the order the GL host uploads them.
@@ -272,7 +335,9 @@ FusionPassInputs buildFusionPass(const FusionPassScene& scene)
   UniformList u(in.uniforms);
   addRayUniforms(scene, u);
   addSampleUniforms(scene, u);
+  addKeyLightUniforms(scene, u);
   addTextures(scene, in);
+  addShadowTextures(scene, in);
   return in;
 }
 
@@ -305,7 +370,12 @@ const std::vector<FusionShaderConstant>& fusionShaderConstants()
     {
       out.push_back({ std::string("AMBIENT_") + e.vtkName, e.value });
     }
+    for (const EnumEntry& e : transmittedReadingSpec().entries)
+    {
+      out.push_back({ std::string("TRANSMITTED_") + e.vtkName, e.value });
+    }
     out.push_back({ "MAX_CLIP_PLANES", MaxClipPlanes });
+    out.push_back({ "MAX_KEY_LIGHTS", limits::KeyLightsMax });
     return out;
   }();
   return constants;

@@ -99,6 +99,8 @@ void RenderParams::validate() const
   {
     checkRange("background", this->background[a], 0.0, 1.0);
   }
+  validateKeyLights(this->keyLights);
+  this->material.validate();
 }
 
 double resolveSampleDistance(const VolumeView& volume, double requested)
@@ -378,8 +380,43 @@ private:
   glm::dmat4 NdcToData;
 };
 
+/// What the shading reads of a sample's neighbourhood beyond its position: the direction
+/// towards the eye and, when the key lights shade or the transmitted reading needs a
+/// normal, the scalar gradient.
+struct SampleGeometry
+{
+  glm::dvec3 toEye;
+  SurfacePoint surface;
+};
+
+/// The key lights' term of the fusion (KeyLights.h): sum_l col_l T_l s_l, and the
+/// specular sum_l col_l T_l spec_l added outside the albedo.
+struct KeyLighting
+{
+  const std::vector<KeyLight>* lights = nullptr;
+  bool shade = false;
+  Material material;
+
+  bool any() const { return this->lights && !this->lights->empty(); }
+
+  glm::dvec3 light(const glm::dvec3& p, double A, const SampleGeometry& g, glm::dvec3& specular) const
+  {
+    glm::dvec3 sum(0.0);
+    for (const KeyLight& l : *this->lights)
+    {
+      // A headlight's shadow along the view ray is the ray's own transmittance.
+      const double T = l.headlight ? 1.0 - A : l.shadow->at(p);
+      const glm::dvec3 toLight = l.headlight ? g.toEye : glm::normalize(l.direction);
+      const LightResponse r = keyLightResponse(this->shade, this->material, g.surface, toLight, g.toEye);
+      sum += l.color * (T * r.diffuse);
+      specular += l.color * (T * r.specular);
+    }
+    return sum;
+  }
+};
+
 /// Shading: the fusion of the ambient and the transmitted light (Eqs 13 to 15), with the
-/// weights the shading mode leaves.
+/// weights the shading mode leaves, and the key lights.
 struct Shading
 {
   double dim1; ///< weight of the ambient light
@@ -387,8 +424,11 @@ struct Shading
   bool plain;  ///< emission-absorption only
   const AmbientField* field; ///< null: no ambient term (shadingReadsField is false)
   AmbientInterpolation interpolation;
+  TransmittedReading transmitted;
+  KeyLighting keys;
+  InterfaceWeight interfaceWeight;
 
-  static Shading forParams(const RenderParams& params, const AmbientField* field)
+  static Shading forParams(const RenderParams& params, const AmbientField* field, const InterfaceWeight& weight)
   {
     Shading s;
     s.dim1 = params.mode == ShadingMode::TransmittedOnly ? 0.0 : params.dim1;
@@ -396,7 +436,17 @@ struct Shading
     s.plain = params.mode == ShadingMode::PlainDVR;
     s.field = shadingReadsField(params.mode, params.dim1) ? field : nullptr;
     s.interpolation = params.interpolation;
+    s.transmitted = params.transmitted;
+    s.keys = KeyLighting{ &params.keyLights, params.shade, params.material };
+    s.interfaceWeight = weight;
     return s;
+  }
+
+  /// Whether shade() reads the scalar gradient (SampleGeometry::surface).
+  bool needsGradient() const
+  {
+    return !this->plain &&
+      ((this->keys.any() && this->keys.shade) || (this->dim2 > 0.0 && this->transmitted != TransmittedReading::Headlight));
   }
 
   /// The ambient lookup: V at p over its normalisation (Eq 13, or the interpolation asked for).
@@ -408,17 +458,33 @@ struct Shading
 
   /// The colour of the sample at p lit by the fusion (Eq 15), A being the opacity in
   /// front of it, so that 1 - A is the transmitted headlight (Eq 14).
-  glm::dvec3 shade(glm::dvec3 rgb, const glm::dvec3& p, double A) const
+  glm::dvec3 shade(glm::dvec3 rgb, const glm::dvec3& p, double A, const SampleGeometry& g) const
   {
     if (this->plain)
     {
       return rgb;
     }
-    const double transmitted = 1.0 - A;
-    rgb *= this->dim1 * this->ambient(p) + this->dim2 * transmitted;
-    return rgb;
+    const double transmitted = (1.0 - A) * transmittedFactor(this->transmitted, g.surface, g.toEye);
+    glm::dvec3 specular(0.0);
+    const glm::dvec3 keys = this->keys.any() ? this->keys.light(p, A, g, specular) : glm::dvec3(0.0);
+    return rgb * (this->dim1 * this->ambient(p) + this->dim2 * transmitted + keys) + specular;
   }
 };
+
+/// The scalar gradient at p by central differences one point spacing apart (what the
+/// shader computes from its scalar texture).
+template <typename SampleScalar>
+glm::dvec3 scalarGradient(const SampleScalar& sampleScalar, const glm::dvec3& p, const glm::dvec3& spacing)
+{
+  glm::dvec3 grad;
+  for (int a = 0; a < 3; ++a)
+  {
+    glm::dvec3 o(0.0);
+    o[a] = spacing[a];
+    grad[a] = (sampleScalar(p + o) - sampleScalar(p - o)) / (2.0 * spacing[a]);
+  }
+  return grad;
+}
 
 /// Compositing: premultiplied front to back (Eq 16).
 void composite(const glm::dvec3& rgb, float alpha, glm::dvec3& C, double& A)
@@ -447,6 +513,7 @@ struct FusionCaster
   double sampleDistance;
   double earlyTermination;
   glm::dvec3 background;
+  glm::dvec3 spacing; ///< the volume's, for the gradient
 
   /// Samples one ray into C and A; returns the number of samples taken. The first sample
   /// is one full step inside (VTK), then every step, t from the step count as the shader
@@ -471,7 +538,12 @@ struct FusionCaster
       {
         continue;
       }
-      composite(this->shading.shade(rgb, p, A), alpha, C, A);
+      SampleGeometry geometry{ -ray.dir, SurfacePoint{} };
+      if (this->shading.needsGradient())
+      {
+        geometry.surface = surfacePoint(scalarGradient(sampleScalar, p, this->spacing), this->shading.interfaceWeight);
+      }
+      composite(this->shading.shade(rgb, p, A, geometry), alpha, C, A);
       if (A > this->earlyTermination)
       {
         break;
@@ -533,8 +605,13 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   const auto start = std::chrono::steady_clock::now();
   checkRenderInputs(volume, table, field, params);
   const double sd = resolveSampleDistance(volume, params.sampleDistance);
+  // Only the Schlick reading reads the interface weight (a pass over the data for the range).
+  const InterfaceWeight weight = params.transmitted == TransmittedReading::Schlick
+    ? InterfaceWeight::forRange(volume.finiteRange()[1] - volume.finiteRange()[0])
+    : InterfaceWeight{};
   const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
-    Shading::forParams(params, field), sd, params.earlyTermination, params.background };
+    Shading::forParams(params, field, weight), sd, params.earlyTermination,
+    params.background, volume.spacing };
 
   Image img;
   img.width = params.width;

@@ -128,13 +128,18 @@ std::vector<glm::dvec3> sphereDirections(int n, LightSet set)
 }
 
 LightRig::LightRig(int count, LightSet set, double discRadiusScale, const Box& box)
-  : Set(set)
+  : LightRig(sphereDirections(count, set), discRadiusScale, box)
+{
+  this->Set = set;
+}
+
+LightRig::LightRig(const std::vector<glm::dvec3>& omegas, double discRadiusScale, const Box& box)
 {
   checkParameter("DiscRadiusScale", discRadiusScale, "disc radius scale");
   this->Center = box.center();
   this->BoundingRadius = box.radius();
   this->DiscRadius = discRadiusScale * this->BoundingRadius;
-  for (const glm::dvec3& w : sphereDirections(count, set))
+  for (const glm::dvec3& w : omegas)
   {
     DiscLight l;
     l.omega = w;

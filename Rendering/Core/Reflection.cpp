@@ -28,8 +28,7 @@ InterfaceField computeInterfaces(const VolumeView& volume, const FieldGrid& grid
   {
     return f; // a constant volume has no interfaces
   }
-  // Interface weight thresholds: 0.5% and 2% of the data range per unit length.
-  const double tau0 = 0.005 * span, tau1 = 0.02 * span;
+  const InterfaceWeight weight = InterfaceWeight::forRange(span);
   dispatchScalars(volume,
     [&](const auto* data)
     {
@@ -56,10 +55,8 @@ InterfaceField computeInterfaces(const VolumeView& volume, const FieldGrid& grid
               {
                 continue;
               }
-              double x = (m - tau0) / (tau1 - tau0);
-              x = x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
               const std::size_t idx = row * grid.dims[0] + i;
-              f.g[idx] = static_cast<float>(x * x * (3.0 - 2.0 * x));
+              f.g[idx] = static_cast<float>(weight(m));
               f.nx[idx] = static_cast<float>(grad.x / m);
               f.ny[idx] = static_cast<float>(grad.y / m);
               f.nz[idx] = static_cast<float>(grad.z / m);

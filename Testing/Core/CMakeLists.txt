@@ -20,6 +20,7 @@ set(shadowless_core_tests
   TestOccupancy
   TestFusionPass
   TestMemoryLimit
+  TestKeyLights
 )
 # The fusion pass's description is checked against the shader's own text.
 set(TestFusionPass_ARGS "${PROJECT_SOURCE_DIR}/Rendering/VolumeOpenGL2/glsl/shadowlessFusionFS.glsl")

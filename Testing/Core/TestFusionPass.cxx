@@ -202,8 +202,13 @@ void everyDeclaredUniformIsBuilt()
 
 void constantsAreTheCoresEnums()
 {
-  // The enum tables whole, under the mapper's names, plus the clipping-plane count.
-  std::map<std::string, int> expected = { { "MAX_CLIP_PLANES", MaxClipPlanes } };
+  // The enum tables whole, under the mapper's names, plus the clipping-plane and key-light counts.
+  std::map<std::string, int> expected = { { "MAX_CLIP_PLANES", MaxClipPlanes },
+    { "MAX_KEY_LIGHTS", limits::KeyLightsMax } };
+  for (const EnumEntry& e : transmittedReadingSpec().entries)
+  {
+    expected[std::string("TRANSMITTED_") + e.vtkName] = e.value;
+  }
   for (const auto& prefixed : { std::make_pair("SHADING_", &shadingModeSpec()),
          std::make_pair("AMBIENT_", &ambientInterpolationSpec()) })
   {

@@ -200,6 +200,36 @@ int sweepAxis(const FieldGrid& grid, const glm::dvec3& omega);
 /// two slices of the sweep axis a, the shortest distance to the next cell plane.
 double slabStep(const FieldGrid& grid, const glm::dvec3& omega);
 
+/**
+ * The interface weight g of A6: smoothstep(tau0, tau1, |grad s|), with tau0 and tau1 0.5%
+ * and 2% of the data range per unit length, so that F = 0 in homogeneous regions. The one
+ * rule for the reflection pass (computeInterfaces), the Schlick reading of the
+ * transmitted term (TransmittedReading::Schlick, the CPU ray caster) and the fusion
+ * shader (its in_tau0 and in_tau1 uniforms come from here).
+ */
+struct InterfaceWeight
+{
+  double tau0 = 0.0;
+  double tau1 = 0.0;
+  /// The thresholds for a data range of `span` (max - min of the finite scalars); a
+  /// constant volume (span <= 0) has no interfaces: the weight is 0 everywhere.
+  static InterfaceWeight forRange(double span)
+  {
+    return span > 0.0 ? InterfaceWeight{ 0.005 * span, 0.02 * span } : InterfaceWeight{};
+  }
+  /// g for a gradient magnitude m (0 for NaN, 0 and without interfaces).
+  double operator()(double m) const
+  {
+    if (!(this->tau1 > this->tau0) || !(m > 0.0))
+    {
+      return 0.0;
+    }
+    double x = (m - this->tau0) / (this->tau1 - this->tau0);
+    x = x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
+    return x * x * (3.0 - 2.0 * x);
+  }
+};
+
 /// Schlick's approximation (Eq 9): F0 + (1 - F0)(1 - cos)^5.
 inline double schlick(double f0, double cosTheta)
 {

@@ -44,6 +44,10 @@ const EnumSpec& shadingModeSpec();
 /// The mapper's RenderBackend: GPU (the fusion shader) or CPU (the core's ray caster).
 const EnumSpec& renderBackendSpec();
 
+/// The reading of Eq 14's transmitted term (KeyLights.h, TransmittedReading): the
+/// headlight 1 - A, Schlick at F0 = 0 or a Lambert headlight on the scalar gradient.
+const EnumSpec& transmittedReadingSpec();
+
 /// All the tables above, in that order.
 std::vector<const EnumSpec*> enumSpecs();
 } // namespace shadowless

@@ -76,6 +76,18 @@ struct FusionPassScene
   AmbientInterpolation interpolation = AmbientInterpolation::MaskedTrilinear;
   std::vector<glm::dvec4> clipPlanes; ///< dataset coordinates, at most MaxClipPlanes
 
+  /// Key lights (KeyLights.h): at most limits::KeyLightsMax, every shadowed one on the
+  /// same grid; each one's shadow volume is the texture in_shadow<k> (a 1-texel volume of
+  /// 1 for a headlight and an unused slot), re-uploaded when shadowVersions[k] changes.
+  std::vector<KeyLight> keyLights;
+  std::array<unsigned long, limits::KeyLightsMax> shadowVersions{};
+  bool shade = false; ///< vtkVolumeProperty Shade
+  Material material;
+  TransmittedReading transmitted = TransmittedReading::Headlight;
+  /// The interface weight of the Schlick reading: InterfaceWeight::forRange of the
+  /// volume's finite range (the host knows it; the pass does not scan the data).
+  InterfaceWeight interfaceWeight;
+
   /// Change counters of the texels, for a host that keeps textures between frames (the
   /// VTK mapper re-uploads a texture only when its counter, size, format or filter
   /// changed); a host that uploads every frame leaves them at 0.
@@ -183,7 +195,9 @@ struct FusionShaderConstant
 };
 /// The shader's constants: every entry of shadingModeSpec() and ambientInterpolationSpec()
 /// (Enums.h) as SHADING_<the mapper's name> and AMBIENT_<the mapper's name> with its
-/// value (SHADING_PLAIN_DVR 3, AMBIENT_TRILINEAR 2), and MAX_CLIP_PLANES.
+/// value (SHADING_PLAIN_DVR 3, AMBIENT_TRILINEAR 2), every entry of
+/// transmittedReadingSpec() as TRANSMITTED_<the mapper's name> (TRANSMITTED_LAMBERT 2), MAX_CLIP_PLANES
+/// and MAX_KEY_LIGHTS.
 const std::vector<FusionShaderConstant>& fusionShaderConstants();
 
 /// The line of the shader that fusionShaderSource() replaces with the constants.

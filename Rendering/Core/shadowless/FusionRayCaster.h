@@ -9,6 +9,7 @@
 
 #include "shadowless/AmbientField.h"
 #include "shadowless/Interpolation.h"
+#include "shadowless/KeyLights.h"
 #include "shadowless/TransferFunction.h"
 #include "shadowless/Volume.h"
 
@@ -91,6 +92,16 @@ struct RenderParams
   /// Clipping planes in dataset coordinates (a, b, c, d): samples with
   /// a x + b y + c z + d < 0 are cut away (VTK keeps the side the normal points to).
   std::vector<glm::dvec4> clipPlanes;
+
+  /// Key lights (KeyLights.h): shadowed directional lights added to the fusion, each
+  /// shadow volume on the field grid; empty: none (Eq 15 as the paper has it).
+  std::vector<KeyLight> keyLights;
+  /// vtkVolumeProperty Shade: the key lights shade with Blinn-Phong on the scalar
+  /// gradient (material's coefficients) instead of isotropically.
+  bool shade = false;
+  Material material;
+  /// The reading of the transmitted term (Eq 14); the paper's 1 - A by default.
+  TransmittedReading transmitted = TransmittedReading::Headlight;
 
   void validate() const;
 };

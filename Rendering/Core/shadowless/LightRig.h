@@ -61,6 +61,8 @@ class LightRig
 {
 public:
   LightRig(int count, LightSet set, double discRadiusScale, const Box& box);
+  /// Lights along given unit directions omega (the key lights' shadow sweeps, KeyLights.h).
+  LightRig(const std::vector<glm::dvec3>& omegas, double discRadiusScale, const Box& box);
 
   int count() const { return static_cast<int>(this->Lights.size()); }
   const DiscLight& light(int j) const { return this->Lights[j]; }

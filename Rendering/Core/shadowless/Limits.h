@@ -55,6 +55,13 @@ constexpr double DimMax = 8.0;
 constexpr double Dim1Default = 0.6;
 constexpr double Dim2Default = 0.4;
 
+// Key lights (KeyLights.h): at most this many shade a render (each shadowed one is a
+// texture of the fusion shader, beside its five), and whether the mapper's KeyLights
+// toggle starts on (docs/core.md, "Key lights": the renderer's automatic headlight would
+// otherwise add its full intensity to every existing scene).
+constexpr int KeyLightsMax = 6;
+constexpr bool KeyLightsDefault = false;
+
 // Ray-casting step in dataset units; 0 means automatic: half the Eq 7 voxel, i.e. half
 // the smallest in-plane pixel spacing (Dr = h/2, algorithm.md 2.0), but no more than the
 // thinnest extent of the volume's point box over SamplesAcrossThinnestExtent, so that a

@@ -289,16 +289,141 @@ Fusion fusionWeights()
   return w;
 }
 
+// ---- Key lights and the transmitted readings (Rendering/Core/shadowless/KeyLights.h) --
+uniform int in_numKeyLights;
+uniform vec4 in_keyLightDir[MAX_KEY_LIGHTS];   // xyz: dataset, towards the light; w = 1: headlight
+uniform vec4 in_keyLightColor[MAX_KEY_LIGHTS]; // rgb: colour x intensity
+uniform sampler3D in_shadow0;                  // the lights' shadow volumes (transmittance)
+uniform sampler3D in_shadow1;
+uniform sampler3D in_shadow2;
+uniform sampler3D in_shadow3;
+uniform sampler3D in_shadow4;
+uniform sampler3D in_shadow5;
+uniform vec3 in_shadowOrigin;                  // their grid (the field's)
+uniform vec3 in_shadowSpacing;
+uniform vec3 in_shadowDimsF;
+uniform int in_shade;                          // vtkVolumeProperty Shade
+uniform float in_ambientK;
+uniform float in_diffuseK;
+uniform float in_specularK;
+uniform float in_specularPower;
+uniform int in_transmitted;                    // TRANSMITTED_HEADLIGHT, _SCHLICK or _LAMBERT
+uniform float in_tau0;                         // interface weight g = smoothstep(tau0, tau1, |grad s|)
+uniform float in_tau1;
+
+struct Surface
+{
+  vec3 normal;    // unit scalar gradient
+  bool hasNormal; // false where the gradient is zero or not finite
+  float weight;   // the interface weight g
+};
+
+float scalarAt(vec3 p)
+{
+  return texture(in_scalars, ((p - in_dataOrigin) / in_dataSpacing + 0.5) / in_dataDims).r;
+}
+
+// Central differences one point spacing apart (scalarGradient in the CPU caster).
+Surface surfaceAt(vec3 p)
+{
+  vec3 g;
+  for (int a = 0; a < 3; ++a)
+  {
+    vec3 o = vec3(0.0);
+    o[a] = in_dataSpacing[a];
+    g[a] = (scalarAt(p + o) - scalarAt(p - o)) / (2.0 * in_dataSpacing[a]);
+  }
+  Surface s;
+  float m = length(g);
+  s.hasNormal = !(isnan(m) || isinf(m)) && m > 0.0;
+  s.normal = s.hasNormal ? g / m : vec3(0.0);
+  s.weight = (s.hasNormal && in_tau1 > in_tau0) ? smoothstep(in_tau0, in_tau1, m) : 0.0;
+  return s;
+}
+
+bool needsSurface(Fusion w)
+{
+  return (in_numKeyLights > 0 && in_shade == 1) || (w.dim2 > 0.0 && in_transmitted != TRANSMITTED_HEADLIGHT);
+}
+
+// What the reading multiplies 1 - A by (transmittedFactor).
+float transmittedFactor(Surface s, vec3 toEye)
+{
+  if (in_transmitted == TRANSMITTED_HEADLIGHT)
+  {
+    return 1.0;
+  }
+  float c = s.hasNormal ? min(abs(dot(s.normal, toEye)), 1.0) : 1.0;
+  if (in_transmitted == TRANSMITTED_LAMBERT)
+  {
+    return c;
+  }
+  float m = 1.0 - c;
+  return 1.0 - s.weight * (m * m * m * m * m);
+}
+
+float shadowAt(int l, vec3 p)
+{
+  vec3 tc = (p - in_shadowOrigin) / (in_shadowSpacing * in_shadowDimsF);
+  if (l == 0) return texture(in_shadow0, tc).r;
+  if (l == 1) return texture(in_shadow1, tc).r;
+  if (l == 2) return texture(in_shadow2, tc).r;
+  if (l == 3) return texture(in_shadow3, tc).r;
+  if (l == 4) return texture(in_shadow4, tc).r;
+  return texture(in_shadow5, tc).r;
+}
+
+// sum_l col_l T_l s_l, and the specular sum_l col_l T_l spec_l (keyLightResponse).
+vec3 keyLights(vec3 p, float A, Surface s, vec3 toEye, inout vec3 specular)
+{
+  vec3 sum = vec3(0.0);
+  for (int l = 0; l < in_numKeyLights; ++l)
+  {
+    bool head = in_keyLightDir[l].w > 0.5;
+    float T = head ? 1.0 - A : shadowAt(l, p);
+    vec3 toLight = head ? toEye : in_keyLightDir[l].xyz;
+    float diffuse = 1.0;
+    float spec = 0.0;
+    if (in_shade == 1)
+    {
+      diffuse = in_ambientK + in_diffuseK;
+      if (s.hasNormal)
+      {
+        diffuse = in_ambientK + in_diffuseK * abs(dot(s.normal, toLight));
+        vec3 h = toLight + toEye;
+        float hl = length(h);
+        if (in_specularK > 0.0 && hl > 1e-12)
+        {
+          spec = in_specularK * pow(min(abs(dot(s.normal, h / hl)), 1.0), in_specularPower);
+        }
+      }
+    }
+    sum += in_keyLightColor[l].rgb * (T * diffuse);
+    specular += in_keyLightColor[l].rgb * (T * spec);
+  }
+  return sum;
+}
+
 // The sample's colour rgb at p lit by the fusion, A being the opacity in front of it.
-vec3 shade(vec3 rgb, vec3 p, float A, Fusion w)
+vec3 shade(vec3 rgb, vec3 p, float A, Fusion w, vec3 toEye)
 {
   if (w.plain)
   {
     return rgb;
   }
   float ambient = w.useAmbient ? ambientAt(p) * in_invNorm : 0.0; // Eq 13
-  float transmitted = 1.0 - A;                                      // Eq 14
-  return rgb * (w.dim1 * ambient + w.dim2 * transmitted);           // Eq 15
+  Surface s;
+  s.hasNormal = false;
+  s.normal = vec3(0.0);
+  s.weight = 0.0;
+  if (needsSurface(w))
+  {
+    s = surfaceAt(p);
+  }
+  float transmitted = (1.0 - A) * transmittedFactor(s, toEye);     // Eq 14, as read
+  vec3 specular = vec3(0.0);
+  vec3 keys = in_numKeyLights > 0 ? keyLights(p, A, s, toEye, specular) : vec3(0.0);
+  return rgb * (w.dim1 * ambient + w.dim2 * transmitted + keys) + specular; // Eq 15 with key lights
 }
 
 // ---- Compositing: premultiplied front to back (Eq 16) -----------------------------
@@ -342,7 +467,7 @@ void main()
     {
       continue;
     }
-    composite(shade(clamp(tf.rgb, 0.0, 1.0), p, A, w), tf.a, C, A);
+    composite(shade(clamp(tf.rgb, 0.0, 1.0), p, A, w, -ray.dir), tf.a, C, A);
     if (A > in_threshold)
     {
       break;
