@@ -404,6 +404,27 @@ int vtkAmbientFieldVolumeRepresentation::GetRenderBackend()
 }
 
 //----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetKeyLights(int value)
+{
+  this->Mapper->SetKeyLights(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetKeyLights()
+{
+  return this->Mapper->GetKeyLights();
+}
+
+void vtkAmbientFieldVolumeRepresentation::SetTransmittedReading(int value)
+{
+  this->Mapper->SetTransmittedReading(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetTransmittedReading()
+{
+  return this->Mapper->GetTransmittedReading();
+}
+
+//----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::SetAsynchronousPrecompute(int value)
 {
   this->Mapper->SetAsynchronousPrecompute(value);

@@ -22,9 +22,12 @@
  * @warning The precompute is synchronous: the process that holds the data (the builtin
  * server of the GUI, pvserver, each pvbatch rank) is busy until it finishes. In parallel
  * runs each rank lights only its own piece, so lighting differs near piece boundaries.
- * The properties of the Volume representation that only ParaView's mappers understand
- * (VolumeRenderingMode, Shade, GlobalIlluminationReach, VolumetricScatteringBlending,
- * 2D transfer functions, cropping) have no effect here; a blend mode other than composite
+ * The view's lights (the Light Inspector's light kit and headlight) reach the mapper
+ * through the renderer; with KeyLights on they light the volume, and the Volume
+ * representation's Shade, Ambient, Diffuse, Specular and SpecularPower (set on the shared
+ * vtkVolumeProperty) shape them. The properties of the Volume representation that only
+ * ParaView's mappers understand (VolumeRenderingMode, GlobalIlluminationReach,
+ * VolumetricScatteringBlending, 2D transfer functions, cropping) have no effect here; a blend mode other than composite
  * is reported as an error and draws nothing.
  */
 #ifndef vtkAmbientFieldVolumeRepresentation_h
@@ -102,6 +105,10 @@ public:
   int GetNumberOfThreads();
   void SetMemoryLimitGiB(double value);
   double GetMemoryLimitGiB();
+  void SetKeyLights(int value);
+  int GetKeyLights();
+  void SetTransmittedReading(int value);
+  int GetTransmittedReading();
   ///@}
 
   ///@{

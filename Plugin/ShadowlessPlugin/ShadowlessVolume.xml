@@ -136,6 +136,24 @@
         </EnumerationDomain>
         <Documentation>Fusion (Eq 15), the ambient term alone, the transmitted term alone (needs no field), or plain emission-absorption volume rendering as ParaView's Volume unshaded (needs no field). Does not recompute the field.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="KeyLights"
+                            command="SetKeyLights"
+                            number_of_elements="1"
+                            default_values="0">
+        <BooleanDomain name="bool" />
+        <Documentation>Light the volume also with the view's lights (the Light Inspector's light kit, headlight and added lights), each with its colour and intensity and a shadow: a headlight's is free, every other light's is a transmittance volume on the field's grid, swept again only when its direction relative to the volume, the opacity or the data change (light-kit lights follow the camera, so they are swept on every camera move). With Shade on (the Volume representation's Lighting), they shade with Blinn-Phong on the scalar gradient and its Ambient, Diffuse, Specular and Specular Power. Does not recompute the field.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="TransmittedReading"
+                            command="SetTransmittedReading"
+                            number_of_elements="1"
+                            default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Headlight (1 - A)" />
+          <Entry value="1" text="Schlick" />
+          <Entry value="2" text="Lambert" />
+        </EnumerationDomain>
+        <Documentation>The reading of the transmitted term Dim2 (1 - A) r: the paper's (r = 1), Schlick at F0 = 0 on the scalar gradient (r = 1 - g (1 - |n.v|)^5) or a Lambert headlight (r = |n.v|). Does not recompute the field.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="RenderBackend"
                             command="SetRenderBackend"
                             number_of_elements="1"
@@ -222,6 +240,8 @@
           <Property name="SampleDistance" />
           <Property name="EarlyTerminationThreshold" />
           <Property name="ShadingMode" />
+          <Property name="KeyLights" />
+          <Property name="TransmittedReading" />
           <Property name="RenderBackend" />
           <Property name="NumberOfThreads" />
           <Property name="MemoryLimitGiB" />

@@ -162,6 +162,15 @@ struct HostScene
     s.mode = params.mode;
     s.interpolation = params.interpolation;
     s.clipPlanes = params.clipPlanes;
+    s.keyLights = params.keyLights; // shadow volumes upload on every frame: versions stay 0
+    s.shade = params.shade;
+    s.material = params.material;
+    s.transmitted = params.transmitted;
+    if (params.transmitted == TransmittedReading::Schlick)
+    {
+      const auto range = volume.finiteRange(); // as the CPU ray caster computes it
+      s.interfaceWeight = InterfaceWeight::forRange(range[1] - range[0]);
+    }
   }
   HostScene(const HostScene&) = delete;
   HostScene& operator=(const HostScene&) = delete;

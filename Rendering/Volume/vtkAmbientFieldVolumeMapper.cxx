@@ -5,6 +5,8 @@
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
 #include "vtkImageData.h"
+#include "vtkLight.h"
+#include "vtkLightCollection.h"
 #include "vtkMath.h"
 #include "vtkMatrix3x3.h"
 #include "vtkMatrix4x4.h"
@@ -25,14 +27,19 @@
 #include "shadowless/Enums.h"
 #include "shadowless/FusionPass.h"
 #include "shadowless/FusionRayCaster.h"
+#include "shadowless/KeyLights.h"
 #include "shadowless/Limits.h"
 #include "shadowless/Occupancy.h"
 #include "shadowless/TransferFunction.h"
 
+#include <glm/geometric.hpp>
 #include <glm/gtc/type_ptr.hpp>
+#include <glm/mat3x3.hpp>
 #include <glm/mat4x4.hpp>
+#include <glm/matrix.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -134,6 +141,7 @@ SHADOWLESS_ENUM_SETTER(FieldPrecision, FLOAT32, FLOAT16)
 SHADOWLESS_ENUM_SETTER(AmbientInterpolation, INVERSE_DISTANCE, TRILINEAR)
 SHADOWLESS_ENUM_SETTER(ShadingMode, FUSION, PLAIN_DVR)
 SHADOWLESS_ENUM_SETTER(RenderBackend, GPU, CPU)
+SHADOWLESS_ENUM_SETTER(TransmittedReading, HEADLIGHT, LAMBERT)
 #undef SHADOWLESS_ENUM_SETTER
 
 namespace
@@ -286,6 +294,21 @@ struct vtkAmbientFieldVolumeMapper::Internals
   vtkWeakPointer<vtkRenderWindowInteractor> timerInteractor;
   int timerId = -1;
   unsigned long timerObserver = 0;
+
+  // Key-light shadows: the medium they are swept through (the data and the opacity on
+  // the field's grid) and one shadow volume per light slot, each kept while its direction holds.
+  shadowless::ClassifiedMedium shadowMedium;
+  std::tuple<const void*, const void*, vtkMTimeType, std::uint64_t, int> mediumKey{};
+  bool hasMedium = false;
+  struct ShadowSlot
+  {
+    shadowless::ShadowVolume volume;
+    unsigned long version = 0;
+    bool valid = false;
+  };
+  std::array<ShadowSlot, lim::KeyLightsMax> shadows;
+  unsigned long shadowCounter = 0;
+  bool warnedLightCount = false;
 };
 
 vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
@@ -310,6 +333,10 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , RenderBackend(GPU)
   , NumberOfThreads(0)
   , AsynchronousPrecompute(0)
+  , KeyLights(lim::KeyLightsDefault ? 1 : 0)
+  , TransmittedReading(HEADLIGHT)
+  , ShadowComputeCount(0)
+  , LastShadowSeconds(0.0)
   , MemoryLimitGiB(lim::MemoryLimitGiBDefault)
   , LastPrecomputeSeconds(0.0)
   , FieldMemoryBytes(0)
@@ -1121,6 +1148,15 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   {
     rp.clipPlanes.emplace_back(v.ClipPlanes[i][0], v.ClipPlanes[i][1], v.ClipPlanes[i][2], v.ClipPlanes[i][3]);
   }
+  shadowless::KeyLightFrame lights;
+  if (!this->PrepareKeyLights(ren, vol, v, lights))
+  {
+    return false;
+  }
+  rp.keyLights = lights.lights;
+  rp.shade = lights.shade;
+  rp.material = lights.material;
+  rp.transmitted = lights.transmitted;
   try
   {
     const shadowless::Image img =
@@ -1133,6 +1169,129 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
     return false;
   }
   return true;
+}
+
+//------------------------------------------------------------------------------
+// Key lights (shadowless/KeyLights.h).
+bool vtkAmbientFieldVolumeMapper::PrepareKeyLights(
+  vtkRenderer* ren, vtkVolume* vol, const PreparedView& view, shadowless::KeyLightFrame& frame)
+{
+  Internals& in = *this->Internal;
+  vtkVolumeProperty* prop = vol->GetProperty();
+  frame = shadowless::KeyLightFrame{};
+  frame.shade = prop->GetShade(0) != 0;
+  frame.material.ambient = prop->GetAmbient(0);
+  frame.material.diffuse = prop->GetDiffuse(0);
+  frame.material.specular = prop->GetSpecular(0);
+  frame.material.specularPower = prop->GetSpecularPower(0);
+  frame.transmitted = static_cast<shadowless::TransmittedReading>(this->TransmittedReading);
+  frame.interfaceWeight = shadowless::InterfaceWeight::forRange(in.tableRange[1] - in.tableRange[0]);
+  this->LastShadowSeconds = 0.0;
+  if (!this->KeyLights || !ren)
+  {
+    return true;
+  }
+  this->CollectKeyLights(ren, view, frame);
+  try
+  {
+    this->UpdateShadows(frame);
+  }
+  catch (const std::exception& e)
+  {
+    this->SetLastError(std::string("vtkAmbientFieldVolumeMapper: key-light shadows: ") + e.what());
+    return false;
+  }
+  return true;
+}
+
+void vtkAmbientFieldVolumeMapper::CollectKeyLights(
+  vtkRenderer* ren, const PreparedView& view, shadowless::KeyLightFrame& frame)
+{
+  // World -> dataset for directions: the inverse of the linear part of DataToWorld.
+  const glm::dmat4 dataToWorld = shadowless::matrixFromRowMajor(view.DataToWorld);
+  const glm::dmat3 toData = glm::inverse(glm::dmat3(dataToWorld));
+  const glm::dvec3 centreData = this->Internal->view.pointBox().center();
+  const glm::dvec3 centreWorld = glm::dvec3(dataToWorld * glm::dvec4(centreData, 1.0));
+  vtkLightCollection* lights = ren->GetLights();
+  vtkCollectionSimpleIterator it;
+  lights->InitTraversal(it);
+  int skipped = 0;
+  while (vtkLight* l = lights->GetNextLight(it))
+  {
+    if (!l->GetSwitch() || !(l->GetIntensity() > 0.0))
+    {
+      continue;
+    }
+    if (frame.lights.size() >= static_cast<std::size_t>(lim::KeyLightsMax))
+    {
+      ++skipped;
+      continue;
+    }
+    shadowless::KeyLight k;
+    const double* c = l->GetDiffuseColor();
+    k.color = glm::dvec3(c[0], c[1], c[2]) * l->GetIntensity();
+    k.headlight = l->LightTypeIsHeadlight();
+    double p[3], f[3];
+    l->GetTransformedPosition(p);
+    l->GetTransformedFocalPoint(f);
+    const glm::dvec3 pos(p[0], p[1], p[2]);
+    const glm::dvec3 toLight = l->GetPositional() ? pos - centreWorld : pos - glm::dvec3(f[0], f[1], f[2]);
+    const glm::dvec3 d = toData * toLight;
+    if (!k.headlight && !(glm::length(d) > 0.0))
+    {
+      continue; // a light at its focal point has no direction
+    }
+    k.direction = k.headlight ? glm::dvec3(0.0, 0.0, 1.0) : glm::normalize(d);
+    frame.lights.push_back(k);
+  }
+  if (skipped > 0 && !this->Internal->warnedLightCount)
+  {
+    vtkWarningMacro(<< "the renderer has " << frame.lights.size() + skipped << " lights switched on; key lights use the first "
+                    << lim::KeyLightsMax);
+    this->Internal->warnedLightCount = true;
+  }
+}
+
+void vtkAmbientFieldVolumeMapper::UpdateShadows(shadowless::KeyLightFrame& frame)
+{
+  Internals& in = *this->Internal;
+  const int divisor = static_cast<int>(std::lround(1.0 / this->FieldResolutionScale));
+  const auto key = std::make_tuple(in.scalarsImage, in.scalarsArray, in.scalarsTime, in.table.opacityHash(), divisor);
+  bool needsMedium = false;
+  for (const shadowless::KeyLight& l : frame.lights)
+  {
+    needsMedium = needsMedium || !l.headlight;
+  }
+  if (needsMedium && (!in.hasMedium || in.mediumKey != key))
+  {
+    in.shadowMedium = shadowless::classifyShadowMedium(in.view, in.table, divisor, this->NumberOfThreads);
+    in.mediumKey = key;
+    in.hasMedium = true;
+    for (Internals::ShadowSlot& slot : in.shadows)
+    {
+      slot.valid = false;
+    }
+  }
+  frame.versions.assign(frame.lights.size(), 0);
+  for (std::size_t k = 0; k < frame.lights.size(); ++k)
+  {
+    shadowless::KeyLight& l = frame.lights[k];
+    if (l.headlight)
+    {
+      continue; // its shadow is the ray's own transmittance
+    }
+    Internals::ShadowSlot& slot = in.shadows[k];
+    if (!slot.valid || glm::length(slot.volume.omega - l.direction) > 1e-9)
+    {
+      slot.volume = shadowless::computeShadowVolume(in.shadowMedium, l.direction, this->NumberOfThreads);
+      slot.version = ++in.shadowCounter;
+      slot.valid = true;
+      ++this->ShadowComputeCount;
+      this->LastShadowSeconds += slot.volume.seconds;
+    }
+    l.shadow = &slot.volume;
+    frame.versions[k] = slot.version;
+  }
 }
 
 double* vtkAmbientFieldVolumeMapper::GetBounds()
@@ -1191,4 +1350,10 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "LastPrecomputeSeconds: " << this->LastPrecomputeSeconds << "\n";
   os << indent << "FieldMemoryBytes: " << this->FieldMemoryBytes << "\n";
   os << indent << "PrecomputeCount: " << this->PrecomputeCount << "\n";
+  os << indent << "KeyLights: " << this->KeyLights << "\n";
+  os << indent << "TransmittedReading: "
+     << shadowless::transmittedReadingName(static_cast<shadowless::TransmittedReading>(this->TransmittedReading))
+     << "\n";
+  os << indent << "ShadowComputeCount: " << this->ShadowComputeCount << "\n";
+  os << indent << "LastShadowSeconds: " << this->LastShadowSeconds << "\n";
 }

@@ -10,6 +10,9 @@
  *
  *   C = c(s) * (Dim1 * A(p) + Dim2 * (1 - alpha_accumulated))
  *
+ * and, with KeyLights on, with the renderer's vtkLights, each casting a shadow
+ * (SetKeyLights(); shadowless/KeyLights.h).
+ *
  * The field is computed on the CPU (all cores) whenever something it depends on changes
  * (progress through vtkCommand::ProgressEvent; SetAbortExecute(1) from an observer
  * cancels it, and the render then draws nothing; an aborted or failed precompute is not
@@ -48,6 +51,10 @@
 #include <memory> // for std::unique_ptr
 #include <string> // for std::string
 
+namespace shadowless
+{
+struct KeyLightFrame;
+}
 class vtkRenderWindowInteractor;
 class vtkDataArray;
 class vtkImageData;
@@ -88,6 +95,12 @@ public:
   {
     GPU = 0, ///< the fusion shader (OpenGL)
     CPU = 1  ///< the core's CPU reference ray caster, drawn as an image
+  };
+  enum TransmittedReadings
+  {
+    HEADLIGHT = 0, ///< 1 - A: Eq 14 as the paper reads it (no shape cue)
+    SCHLICK = 1,   ///< (1 - A)(1 - g (1 - |n.v|)^5): Schlick at F0 = 0 on the scalar gradient
+    LAMBERT = 2    ///< (1 - A)|n.v|: a Lambert headlight on the scalar gradient
   };
 
   ///@{
@@ -249,6 +262,51 @@ public:
   vtkGetMacro(RenderBackend, int);
   void SetRenderBackendToGPU() { this->SetRenderBackend(GPU); }
   void SetRenderBackendToCPU() { this->SetRenderBackend(CPU); }
+  ///@}
+
+  ///@{
+  /**
+   * Key lights (default off, shadowless::limits::KeyLightsDefault): the renderer's
+   * switched-on vtkLights light the volume too, each with its colour times its intensity
+   * and a shadow: C = c (Dim1 A + sum_l col_l T_l s_l + Dim2 (1 - A) r) + specular
+   * (shadowless/KeyLights.h). A headlight's shadow is the ray's own transmittance (free);
+   * every other light's is a transmittance volume on the field's grid, swept like the
+   * field for one direction (positional lights count as directional, from the volume's
+   * centre towards their position). It is recomputed only when the light's direction
+   * relative to the volume, the opacity transfer function or the data change: scene
+   * lights never on camera moves, camera lights (vtkLightKit's) on every camera move
+   * (GetLastShadowSeconds(); docs/core.md, "Key lights"). At most
+   * shadowless::limits::KeyLightsMax lights are used (a warning names the rest). With
+   * the volume property's Shade on, they shade with two-sided Blinn-Phong on the scalar
+   * gradient (its Ambient, Diffuse, Specular and SpecularPower), else isotropically; Shade
+   * has no other effect. Does not invalidate the field.
+   */
+  vtkSetMacro(KeyLights, vtkTypeBool);
+  vtkGetMacro(KeyLights, vtkTypeBool);
+  vtkBooleanMacro(KeyLights, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * The reading of the transmitted term Dim2 (1 - A) r: HEADLIGHT (default, r = 1),
+   * SCHLICK (r = 1 - g (1 - |n.v|)^5, g the reflection pass's interface weight) or LAMBERT
+   * (r = |n.v|), n the scalar gradient (docs/core.md, "The transmitted term"). Does not
+   * invalidate the field.
+   */
+  virtual void SetTransmittedReading(int);
+  vtkGetMacro(TransmittedReading, int);
+  void SetTransmittedReadingToHeadlight() { this->SetTransmittedReading(HEADLIGHT); }
+  void SetTransmittedReadingToSchlick() { this->SetTransmittedReading(SCHLICK); }
+  void SetTransmittedReadingToLambert() { this->SetTransmittedReading(LAMBERT); }
+  ///@}
+
+  ///@{
+  /**
+   * Read-only: shadow volumes swept so far (tests use it to prove what does not
+   * recompute) and the wall time of the last frame's sweeps (0 when it swept none).
+   */
+  vtkGetMacro(ShadowComputeCount, int);
+  vtkGetMacro(LastShadowSeconds, double);
   ///@}
 
   ///@{
@@ -434,6 +492,11 @@ protected:
   /// shading needs it, the field. Returns false (error reported) when nothing can render.
   bool PrepareInput(vtkVolume* vol, PreparedView& view);
   void SetLastError(const std::string& text);
+  /// The key lights of this frame (KeyLights on; empty when off or without a renderer)
+  /// with their shadow volumes brought up to date, Shade, the material and the
+  /// transmitted reading. Call after PrepareInput(). Returns false (error reported) when
+  /// a shadow cannot be computed.
+  bool PrepareKeyLights(vtkRenderer* ren, vtkVolume* vol, const PreparedView& view, shadowless::KeyLightFrame& frame);
   /// Render() calls it first: notes the window's interactor and, when a precompute is
   /// pending, makes sure a timer polls it.
   void WatchPrecompute(vtkRenderer* ren);
@@ -456,6 +519,10 @@ protected:
   int RenderBackend;
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
+  vtkTypeBool KeyLights;
+  int TransmittedReading;
+  int ShadowComputeCount;
+  double LastShadowSeconds;
   double MemoryLimitGiB;
   double LastPrecomputeSeconds;
   vtkIdType FieldMemoryBytes;
@@ -486,6 +553,10 @@ private:
   void DirectionMatrix(vtkVolume* vol, vtkImageData* image, PreparedView& out);
   void ClipPlanesInData(PreparedView& out);
   void UpdateOccupancy(PreparedView& out);
+  /// PrepareKeyLights()'s steps: the renderer's lights in dataset coordinates, and the
+  /// shadow volume of each (the classified medium, then one sweep per moved light).
+  void CollectKeyLights(vtkRenderer* ren, const PreparedView& view, shadowless::KeyLightFrame& frame);
+  void UpdateShadows(shadowless::KeyLightFrame& frame);
 
   /// The key of the inputs PrepareFieldInputs() made current.
   FieldKey CurrentFieldKey();

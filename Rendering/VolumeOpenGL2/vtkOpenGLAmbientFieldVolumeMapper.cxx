@@ -412,7 +412,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   ostate->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
 
   const bool drawn = this->RenderBackend == CPU ? this->DrawCPUImage(ren, vol, renWin, viewport)
-                                                : this->DrawFusionQuad(ren, renWin, v, viewport);
+                                                : this->DrawFusionQuad(ren, vol, renWin, v, viewport);
   if (drawn)
   {
     this->LastRenderSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -468,8 +468,22 @@ void vtkOpenGLAmbientFieldVolumeMapper::FillFusionScene(
   s.occupancyVersion = v.OccupancyVersion;
 }
 
+void vtkOpenGLAmbientFieldVolumeMapper::FillKeyLights(
+  const shadowless::KeyLightFrame& lights, shadowless::FusionPassScene& s)
+{
+  s.keyLights = lights.lights;
+  for (std::size_t k = 0; k < lights.versions.size() && k < s.shadowVersions.size(); ++k)
+  {
+    s.shadowVersions[k] = lights.versions[k];
+  }
+  s.shade = lights.shade;
+  s.material = lights.material;
+  s.transmitted = lights.transmitted;
+  s.interfaceWeight = lights.interfaceWeight;
+}
+
 bool vtkOpenGLAmbientFieldVolumeMapper::DrawFusionQuad(
-  vtkRenderer* ren, vtkOpenGLRenderWindow* renWin, const PreparedView& v, const int viewport[4])
+  vtkRenderer* ren, vtkVolume* vol, vtkOpenGLRenderWindow* renWin, const PreparedView& v, const int viewport[4])
 {
   GLState& gl = *this->GL;
   const std::array<int, 3> fieldDims{ v.FieldDims[0], v.FieldDims[1], v.FieldDims[2] };
@@ -480,11 +494,17 @@ bool vtkOpenGLAmbientFieldVolumeMapper::DrawFusionQuad(
     this->SetLastError("vtkOpenGLAmbientFieldVolumeMapper: " + oversized);
     return false;
   }
+  shadowless::KeyLightFrame lights;
+  if (!this->PrepareKeyLights(ren, vol, v, lights))
+  {
+    return false;
+  }
   shadowless::FusionPassInputs pass;
   try
   {
     shadowless::FusionPassScene scene;
     this->FillFusionScene(ren, v, viewport, scene);
+    FillKeyLights(lights, scene);
     pass = shadowless::buildFusionPass(scene);
   }
   catch (const std::exception& e)

@@ -68,7 +68,10 @@ private:
   // Render()'s steps; viewport is x, y, width, height in window pixels. Each returns
   // whether it drew (false with the error reported).
   void FillFusionScene(vtkRenderer* ren, const PreparedView& v, const int viewport[4], shadowless::FusionPassScene& s);
-  bool DrawFusionQuad(vtkRenderer* ren, vtkOpenGLRenderWindow* renWin, const PreparedView& v, const int viewport[4]);
+  bool DrawFusionQuad(vtkRenderer* ren, vtkVolume* vol, vtkOpenGLRenderWindow* renWin, const PreparedView& v,
+    const int viewport[4]);
+  /// The key lights of the frame (PrepareKeyLights) into the scene.
+  static void FillKeyLights(const shadowless::KeyLightFrame& lights, shadowless::FusionPassScene& s);
   bool DrawCPUImage(vtkRenderer* ren, vtkVolume* vol, vtkOpenGLRenderWindow* renWin, const int viewport[4]);
 };
 

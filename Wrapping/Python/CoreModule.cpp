@@ -18,6 +18,7 @@
 #include "shadowless/Enums.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Interpolation.h"
+#include "shadowless/KeyLights.h"
 #include "shadowless/LightRig.h"
 #include "shadowless/Limits.h"
 #include "shadowless/TransferFunction.h"
@@ -37,7 +38,10 @@
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
 
+#include <glm/geometric.hpp>
+
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <cstring>
@@ -386,6 +390,7 @@ const Choices<LightSet> LightSets{ lightSetSpec() };
 const Choices<FieldPrecision> Precisions{ fieldPrecisionSpec() };
 const Choices<ShadingMode> Modes{ shadingModeSpec() };
 const Choices<AmbientInterpolation> Interpolations{ ambientInterpolationSpec() };
+const Choices<TransmittedReading> TransmittedReadings{ transmittedReadingSpec() };
 
 /// The field scales allowed: 1/d for the powers of two d in the divisor's range.
 std::vector<int> allowedDivisors()
@@ -842,12 +847,114 @@ py::dict glRender(const std::string& backend, const VolumeView& view, const Tran
 }
 #endif
 
+// ---- key lights (KeyLights.h) ------------------------------------------------------------
+
+/// A key light from a dict: direction (x, y, z) in dataset coordinates towards the light,
+/// or headlight=True; intensity (>= 0, default 1) times color (default (1, 1, 1)).
+KeyLight keyLightArg(const std::string& fn, std::size_t i, py::handle item)
+{
+  const std::string what = fn + ": key_lights[" + std::to_string(i) + "]";
+  if (!py::isinstance<py::dict>(item))
+  {
+    throw py::type_error(what + " must be a dict (direction, intensity, color, headlight), got " + reprOf(item));
+  }
+  const py::dict d = py::reinterpret_borrow<py::dict>(item);
+  for (auto kv : d)
+  {
+    const std::string key = py::str(kv.first);
+    if (key != "direction" && key != "intensity" && key != "color" && key != "headlight")
+    {
+      valueError(what + " has an unknown key '" + key + "' (known: direction, intensity, color, headlight)");
+    }
+  }
+  KeyLight l;
+  l.headlight = d.contains("headlight") && d["headlight"].cast<bool>();
+  if (!l.headlight)
+  {
+    if (!d.contains("direction"))
+    {
+      valueError(what + " needs a direction (or headlight=True)");
+    }
+    const auto v = numbers(d["direction"], 3, what + ": direction must be (x, y, z)");
+    l.direction = glm::dvec3(v[0], v[1], v[2]);
+    if (!(std::isfinite(glm::length(l.direction)) && glm::length(l.direction) > 0.0))
+    {
+      valueError(what + ": direction must be finite and non-zero, got " + reprOf(d["direction"]));
+    }
+    l.direction = glm::normalize(l.direction);
+  }
+  const double intensity = d.contains("intensity") ? d["intensity"].cast<double>() : 1.0;
+  const glm::dvec3 color = d.contains("color") ? vec3Arg(what, "color", d["color"]) : glm::dvec3(1.0);
+  if (!(intensity >= 0.0 && intensity <= limits::DimMax))
+  {
+    valueError(what + ": intensity is " + num(intensity) + "; it must be in [0, " + num(limits::DimMax) + "]");
+  }
+  l.color = color * intensity;
+  return l;
+}
+
+/// vtkVolumeProperty's coefficients from a dict (ambient, diffuse, specular,
+/// specular_power), each defaulting to the property's default.
+Material materialArg(const std::string& fn, py::object material)
+{
+  Material m;
+  if (material.is_none())
+  {
+    return m;
+  }
+  if (!py::isinstance<py::dict>(material))
+  {
+    throw py::type_error(fn + ": material must be None or a dict, got " + reprOf(material));
+  }
+  for (auto kv : py::reinterpret_borrow<py::dict>(material))
+  {
+    const std::string key = py::str(kv.first);
+    const double v = kv.second.cast<double>();
+    if (key == "ambient") m.ambient = v;
+    else if (key == "diffuse") m.diffuse = v;
+    else if (key == "specular") m.specular = v;
+    else if (key == "specular_power") m.specularPower = v;
+    else valueError(fn + ": material has an unknown key '" + key + "' (known: ambient, diffuse, specular, specular_power)");
+  }
+  prefixed(fn, [&] { m.validate(); });
+  return m;
+}
+
+/// The shadow volumes of the non-headlight key lights (one sweep each through the medium
+/// classified on the field grid of `divisor`), pointed to by the lights.
+double computeShadows(const VolumeView& v, const TransferTable& table, int divisor, int threads,
+  std::vector<KeyLight>& lights, std::vector<ShadowVolume>& shadows)
+{
+  const auto start = std::chrono::steady_clock::now();
+  shadows.reserve(lights.size()); // the lights point into it
+  bool any = false;
+  for (const KeyLight& l : lights)
+  {
+    any = any || !l.headlight;
+  }
+  if (!any)
+  {
+    return 0.0;
+  }
+  const ClassifiedMedium medium = classifyShadowMedium(v, table, divisor, threads);
+  for (KeyLight& l : lights)
+  {
+    if (!l.headlight)
+    {
+      shadows.push_back(computeShadowVolume(medium, l.direction, threads));
+      l.shadow = &shadows.back();
+    }
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
   py::object color, double unitDistance, py::object scalarRange, py::object field, int width,
   int height, double azimuth, double elevation, double viewAngle, double dim1, double dim2,
   const std::string& mode, const std::string& interpolation, double sampleDistance,
   double earlyTermination, bool linear, py::object background, int threads, py::object camera,
-  const std::string& backend, int timedFrames)
+  const std::string& backend, int timedFrames, py::object keyLights, bool shade, py::object material,
+  const std::string& transmitted, double shadowScale)
 {
   const std::string fn = "render";
   const bool onGL = backend != "cpu";
@@ -896,7 +1003,19 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   rp.linearScalars = linear;
   rp.background = vec3Arg(fn, "background", background);
   rp.threads = threads;
-  prefixed(fn, [&] { rp.validate(); });
+  rp.shade = shade;
+  rp.material = materialArg(fn, material);
+  rp.transmitted = choiceArg(fn, "transmitted", transmitted, TransmittedReadings);
+  if (!keyLights.is_none())
+  {
+    std::size_t i = 0;
+    for (py::handle item : keyLights)
+    {
+      rp.keyLights.push_back(keyLightArg(fn, i++, item));
+    }
+  }
+  const int shadowDivisor = divisorArg(fn, shadowScale);
+  prefixed(fn, [&] { validateKeyLights(std::vector<KeyLight>(rp.keyLights.size(), KeyLight{ {}, {}, true })); });
 
   const AmbientField* f = nullptr;
   std::uint64_t fieldOpacityHash = 0;
@@ -942,9 +1061,15 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   RenderStats stats;
   std::uint64_t opacityHash = 0;
   py::dict glStats;
+  std::vector<ShadowVolume> shadows;
+  double shadowSeconds = 0.0;
   prefixed(fn, [&] {
     const TransferTable table(tf, range[0], range[1]);
     opacityHash = table.opacityHash();
+    {
+      py::gil_scoped_release release;
+      shadowSeconds = computeShadows(vol.view, table, shadowDivisor, threads, rp.keyLights, shadows);
+    }
     if (!onGL)
     {
       py::gil_scoped_release release;
@@ -990,6 +1115,8 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   s["samples"] = onGL ? py::object(py::none()) : py::object(py::int_(stats.samples));
   s["sample_distance"] = stats.sampleDistance;
   s["backend"] = backend;
+  s["key_lights"] = rp.keyLights.size();
+  s["shadow_seconds"] = shadowSeconds;
   for (auto item : glStats)
   {
     s[item.first] = item.second;
@@ -1201,6 +1328,14 @@ interpolation: of the field, 'idw' (Eq 13), 'masked-trilinear' or 'trilinear'.
 linear: trilinear scalar sampling (False: nearest). background: (r, g, b), each in [0, 1].
 threads: 0 for all cores (cpu backend). timed_frames: GL backends: further draws to time,
   in [0, 1000].
+key_lights: None or a list of at most 6 dicts, each a shadowed directional light
+  (KeyLights.h): direction (x, y, z) in dataset coordinates towards the light, or
+  headlight=True (its shadow is the ray's own 1 - A); intensity (default 1) and color
+  (default (1, 1, 1)). Each light's shadow volume is swept on the field grid of
+  shadow_scale (one of field_scales()); stats["shadow_seconds"] is their time.
+shade: the key lights shade with two-sided Blinn-Phong on the scalar gradient (material:
+  a dict of ambient, diffuse, specular, specular_power; vtkVolumeProperty's defaults).
+transmitted: the reading of Eq 14, 'headlight' (1 - A), 'schlick' or 'lambert'.
 
 image: float32 array (height, width, 4), rows top to bottom, RGB composited over the
 background (rgb = C + (1 - A) bg) and A. stats: dict(seconds, samples (None on GL),
@@ -1228,7 +1363,10 @@ void defineRender(py::module_& m)
     py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
     py::arg("linear") = d.linearScalars, py::arg("background") = tuple3(d.background),
     py::arg("threads") = d.threads, py::arg("camera") = py::none(), py::arg("backend") = "cpu",
-    py::arg("timed_frames") = 0, RenderDoc);
+    py::arg("timed_frames") = 0, py::arg("key_lights") = py::none(), py::arg("shade") = d.shade,
+    py::arg("material") = py::none(),
+    py::arg("transmitted") = std::string(transmittedReadingName(d.transmitted)),
+    py::arg("shadow_scale") = 1.0 / limits::FieldResolutionDivisorDefault, RenderDoc);
 }
 } // namespace
 
@@ -1361,6 +1499,26 @@ PYBIND11_MODULE(core, m)
     py::arg("name"), py::arg("data_min") = 0.0, py::arg("data_max") = 1.0,
     "(opacity [(x, a)], color [(x, r, g, b)]) of a named preset; data_min/data_max are used "
     "by the relative presets (mr-default). Opacity is per unit distance 1.");
+  m.def("key_light_direction",
+    [](double azimuth, double elevation, py::object toEye, py::object up)
+    {
+      const std::string fn = "key_light_direction";
+      if (!std::isfinite(azimuth) || !std::isfinite(elevation))
+      {
+        valueError(fn + ": azimuth and elevation must be finite");
+      }
+      const auto e = numbers(toEye, 3, fn + ": to_eye must be (x, y, z)");
+      const auto u = numbers(up, 3, fn + ": up must be (x, y, z)");
+      const glm::dvec3 d = directionFromAngles(azimuth, elevation, glm::dvec3(e[0], e[1], e[2]), glm::dvec3(u[0], u[1], u[2]));
+      if (!std::isfinite(glm::length(d)))
+      {
+        valueError(fn + ": to_eye and up must be finite, non-zero and not parallel");
+      }
+      return py::make_tuple(d.x, d.y, d.z);
+    },
+    py::arg("azimuth"), py::arg("elevation"), py::arg("to_eye"), py::arg("up"),
+    "The unit direction towards a key light at azimuth and elevation (degrees) in a view's "
+    "frame: (0, 0) towards the eye, azimuth towards the view's right, elevation towards its up.");
   m.def("camera_framing", &cameraFraming, py::arg("bounds"), py::arg("azimuth") = 0.0,
     py::arg("elevation") = 0.0, py::arg("view_angle") = Camera{}.viewAngle,
     "The camera render() frames a box with (vtkRenderer::ResetCamera, then vtkCamera::Azimuth and "

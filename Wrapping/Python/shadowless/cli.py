@@ -61,6 +61,7 @@ ENUM_OPTIONS = {
     "--interpolation": "AmbientInterpolation",
     "--mode": "ShadingMode",
     "--backend": "RenderBackend",
+    "--transmitted": "TransmittedReading",
 }
 # --backend beyond the mapper's RenderBackend: the headless GL host
 # (shadowless.core.render(backend=...)), whose names are gl::backendName's.
@@ -165,6 +166,32 @@ def _numbers(count, what, lo=-math.inf, hi=math.inf):
         return values
 
     return parse
+
+
+def _key_light(text):
+    """--key-light AZIMUTH,ELEVATION[,INTENSITY]: degrees in the camera's start view, and
+    an intensity in [0, 8] (default 1)."""
+    parts = text.split(",")
+    if len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"'{text}' is not AZIMUTH,ELEVATION[,INTENSITY]")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not AZIMUTH,ELEVATION[,INTENSITY] (numbers)") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"'{text}': the values must be finite")
+    intensity = values[2] if len(values) == 3 else 1.0
+    if not 0.0 <= intensity <= 8.0:
+        raise argparse.ArgumentTypeError(f"'{text}': the intensity is {intensity:g}; it must be in [0, 8]")
+    return values[0], values[1], intensity
+
+
+def _key_light_directions(core, args, camera):
+    """The --key-light directions (dataset = world coordinates here), fixed to the camera's
+    start view: (0, 0) points from the focal point towards the camera."""
+    pos, focal = camera["position"], camera["focal_point"]
+    to_eye = [p - f for p, f in zip(pos, focal)]
+    return [(core.key_light_direction(az, el, to_eye, camera["view_up"]), i) for az, el, i in args.key_light]
 
 
 def _field_scale(scales):
@@ -392,6 +419,21 @@ def build_parser(core):
     rnd.add_argument(
         "--nearest", action="store_true", help="nearest-neighbour scalar sampling (default linear)"
     )
+    keys = pr.add_argument_group("key lights (shadowed directional lights, docs/core.md)")
+    keys.add_argument(
+        "--key-light", type=_key_light, action="append", default=[], metavar="AZ,EL[,I]",
+        help="a shadowed directional light (repeatable, at most 6): AZ and EL in degrees "
+        "relative to the camera's start view (0,0: from the camera; AZ towards its right, EL "
+        "towards its up), fixed to the volume; intensity I (default 1)",
+    )
+    keys.add_argument(
+        "--shade", action="store_true",
+        help="key lights shade with Blinn-Phong on the scalar gradient (vtkVolumeProperty Shade; "
+        "ambient 0.1, diffuse 0.7, specular 0.2, power 10) instead of isotropically",
+    )
+    enum_option(keys, "--transmitted",
+                "reading of the transmitted term: headlight (1 - A, the paper's), schlick "
+                "(Schlick at F0 = 0 on the gradient) or lambert (|n.v|) (default %(default)s)")
     return parser
 
 
@@ -588,6 +630,30 @@ class _Interrupts:
         return False
 
 
+def _point_bounds(volume, spacing, origin):
+    """(xmin, xmax, ymin, ymax, zmin, zmax) of a [z, y, x] volume's points."""
+    nz, ny, nx = volume.shape
+    n = (nx, ny, nz)
+    return tuple(v for a in range(3) for v in (origin[a], origin[a] + (n[a] - 1) * spacing[a]))
+
+
+def _add_key_lights(core, args, renderer, camera, bounds):
+    """The --key-light lights as scene lights of the renderer (the mapper reads them); its
+    automatic headlight is then not created, as VTK does once a light exists."""
+    from vtkmodules.vtkRenderingCore import vtkLight
+
+    centre = [0.5 * (bounds[2 * a] + bounds[2 * a + 1]) for a in range(3)]
+    cam = dict(position=camera.GetPosition(), focal_point=camera.GetFocalPoint(), view_up=camera.GetViewUp())
+    for direction, intensity in _key_light_directions(core, args, cam):
+        light = vtkLight()
+        light.SetLightTypeToSceneLight()
+        light.SetPositional(False)
+        light.SetFocalPoint(*centre)
+        light.SetPosition(*[c + d for c, d in zip(centre, direction)])
+        light.SetIntensity(intensity)
+        renderer.AddLight(light)
+
+
 def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     """Render through shadowless.vtkAmbientFieldVolumeMapper in an off-screen window.
     Returns (image (h, w, 4) float32 top row first, stats dict)."""
@@ -631,6 +697,12 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     vol.SetProperty(prop)
     renderer.AddVolume(vol)
     camera = scene.frame_camera(renderer, vol.GetBounds(), args.azimuth, args.elevation, args.view_angle)
+    _set_enum(m, core, "--transmitted", args.transmitted)
+    if args.shade:
+        prop.ShadeOn()
+    if args.key_light:
+        _add_key_lights(core, args, renderer, camera, vol.GetBounds())
+        m.KeyLightsOn()
 
     def failed(what):
         text = " ".join((m.GetLastErrorText() or "").split()) or (messages.first_error() or "")
@@ -834,6 +906,12 @@ def run(args, core, sio):
                 linear=not args.nearest,
                 background=args.background,
                 threads=args.threads,
+                key_lights=[dict(direction=d, intensity=i) for d, i in _key_light_directions(
+                    core, args, core.camera_framing(_point_bounds(volume, spacing, origin), args.azimuth,
+                                                    args.elevation, args.view_angle))],
+                shade=args.shade,
+                transmitted=args.transmitted,
+                shadow_scale=args.field_scale,
                 **tf,
                 **(dict(backend=backend, timed_frames=GPU_TIMED_RENDERS)
                    if backend in GL_HOST_BACKENDS else {}),
