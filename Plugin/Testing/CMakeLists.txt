@@ -72,6 +72,11 @@ shadowless_paraview_test(pvpython.precompute_count
   COMMAND "${_display}" "${SHADOWLESS_PVPYTHON}" "${_dir}/TestShadowlessPrecomputeCount.py"
   PASS "TestShadowlessPrecomputeCount: ok")
 
+# The view's lights reach the mapper (key lights), the Shade checkbox too.
+shadowless_paraview_test(pvpython.key_lights
+  COMMAND "${_display}" "${SHADOWLESS_PVPYTHON}" "${_dir}/TestShadowlessKeyLights.py"
+  PASS "TestShadowlessKeyLights: ok")
+
 # The example state script.
 shadowless_paraview_test(pvbatch.state_example
   COMMAND "${_display}" "${SHADOWLESS_PVBATCH}" "${_dir}/TestShadowlessStateExample.py"

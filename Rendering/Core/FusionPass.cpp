@@ -66,12 +66,7 @@ void validate(const FusionPassScene& s)
   require(s.clipPlanes.size() <= static_cast<std::size_t>(MaxClipPlanes),
     "there are " + std::to_string(s.clipPlanes.size()) + " clipping planes; the shader takes at most " +
       std::to_string(MaxClipPlanes));
-  const ShadowVolume* first = nullptr;
-  for (const KeyLight& l : s.keyLights)
-  {
-    first = first ? first : l.shadow;
-  }
-  validateKeyLights(s.keyLights, first ? &first->grid : nullptr);
+  validateKeyLights(s.keyLights);
   s.material.validate();
 }
 
@@ -173,26 +168,27 @@ void addSampleUniforms(const FusionPassScene& s, UniformList& u)
 }
 
 /// The key lights (KeyLights.h): per light its direction (w = 1 for a headlight, whose
-/// direction is the ray's) and colour, the shadow grid, Shade and the material, the
+/// direction is the ray's), colour and shadow grid, Shade and the material, the
 /// transmitted reading and its interface weight.
 void addKeyLightUniforms(const FusionPassScene& s, UniformList& u)
 {
-  std::vector<glm::dvec4> dirs, colours;
-  const ShadowVolume* grid = nullptr;
+  std::vector<glm::dvec4> dirs, colours, origins, extents;
   for (const KeyLight& l : s.keyLights)
   {
     const glm::dvec3 d = l.headlight ? glm::dvec3(0.0) : glm::normalize(l.direction);
     dirs.emplace_back(d, l.headlight ? 1.0 : 0.0);
     colours.emplace_back(l.color, 0.0);
-    grid = grid ? grid : l.shadow;
+    // Each shadow on its own grid (camera lights may use a coarser one): texture
+    // coordinates (p - origin) / extent.
+    const FieldGrid g = l.shadow && !l.headlight ? l.shadow->grid : FieldGrid{ { 1, 1, 1 }, glm::dvec3(1.0), glm::dvec3(0.0) };
+    origins.emplace_back(g.origin, 0.0);
+    extents.emplace_back(g.spacing * glm::dvec3(g.dims[0], g.dims[1], g.dims[2]), 0.0);
   }
-  const FieldGrid g = grid ? grid->grid : FieldGrid{ { 1, 1, 1 }, glm::dvec3(1.0), glm::dvec3(0.0) };
   u.integer("in_numKeyLights", static_cast<int>(s.keyLights.size()));
   u.vec4Array("in_keyLightDir", limits::KeyLightsMax, dirs);
   u.vec4Array("in_keyLightColor", limits::KeyLightsMax, colours);
-  u.vec3("in_shadowOrigin", g.origin);
-  u.vec3("in_shadowSpacing", g.spacing);
-  u.vec3("in_shadowDimsF", g.dims);
+  u.vec4Array("in_shadowOrigin", limits::KeyLightsMax, origins);
+  u.vec4Array("in_shadowExtent", limits::KeyLightsMax, extents);
   u.integer("in_shade", s.shade ? 1 : 0);
   u.real("in_ambientK", s.material.ambient);
   u.real("in_diffuseK", s.material.diffuse);

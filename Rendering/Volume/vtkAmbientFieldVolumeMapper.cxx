@@ -295,18 +295,25 @@ struct vtkAmbientFieldVolumeMapper::Internals
   int timerId = -1;
   unsigned long timerObserver = 0;
 
-  // Key-light shadows: the medium they are swept through (the data and the opacity on
-  // the field's grid) and one shadow volume per light slot, each kept while its direction holds.
-  shadowless::ClassifiedMedium shadowMedium;
-  std::tuple<const void*, const void*, vtkMTimeType, std::uint64_t, int> mediumKey{};
-  bool hasMedium = false;
+  // Key-light shadows: the media they are swept through (the data and the opacity on the
+  // field's grid, and for camera lights on one twice as coarse), and one shadow volume per
+  // light slot, each kept while its direction and grid hold.
+  struct ShadowMedium
+  {
+    shadowless::ClassifiedMedium medium;
+    std::tuple<const void*, const void*, vtkMTimeType, std::uint64_t, int> key{};
+    bool valid = false;
+  };
+  std::array<ShadowMedium, 2> shadowMedia; // [0] the field's grid, [1] camera lights'
   struct ShadowSlot
   {
     shadowless::ShadowVolume volume;
+    int divisor = 0;
     unsigned long version = 0;
     bool valid = false;
   };
   std::array<ShadowSlot, lim::KeyLightsMax> shadows;
+  std::vector<bool> followsCamera; // this frame's lights: camera lights (vtkLightKit's)
   unsigned long shadowCounter = 0;
   bool warnedLightCount = false;
 };
@@ -1212,6 +1219,7 @@ void vtkAmbientFieldVolumeMapper::CollectKeyLights(
   const glm::dmat3 toData = glm::inverse(glm::dmat3(dataToWorld));
   const glm::dvec3 centreData = this->Internal->view.pointBox().center();
   const glm::dvec3 centreWorld = glm::dvec3(dataToWorld * glm::dvec4(centreData, 1.0));
+  this->Internal->followsCamera.clear();
   vtkLightCollection* lights = ren->GetLights();
   vtkCollectionSimpleIterator it;
   lights->InitTraversal(it);
@@ -1243,6 +1251,7 @@ void vtkAmbientFieldVolumeMapper::CollectKeyLights(
     }
     k.direction = k.headlight ? glm::dvec3(0.0, 0.0, 1.0) : glm::normalize(d);
     frame.lights.push_back(k);
+    this->Internal->followsCamera.push_back(l->LightTypeIsCameraLight());
   }
   if (skipped > 0 && !this->Internal->warnedLightCount)
   {
@@ -1255,23 +1264,27 @@ void vtkAmbientFieldVolumeMapper::CollectKeyLights(
 void vtkAmbientFieldVolumeMapper::UpdateShadows(shadowless::KeyLightFrame& frame)
 {
   Internals& in = *this->Internal;
-  const int divisor = static_cast<int>(std::lround(1.0 / this->FieldResolutionScale));
-  const auto key = std::make_tuple(in.scalarsImage, in.scalarsArray, in.scalarsTime, in.table.opacityHash(), divisor);
-  bool needsMedium = false;
-  for (const shadowless::KeyLight& l : frame.lights)
+  // Scene lights on the field's grid; camera lights, swept again on every camera move, on
+  // one twice as coarse (an eighth of the cells, docs/core.md "Key lights").
+  const int fieldDivisor = static_cast<int>(std::lround(1.0 / this->FieldResolutionScale));
+  const int divisors[2] = { fieldDivisor, std::min(2 * fieldDivisor, lim::FieldResolutionDivisorMax) };
+  auto medium = [&](int which) -> const shadowless::ClassifiedMedium&
   {
-    needsMedium = needsMedium || !l.headlight;
-  }
-  if (needsMedium && (!in.hasMedium || in.mediumKey != key))
-  {
-    in.shadowMedium = shadowless::classifyShadowMedium(in.view, in.table, divisor, this->NumberOfThreads);
-    in.mediumKey = key;
-    in.hasMedium = true;
-    for (Internals::ShadowSlot& slot : in.shadows)
+    Internals::ShadowMedium& m = in.shadowMedia[which];
+    const auto key =
+      std::make_tuple(in.scalarsImage, in.scalarsArray, in.scalarsTime, in.table.opacityHash(), divisors[which]);
+    if (!m.valid || m.key != key)
     {
-      slot.valid = false;
+      m.medium = shadowless::classifyShadowMedium(in.view, in.table, divisors[which], this->NumberOfThreads);
+      m.key = key;
+      m.valid = true;
+      for (std::size_t k = 0; k < in.shadows.size(); ++k)
+      {
+        in.shadows[k].valid = in.shadows[k].valid && in.shadows[k].divisor != divisors[which];
+      }
     }
-  }
+    return m.medium;
+  };
   frame.versions.assign(frame.lights.size(), 0);
   for (std::size_t k = 0; k < frame.lights.size(); ++k)
   {
@@ -1280,10 +1293,13 @@ void vtkAmbientFieldVolumeMapper::UpdateShadows(shadowless::KeyLightFrame& frame
     {
       continue; // its shadow is the ray's own transmittance
     }
+    const int which = in.followsCamera[k] && divisors[1] != divisors[0] ? 1 : 0;
+    const shadowless::ClassifiedMedium& m = medium(which);
     Internals::ShadowSlot& slot = in.shadows[k];
-    if (!slot.valid || glm::length(slot.volume.omega - l.direction) > 1e-9)
+    if (!slot.valid || slot.divisor != divisors[which] || glm::length(slot.volume.omega - l.direction) > 1e-9)
     {
-      slot.volume = shadowless::computeShadowVolume(in.shadowMedium, l.direction, this->NumberOfThreads);
+      slot.volume = shadowless::computeShadowVolume(m, l.direction, this->NumberOfThreads);
+      slot.divisor = divisors[which];
       slot.version = ++in.shadowCounter;
       slot.valid = true;
       ++this->ShadowComputeCount;

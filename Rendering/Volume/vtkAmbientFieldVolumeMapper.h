@@ -274,8 +274,9 @@ public:
    * field for one direction (positional lights count as directional, from the volume's
    * centre towards their position). It is recomputed only when the light's direction
    * relative to the volume, the opacity transfer function or the data change: scene
-   * lights never on camera moves, camera lights (vtkLightKit's) on every camera move
-   * (GetLastShadowSeconds(); docs/core.md, "Key lights"). At most
+   * lights never on camera moves, camera lights (vtkLightKit's) on every camera move, on
+   * a grid twice as coarse as the field's (at most FieldResolutionScale 0.25) so that the
+   * sweep costs an eighth (GetLastShadowSeconds(); docs/core.md, "Key lights"). At most
    * shadowless::limits::KeyLightsMax lights are used (a warning names the rest). With
    * the volume property's Shade on, they shade with two-sided Blinn-Phong on the scalar
    * gradient (its Ambient, Diffuse, Specular and SpecularPower), else isotropically; Shade

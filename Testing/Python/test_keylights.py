@@ -140,7 +140,7 @@ def test_shade_changes_the_image():
     assert s.mapper.GetShadowComputeCount() == 1, "Shade does not resweep"
 
 
-def test_ct_with_a_headlight_and_two_scene_lights():
+def test_ct_with_a_headlight_two_scene_lights_and_a_camera_light():
     from shadowless.io import read_volume
 
     if not CT.exists():
@@ -161,6 +161,7 @@ def test_ct_with_a_headlight_and_two_scene_lights():
         light.SetPosition(*np.add(centre, d))
         s.ren.AddLight(light)
     s.ren.AddLight(scene_light((0, 0, 1), 0.4, kind="head"))
+    s.ren.AddLight(scene_light((1, 1, 1), 0.3, kind="camera"))  # on its own, coarser grid
     gpu = s.render()
     s.mapper.SetRenderBackendToCPU()
     cpu = s.render()

@@ -76,9 +76,9 @@ struct FusionPassScene
   AmbientInterpolation interpolation = AmbientInterpolation::MaskedTrilinear;
   std::vector<glm::dvec4> clipPlanes; ///< dataset coordinates, at most MaxClipPlanes
 
-  /// Key lights (KeyLights.h): at most limits::KeyLightsMax, every shadowed one on the
-  /// same grid; each one's shadow volume is the texture in_shadow<k> (a 1-texel volume of
-  /// 1 for a headlight and an unused slot), re-uploaded when shadowVersions[k] changes.
+  /// Key lights (KeyLights.h): at most limits::KeyLightsMax, each shadow on its own grid;
+  /// each one's shadow volume is the texture in_shadow<k> (a 1-texel volume of 1 for a
+  /// headlight and an unused slot), re-uploaded when shadowVersions[k] changes.
   std::vector<KeyLight> keyLights;
   std::array<unsigned long, limits::KeyLightsMax> shadowVersions{};
   bool shade = false; ///< vtkVolumeProperty Shade

@@ -299,9 +299,8 @@ uniform sampler3D in_shadow2;
 uniform sampler3D in_shadow3;
 uniform sampler3D in_shadow4;
 uniform sampler3D in_shadow5;
-uniform vec3 in_shadowOrigin;                  // their grid (the field's)
-uniform vec3 in_shadowSpacing;
-uniform vec3 in_shadowDimsF;
+uniform vec4 in_shadowOrigin[MAX_KEY_LIGHTS];  // xyz: each shadow grid's min corner
+uniform vec4 in_shadowExtent[MAX_KEY_LIGHTS];  // xyz: its size (spacing x cells)
 uniform int in_shade;                          // vtkVolumeProperty Shade
 uniform float in_ambientK;
 uniform float in_diffuseK;
@@ -364,7 +363,7 @@ float transmittedFactor(Surface s, vec3 toEye)
 
 float shadowAt(int l, vec3 p)
 {
-  vec3 tc = (p - in_shadowOrigin) / (in_shadowSpacing * in_shadowDimsF);
+  vec3 tc = (p - in_shadowOrigin[l].xyz) / in_shadowExtent[l].xyz;
   if (l == 0) return texture(in_shadow0, tc).r;
   if (l == 1) return texture(in_shadow1, tc).r;
   if (l == 2) return texture(in_shadow2, tc).r;
