@@ -91,7 +91,7 @@ def contrast_rows(core, name, volume, kw, field, size, view):
     return rows
 
 
-def paper_rows(core, volume, kw, field, size, view, gl, images):
+def paper_rows(core, volume, kw, field, size, view, gl, images, rounds=3):
     """The section 6.5.1 comparison; returns rows and the reference image."""
     cam = core.camera_framing(bounds(volume, kw), view["azimuth"], view["elevation"])
     to_eye = np.subtract(cam["position"], cam["focal_point"])
@@ -121,7 +121,7 @@ def paper_rows(core, volume, kw, field, size, view, gl, images):
             write_png(images / f"{label.split()[0]}.png", img)
     # Frame times round robin, one frame of each configuration per round, so that load from
     # other processes falls on all of them alike; the median of the rounds.
-    for _ in range(3):
+    for _ in range(rounds):
         for row in rows:
             uses_field, p = params[row["config"]]
             f = field if uses_field else None
@@ -163,6 +163,8 @@ def main():
     ap.add_argument("--ct", default=str(DEFAULT_CT))
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--images", default=str(ROOT / "out" / "bench-keylights"))
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the comparison's frame times (default 3)")
+    ap.add_argument("--comparison-only", action="store_true", help="skip the contrast tables")
     args = ap.parse_args()
     from shadowless import core
     from shadowless.io import read_volume
@@ -176,7 +178,8 @@ def main():
     phantom = shell_phantom(48)
     pkw = dict(spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), **PHANTOM_TF)
     pfield = core.compute_field(phantom, lights=72, field_scale=1.0, **pkw)
-    rows = contrast_rows(core, "Fig 11 phantom", phantom, pkw, pfield, size, dict(azimuth=30.0, elevation=20.0))
+    rows = [] if args.comparison_only else contrast_rows(
+        core, "Fig 11 phantom", phantom, pkw, pfield, size, dict(azimuth=30.0, elevation=20.0))
 
     ct, spacing, origin = read_volume(args.ct)
     if args.quick:
@@ -189,8 +192,9 @@ def main():
     cfield = core.compute_field(ct, **ckw)
     field_seconds = time.perf_counter() - t1
     ct_view = dict(azimuth=30.0, elevation=-70.0)
-    rows += contrast_rows(core, "lung1 CT", ct, ckw, cfield, size, ct_view)
-    prows = paper_rows(core, ct, ckw, cfield, 2 * size, ct_view, gl, images)
+    if not args.comparison_only:
+        rows += contrast_rows(core, "lung1 CT", ct, ckw, cfield, size, ct_view)
+    prows = paper_rows(core, ct, ckw, cfield, 2 * size, ct_view, gl, images, args.rounds)
     for r in prows:
         r["precompute_seconds"] = (field_seconds if r["uses_field"] else 0.0) + r["shadow_seconds"]
 
@@ -212,14 +216,14 @@ def main():
         r["paper_vs_six"] = PAPER[r["config"]] / PAPER["six"] if r["config"] in PAPER else None
 
     out = pathlib.Path(args.out)
-    stem = "bench-keylights" + ("-quick" if args.quick else "")
+    stem = "bench-keylights" + ("-quick" if args.quick else "") + ("-comparison" if args.comparison_only else "")
     pcols = ["config", "lights", "uses_field", "precompute_seconds", "cpu_ms", "cpu_vs_six"] + (
         ["gl_ms", "gl_vs_six"] if gl else []) + ["paper_vs_six", "rmse", "mean_abs", "ssim"]
     for r in prows:
         r["paper_vs_six"] = "-" if r["paper_vs_six"] is None else round(r["paper_vs_six"], 2)
     md = [
         "# Key lights and the transmitted term (bench/bench_keylights.py)", "",
-        f"Command: `.venv/bin/python bench/bench_keylights.py{' --quick' if args.quick else ''}`; "
+        f"Command: `.venv/bin/python bench/bench_keylights.py{' '.join([''] + sys.argv[1:])}`; "
         f"{size}x{size} contrast images, {2 * size}x{2 * size} comparison images; CPU ray caster"
         + (f" and the fusion shader on the headless GL host ({gl})" if gl else "") +
         f"; total {time.perf_counter() - t0:.0f} s. Shared 2-core machine: compare ratios only.", "",

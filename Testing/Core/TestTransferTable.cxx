@@ -223,7 +223,7 @@ void enumTables()
         std::string(spec->nameOf(e.value)) == e.name;
     }
   }
-  check(enumSpecs().size() == 5 && ordered, "every enum table lists the values 0, 1, ... and round-trips its names");
+  check(enumSpecs().size() == 6 && ordered, "every enum table lists the values 0, 1, ... and round-trips its names");
   check(std::string(shadingModeName(ShadingMode::PlainDVR)) == "dvr" &&
       shadingModeFromName("transmitted") == ShadingMode::TransmittedOnly &&
       interpolationFromName("masked-trilinear") == AmbientInterpolation::MaskedTrilinear &&
