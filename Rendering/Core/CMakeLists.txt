@@ -12,6 +12,7 @@ add_library(shadowless_core SHARED
   Interpolation.cpp
   FusionRayCaster.cpp
   ReferenceRenderer.cpp
+  KeyLights.cpp
   Occupancy.cpp
   FusionPass.cpp
   SubField.cpp

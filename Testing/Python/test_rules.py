@@ -33,7 +33,7 @@ def ball(n=12):
 
 def test_one_table_per_enumerated_mapper_property():
     assert set(ENUMS) == {"LightSet", "FieldPrecision", "FieldSampling", "AmbientInterpolation", "ShadingMode",
-                          "RenderBackend"}
+                          "RenderBackend", "TransmittedReading"}
     for spec in ENUMS.values():
         assert [e["value"] for e in spec["entries"]] == list(range(len(spec["entries"]))), spec["name"]
 

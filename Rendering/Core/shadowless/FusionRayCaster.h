@@ -10,6 +10,7 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/CutRegion.h"
 #include "shadowless/Interpolation.h"
+#include "shadowless/KeyLights.h"
 #include "shadowless/TransferFunction.h"
 #include "shadowless/Volume.h"
 
@@ -113,6 +114,16 @@ struct RenderParams
   /// vtkVolumeMapper's cropping in dataset coordinates: samples in a region it removes
   /// are skipped, as vtkOpenGLGPUVolumeRayCastMapper skips them. Off by default.
   CropRegion crop;
+
+  /// Key lights (KeyLights.h): shadowed directional lights added to the fusion, each
+  /// shadow volume on the field grid; empty: none (Eq 15 as the paper has it).
+  std::vector<KeyLight> keyLights;
+  /// vtkVolumeProperty Shade: the key lights shade with Blinn-Phong on the scalar
+  /// gradient (material's coefficients) instead of isotropically.
+  bool shade = false;
+  Material material;
+  /// The reading of the transmitted term (Eq 14); the paper's 1 - A by default.
+  TransmittedReading transmitted = TransmittedReading::Headlight;
 
   void validate() const;
 };
