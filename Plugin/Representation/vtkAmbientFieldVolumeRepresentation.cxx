@@ -360,6 +360,28 @@ double vtkAmbientFieldVolumeRepresentation::GetDim2()
 }
 
 //----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetExposure(double value)
+{
+  this->Mapper->SetExposure(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetExposure()
+{
+  return this->Mapper->GetExposure();
+}
+
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetQualityPreset(int value)
+{
+  this->Mapper->SetQualityPreset(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetQualityPreset()
+{
+  return this->Mapper->GetQualityPreset();
+}
+
+//----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::SetSampleDistance(double value)
 {
   this->Mapper->SetSampleDistance(value);

@@ -90,6 +90,10 @@ public:
   double GetDim1();
   void SetDim2(double value);
   double GetDim2();
+  void SetExposure(double value);
+  double GetExposure();
+  void SetQualityPreset(int value);
+  int GetQualityPreset();
   void SetSampleDistance(double value);
   double GetSampleDistance();
   void SetEarlyTerminationThreshold(double value);

@@ -16,6 +16,17 @@
         around the volume (Yuan et al., PLoS ONE 19(10) e0312339, 2024), fused with the
         light transmitted from the camera.
       </Documentation>
+      <IntVectorProperty name="QualityPreset"
+                            command="SetQualityPreset"
+                            number_of_elements="1"
+                            default_values="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Interactive" />
+          <Entry value="1" text="Balanced" />
+          <Entry value="2" text="High" />
+        </EnumerationDomain>
+        <Documentation>Quality preset: selecting one sets Number Of Lights, Field Resolution Scale, Field Precision, Ambient Interpolation and Sample Distance of the mapper to the preset's values (measured in docs/tradeoff.md); those properties set afterwards win. Balanced is the defaults. The panel's fields of those properties keep the values they show.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="NumberOfLights"
                             command="SetNumberOfLights"
                             number_of_elements="1"
@@ -71,9 +82,9 @@
       <DoubleVectorProperty name="FieldResolutionScale"
                             command="SetFieldResolutionScale"
                             number_of_elements="1"
-                            default_values="0.5">
+                            default_values="1">
         <DoubleRangeDomain name="range" min="0.25" max="1" />
-        <Documentation>Resolution of the ambient field relative to the grid of the paper's Eq 7 (isotropic cells of the in-plane pixel spacing): 1, 0.5 or 0.25; other values snap to the nearest of these. Recomputes the field.</Documentation>
+        <Documentation>Resolution of the ambient field relative to the grid of the paper's Eq 7 (isotropic cells of the in-plane pixel spacing): 1 (default), 0.5 or 0.25; other values snap to the nearest of these. 0.5 computes 4 to 6 times faster with 8 times less memory, at a visible loss at opaque surfaces (docs/tradeoff.md). Recomputes the field.</Documentation>
       </DoubleVectorProperty>
       <IntVectorProperty name="FieldPrecision"
                             command="SetFieldPrecision"
@@ -109,6 +120,13 @@
                             default_values="0.4">
         <DoubleRangeDomain name="range" min="0" max="8" />
         <Documentation>Weight of the light transmitted from the camera in the fusion (Eq 15). Does not recompute the field.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="Exposure"
+                            command="SetExposure"
+                            number_of_elements="1"
+                            default_values="1.5">
+        <DoubleRangeDomain name="range" min="0" max="16" />
+        <Documentation>Scale on the lit colour before it is composited over the background (opacity and background unchanged), to bring the fusion, whose opaque surfaces are about half as bright as plain DVR, back to a comparable brightness; Plain DVR is not scaled. Does not recompute the field.</Documentation>
       </DoubleVectorProperty>
       <DoubleVectorProperty name="SampleDistance"
                             command="SetSampleDistance"
@@ -207,6 +225,7 @@
         </ShareProperties>
         <ExposedProperties>
           <PropertyGroup label="Shadowless (ambient field)">
+          <Property name="QualityPreset" />
           <Property name="NumberOfLights" />
           <Property name="LightSet" />
           <Property name="DiscRadiusScale" />
@@ -219,6 +238,7 @@
           <Property name="AmbientInterpolation" />
           <Property name="Dim1" />
           <Property name="Dim2" />
+          <Property name="Exposure" />
           <Property name="SampleDistance" />
           <Property name="EarlyTerminationThreshold" />
           <Property name="ShadingMode" />

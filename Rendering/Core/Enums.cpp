@@ -75,9 +75,17 @@ const EnumSpec& renderBackendSpec()
   return spec;
 }
 
+const EnumSpec& qualityPresetSpec()
+{
+  static const EnumSpec spec{ "QualityPreset", "quality preset",
+    { { 0, "INTERACTIVE", "interactive" }, { 1, "BALANCED", "balanced" },
+      { 2, "HIGH", "high" } } };
+  return spec;
+}
+
 std::vector<const EnumSpec*> enumSpecs()
 {
   return { &lightSetSpec(), &fieldPrecisionSpec(), &ambientInterpolationSpec(), &shadingModeSpec(),
-    &renderBackendSpec() };
+    &renderBackendSpec(), &qualityPresetSpec() };
 }
 } // namespace shadowless

@@ -60,6 +60,7 @@ void validate(const FusionPassScene& s)
       " pixels; it needs at least 1x1");
   require(std::isfinite(s.sampleDistance) && s.sampleDistance > 0.0,
     "the sample distance is " + std::to_string(s.sampleDistance) + "; it must be finite and greater than 0");
+  checkParameter("Exposure", s.exposure);
   require(s.clipPlanes.size() <= static_cast<std::size_t>(MaxClipPlanes),
     "there are " + std::to_string(s.clipPlanes.size()) + " clipping planes; the shader takes at most " +
       std::to_string(MaxClipPlanes));
@@ -160,6 +161,7 @@ void addSampleUniforms(const FusionPassScene& s, UniformList& u)
   u.integer("in_mode", static_cast<int>(s.mode));
   u.real("in_dim1", s.dim1);
   u.real("in_dim2", s.dim2);
+  u.real("in_exposure", effectiveExposure(s.mode, s.exposure));
 }
 
 /// The five textures, on units 0 to 4 in the order the GL host uploads them.

@@ -93,6 +93,7 @@ void RenderParams::validate() const
   }
   checkParameter("Dim1", this->dim1);
   checkParameter("Dim2", this->dim2);
+  checkParameter("Exposure", this->exposure);
   checkParameter("SampleDistance", this->sampleDistance);
   checkParameter("EarlyTerminationThreshold", this->earlyTermination);
   for (int a = 0; a < 3; ++a)
@@ -118,6 +119,11 @@ double resolveSampleDistance(const VolumeView& volume, double requested)
 bool shadingReadsField(ShadingMode mode, double dim1)
 {
   return (mode == ShadingMode::Fusion || mode == ShadingMode::AmbientOnly) && dim1 > 0.0;
+}
+
+double effectiveExposure(ShadingMode mode, double exposure)
+{
+  return mode == ShadingMode::PlainDVR ? 1.0 : exposure;
 }
 
 namespace
@@ -420,6 +426,13 @@ struct Shading
   }
 };
 
+/// Exposure: the ray's premultiplied colour scaled once, after the ray and before the
+/// background, so that A and the background stay as they are (the shader's expose()).
+glm::dvec3 expose(const glm::dvec3& C, double exposure)
+{
+  return exposure * C;
+}
+
 /// Compositing: premultiplied front to back (Eq 16).
 void composite(const glm::dvec3& rgb, float alpha, glm::dvec3& C, double& A)
 {
@@ -446,6 +459,7 @@ struct FusionCaster
   Shading shading;
   double sampleDistance;
   double earlyTermination;
+  double exposure; ///< effectiveExposure
   glm::dvec3 background;
 
   /// Samples one ray into C and A; returns the number of samples taken. The first sample
@@ -496,7 +510,7 @@ struct FusionCaster
         {
           samples += this->castRay(ray, sampleScalar, C, A);
         }
-        writePixel(C, A, this->background, img.pixel(x, static_cast<int>(y)));
+        writePixel(expose(C, this->exposure), A, this->background, img.pixel(x, static_cast<int>(y)));
       }
     }
     return samples;
@@ -534,7 +548,8 @@ Image renderFusion(const VolumeView& volume, const TransferTable& table, const A
   checkRenderInputs(volume, table, field, params);
   const double sd = resolveSampleDistance(volume, params.sampleDistance);
   const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
-    Shading::forParams(params, field), sd, params.earlyTermination, params.background };
+    Shading::forParams(params, field), sd, params.earlyTermination,
+    effectiveExposure(params.mode, params.exposure), params.background };
 
   Image img;
   img.width = params.width;

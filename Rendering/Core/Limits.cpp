@@ -40,6 +40,9 @@ const std::vector<ParameterSpec>& parameterSpecs()
     { "Dim1", DimMin, DimMax, Dim1Default, false, false, "Weight of the ambient term (Eq 15)." },
     { "Dim2", DimMin, DimMax, Dim2Default, false, false,
       "Weight of the light transmitted from the camera (Eq 15)." },
+    { "Exposure", ExposureMin, ExposureMax, ExposureDefault, false, false,
+      "Scale on the lit colour before compositing over the background (alpha unchanged); "
+      "plain DVR is not scaled." },
     { "SampleDistance", SampleDistanceMin, SampleDistanceMax, SampleDistanceDefault, false, false,
       "Ray-casting step in dataset units; 0 chooses half the in-plane pixel spacing, at most "
       "the volume's thinnest extent / " + std::to_string(SamplesAcrossThinnestExtent) + "." },
@@ -51,6 +54,31 @@ const std::vector<ParameterSpec>& parameterSpecs()
       memoryLimitDoc() },
   };
   return specs;
+}
+
+const std::vector<QualityPresetValues>& qualityPresets()
+{
+  using namespace limits;
+  // { preset, lights, field scale, precision, interpolation, sample distance }; the
+  // interpolation 1 is masked trilinear, precision 1 float16 (Enums.h). Balanced is the
+  // defaults (TestQualityPresets checks it); docs/tradeoff.md gives each row's measured
+  // error and cost.
+  static const std::vector<QualityPresetValues> presets = {
+    // Interactive: the cheapest point of the front before the quarter grid's 5 dB drop;
+    // float16 halves the memory at no measured error.
+    { 0, 24, 0.5, 1, 1, SampleDistanceDefault },
+    { 1, NumberOfLightsDefault, 1.0 / FieldResolutionDivisorDefault, 0, 1, SampleDistanceDefault },
+    // High: the front's most accurate measured point; more lights buy nothing measurable.
+    { 2, 162, 1.0, 0, 1, SampleDistanceDefault },
+  };
+  return presets;
+}
+
+const QualityPresetValues& qualityPreset(int preset)
+{
+  const auto& all = qualityPresets();
+  checkRange("quality preset", preset, 0, static_cast<double>(all.size()) - 1);
+  return all[static_cast<std::size_t>(preset)];
 }
 
 const ParameterSpec& parameterSpec(const std::string& name)

@@ -158,6 +158,7 @@ struct HostScene
     s.sampleDistance = sampleDistance;
     s.dim1 = params.dim1;
     s.dim2 = params.dim2;
+    s.exposure = params.exposure;
     s.earlyTermination = params.earlyTermination;
     s.mode = params.mode;
     s.interpolation = params.interpolation;

@@ -78,6 +78,7 @@ SHADOWLESS_CLAMPED_SETTER(SpawnEpsilon, double)
 SHADOWLESS_CLAMPED_SETTER(ReflectionGenerations, int)
 SHADOWLESS_CLAMPED_SETTER(Dim1, double)
 SHADOWLESS_CLAMPED_SETTER(Dim2, double)
+SHADOWLESS_CLAMPED_SETTER(Exposure, double)
 SHADOWLESS_CLAMPED_SETTER(SampleDistance, double)
 SHADOWLESS_CLAMPED_SETTER(EarlyTerminationThreshold, double)
 
@@ -135,6 +136,23 @@ SHADOWLESS_ENUM_SETTER(AmbientInterpolation, INVERSE_DISTANCE, TRILINEAR)
 SHADOWLESS_ENUM_SETTER(ShadingMode, FUSION, PLAIN_DVR)
 SHADOWLESS_ENUM_SETTER(RenderBackend, GPU, CPU)
 #undef SHADOWLESS_ENUM_SETTER
+
+void vtkAmbientFieldVolumeMapper::SetQualityPreset(int value)
+{
+  const int v = value < INTERACTIVE ? INTERACTIVE : (value > HIGH ? HIGH : value);
+  const shadowless::QualityPresetValues& p = shadowless::qualityPreset(v);
+  if (this->QualityPreset != v)
+  {
+    this->QualityPreset = v;
+    this->Modified();
+  }
+  // Through the setters: each calls Modified() only when its value changes.
+  this->SetNumberOfLights(p.numberOfLights);
+  this->SetFieldResolutionScale(p.fieldResolutionScale);
+  this->SetFieldPrecision(p.fieldPrecision);
+  this->SetAmbientInterpolation(p.ambientInterpolation);
+  this->SetSampleDistance(p.sampleDistance);
+}
 
 namespace
 {
@@ -304,6 +322,8 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
         : INVERSE_DISTANCE)
   , Dim1(lim::Dim1Default)
   , Dim2(lim::Dim2Default)
+  , Exposure(lim::ExposureDefault)
+  , QualityPreset(BALANCED)
   , SampleDistance(lim::SampleDistanceDefault)
   , EarlyTerminationThreshold(lim::EarlyTerminationThresholdDefault)
   , ShadingMode(FUSION)
@@ -1106,6 +1126,7 @@ bool vtkAmbientFieldVolumeMapper::RenderCPU(
   rp.height = height;
   rp.dim1 = this->Dim1;
   rp.dim2 = this->Dim2;
+  rp.exposure = this->Exposure;
   rp.sampleDistance = v.SampleDistance;
   rp.earlyTermination = this->EarlyTerminationThreshold;
   rp.mode = static_cast<shadowless::ShadingMode>(this->ShadingMode);
@@ -1179,6 +1200,8 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "AmbientInterpolation: " << this->AmbientInterpolation << "\n";
   os << indent << "Dim1: " << this->Dim1 << "\n";
   os << indent << "Dim2: " << this->Dim2 << "\n";
+  os << indent << "Exposure: " << this->Exposure << "\n";
+  os << indent << "QualityPreset: " << this->QualityPreset << "\n";
   os << indent << "SampleDistance: " << this->SampleDistance << "\n";
   os << indent << "EarlyTerminationThreshold: " << this->EarlyTerminationThreshold << "\n";
   os << indent << "ShadingMode: " << this->ShadingMode << "\n";

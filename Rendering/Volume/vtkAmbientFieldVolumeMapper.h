@@ -89,6 +89,30 @@ public:
     GPU = 0, ///< the fusion shader (OpenGL)
     CPU = 1  ///< the core's CPU reference ray caster, drawn as an image
   };
+  enum QualityPresets
+  {
+    INTERACTIVE = 0, ///< a cheap field (fewest lights, coarsest grid) for fast precomputes
+    BALANCED = 1,    ///< the defaults
+    HIGH = 2         ///< the field closest to the reference, at the highest cost
+  };
+
+  ///@{
+  /**
+   * Quality preset: INTERACTIVE, BALANCED (default: the defaults) or HIGH. Selecting one
+   * sets NumberOfLights, FieldResolutionScale, FieldPrecision, AmbientInterpolation and
+   * SampleDistance to the preset's values (shadowless::qualityPresets(), Limits.h; their
+   * measured error and cost are in docs/tradeoff.md) through their setters, so the field
+   * is recomputed only if one of those changes. Precedence: a preset applies its values
+   * when it is selected, and any of those properties set afterwards wins (as with
+   * vtkVolumeProperty); GetQualityPreset() returns the preset last selected, whether or
+   * not a property was changed since. Selecting the preset already selected re-applies it.
+   */
+  virtual void SetQualityPreset(int);
+  vtkGetMacro(QualityPreset, int);
+  void SetQualityPresetToInteractive() { this->SetQualityPreset(INTERACTIVE); }
+  void SetQualityPresetToBalanced() { this->SetQualityPreset(BALANCED); }
+  void SetQualityPresetToHigh() { this->SetQualityPreset(HIGH); }
+  ///@}
 
   ///@{
   /**
@@ -168,8 +192,10 @@ public:
   ///@{
   /**
    * Resolution of the field relative to the grid of the paper's Eq 7 (isotropic cells of
-   * the in-plane pixel spacing): 1, 0.5 (default) or 0.25; other values snap to the
-   * nearest of these. Invalidates the field.
+   * the in-plane pixel spacing): 1 (default), 0.5 or 0.25; other values snap to the
+   * nearest of these. 0.5 computes 4 to 6 times faster in 8 times less memory, at a
+   * measured loss of 9 to 16 dB PSNR at opaque surfaces (docs/tradeoff.md). Invalidates
+   * the field.
    */
   virtual void SetFieldResolutionScale(double);
   vtkGetMacro(FieldResolutionScale, double);
@@ -209,6 +235,20 @@ public:
   static double GetDim1MaxValue();
   static double GetDim2MinValue();
   static double GetDim2MaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Exposure, 0 to 16 (default 1.5, shadowless::limits::ExposureDefault): one scale on the lit
+   * colour of each pixel before it is composited over the background, so that opacity
+   * and the background stay as they are. It brightens the fusion, whose opaque surfaces
+   * are about half as bright as plain DVR of the same transfer function
+   * (docs/tradeoff.md measures it); PLAIN_DVR is not scaled. Does not invalidate the field.
+   */
+  virtual void SetExposure(double);
+  vtkGetMacro(Exposure, double);
+  static double GetExposureMinValue();
+  static double GetExposureMaxValue();
   ///@}
 
   ///@{
@@ -450,6 +490,8 @@ protected:
   int AmbientInterpolation;
   double Dim1;
   double Dim2;
+  double Exposure;
+  int QualityPreset;
   double SampleDistance;
   double EarlyTerminationThreshold;
   int ShadingMode;

@@ -455,6 +455,7 @@ void vtkOpenGLAmbientFieldVolumeMapper::FillFusionScene(
   s.sampleDistance = v.SampleDistance;
   s.dim1 = this->Dim1;
   s.dim2 = this->Dim2;
+  s.exposure = this->Exposure;
   s.earlyTermination = this->EarlyTerminationThreshold;
   s.mode = static_cast<shadowless::ShadingMode>(this->ShadingMode);
   s.interpolation = static_cast<shadowless::AmbientInterpolation>(this->AmbientInterpolation);

@@ -332,10 +332,48 @@ void cameraCases()
 }
 } // namespace
 
+// Exposure: the ray's colour C is scaled before the background, so a pixel is
+// e C + (1 - A) bg with A unchanged; plain DVR is not scaled (effectiveExposure); a value
+// outside the table's range is refused naming it.
+void exposure()
+{
+  check(effectiveExposure(ShadingMode::Fusion, 1.5) == 1.5 && effectiveExposure(ShadingMode::AmbientOnly, 0.5) == 0.5 &&
+      effectiveExposure(ShadingMode::TransmittedOnly, 2.0) == 2.0 && effectiveExposure(ShadingMode::PlainDVR, 2.0) == 1.0,
+    "the exposure scales the lit modes and leaves plain DVR alone");
+  Phantom slab(8, 8, 11);
+  const TransferTable t = constantTable(0.08);
+  const FieldGrid g = FieldGrid::forVolume(slab.view, 1);
+  const AmbientField field = AmbientField::fromValues(g, std::vector<float>(g.cellCount(), 0.25f), FieldPrecision::Float32);
+  RenderParams rp;
+  rp.width = rp.height = 17;
+  rp.sampleDistance = 0.5;
+  rp.background = glm::dvec3(0.2, 0.3, 0.4);
+  const Camera cam = topDown(slab.view.pointBox());
+  const std::array<float, 4> one = centrePixel(renderFusion(slab.view, t, &field, cam, rp));
+  rp.exposure = 1.5;
+  const std::array<float, 4> scaled = centrePixel(renderFusion(slab.view, t, &field, cam, rp));
+  const double A = one[3];
+  bool ok = A > 0.2 && A < 0.99 && scaled[3] == one[3];
+  for (int c = 0; c < 3; ++c)
+  {
+    const double C = one[c] - (1.0 - A) * rp.background[c];
+    ok = ok && std::abs(scaled[c] - (1.5 * C + (1.0 - A) * rp.background[c])) < 1e-5;
+  }
+  check(ok, fmt("exposure 1.5: rgb = 1.5 C + (1 - A) bg, A unchanged (A %.4f)", A));
+  rp.mode = ShadingMode::PlainDVR;
+  const Image dvrScaled = renderFusion(slab.view, t, nullptr, cam, rp);
+  rp.exposure = 1.0;
+  check(renderFusion(slab.view, t, nullptr, cam, rp).rgba == dvrScaled.rgba, "plain DVR ignores the exposure");
+  rp.exposure = -0.5;
+  expectInvalid([&] { renderFusion(slab.view, t, nullptr, cam, rp); }, "Exposure is -0.5; it must be in [0, 16]",
+    "a negative exposure is refused naming it and the range");
+}
+
 int main()
 {
   return runTests("TestFusionRayCaster",
     { { "closed forms of Eqs 14-16", closedForms }, { "accumulated opacity", accumulatedOpacity },
       { "early termination", earlyTermination }, { "Fig 11 ablation", ablation }, { "view consistency", viewConsistency },
-      { "camera cases and bad input", cameraCases }, { "field rule", fieldRule }, { "thin slabs", thinSlabs } });
+      { "camera cases and bad input", cameraCases }, { "field rule", fieldRule }, { "thin slabs", thinSlabs },
+      { "exposure", exposure } });
 }

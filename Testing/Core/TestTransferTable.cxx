@@ -223,7 +223,7 @@ void enumTables()
         std::string(spec->nameOf(e.value)) == e.name;
     }
   }
-  check(enumSpecs().size() == 5 && ordered, "every enum table lists the values 0, 1, ... and round-trips its names");
+  check(enumSpecs().size() == 6 && ordered, "every enum table lists the values 0, 1, ... and round-trips its names");
   check(std::string(shadingModeName(ShadingMode::PlainDVR)) == "dvr" &&
       shadingModeFromName("transmitted") == ShadingMode::TransmittedOnly &&
       interpolationFromName("masked-trilinear") == AmbientInterpolation::MaskedTrilinear &&
@@ -234,6 +234,40 @@ void enumTables()
 }
 } // namespace
 
+// The quality presets: one row per QualityPreset entry in its order, every value inside
+// its parameter's range and enumeration, Balanced equal to the defaults, and the
+// presets ordered by cost (Interactive no more lights or cells than Balanced, High no
+// fewer).
+void qualityPresetTable()
+{
+  const auto& q = qualityPresets();
+  const EnumSpec& names = qualityPresetSpec();
+  bool ok = q.size() == names.entries.size();
+  for (std::size_t i = 0; ok && i < q.size(); ++i)
+  {
+    ok = q[i].preset == static_cast<int>(i) && parameterSpec("NumberOfLights").contains(q[i].numberOfLights) &&
+      parameterSpec("FieldResolutionScale").contains(q[i].fieldResolutionScale) &&
+      parameterSpec("SampleDistance").contains(q[i].sampleDistance) &&
+      std::string(fieldPrecisionSpec().nameOf(q[i].fieldPrecision)) != "unknown" &&
+      std::string(ambientInterpolationSpec().nameOf(q[i].ambientInterpolation)) != "unknown";
+  }
+  check(ok, "one preset per QualityPreset entry, each value inside its parameter's range or table");
+  const QualityPresetValues& b = qualityPreset(names.valueOf("balanced"));
+  const RenderParams rp;
+  const AmbientFieldParams fp;
+  check(b.numberOfLights == limits::NumberOfLightsDefault &&
+      b.fieldResolutionScale == 1.0 / limits::FieldResolutionDivisorDefault &&
+      b.fieldPrecision == static_cast<int>(fp.precision) && b.ambientInterpolation == static_cast<int>(rp.interpolation) &&
+      b.sampleDistance == limits::SampleDistanceDefault,
+    "Balanced is the defaults");
+  const QualityPresetValues& lo = qualityPreset(names.valueOf("interactive"));
+  const QualityPresetValues& hi = qualityPreset(names.valueOf("high"));
+  check(lo.numberOfLights <= b.numberOfLights && lo.fieldResolutionScale <= b.fieldResolutionScale &&
+      hi.numberOfLights >= b.numberOfLights && hi.fieldResolutionScale >= b.fieldResolutionScale,
+    "Interactive costs no more than Balanced, High no less");
+  expectInvalid([] { qualityPreset(3); }, "quality preset is 3; it must be in [0, 2]", "an unknown preset is refused");
+}
+
 int main()
 {
   return runTests("TestTransferTable",
@@ -242,5 +276,5 @@ int main()
       { "step correction (A9)", stepCorrection }, { "cache hashes", hashes },
       { "parsing and presets", parsingAndPresets }, { "constant and extreme ranges", constantAndDegenerateRanges },
       { "Eq 7 field grid", eq7Grid }, { "parameter table", parameterTable },
-      { "enum tables", enumTables } });
+      { "enum tables", enumTables }, { "quality presets", qualityPresetTable } });
 }

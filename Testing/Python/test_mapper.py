@@ -237,11 +237,23 @@ ENUMS = core.enum_specs()
 @pytest.mark.parametrize("spec", ENUMS, ids=[s["name"] for s in ENUMS])
 def test_field_key_follows_the_enumeration_tables(spec):
     # The same for the enumerated properties: enum_specs()'s invalidates_field decides.
+    # QualityPreset does not invalidate the field itself: the knobs it sets do, so here
+    # every preset is selected and the field must follow exactly those knobs.
     name = spec["name"]
     m = new_mapper()
     s = Scene(m, image_data(shell_phantom(16)))
     assert m.UpdateField(s.volume)
     before = getattr(m, "Get" + name)()
+    if name == "QualityPreset":
+        assert not spec["invalidates_field"]
+        for q in core.quality_presets():
+            m.SetQualityPreset(q["value"])
+            assert m.FieldNeedsUpdate(s.volume) == (
+                (m.GetNumberOfLights(), m.GetFieldResolutionScale(), m.GetFieldPrecision()) != (24, 0.5, 0)), q
+        m.SetQualityPreset(before)
+        m.SetNumberOfLights(24)  # new_mapper's
+        assert not m.FieldNeedsUpdate(s.volume)
+        return
     getattr(m, "Set" + name)(next(e["value"] for e in spec["entries"] if e["value"] != before))
     assert m.FieldNeedsUpdate(s.volume) == spec["invalidates_field"], name
     getattr(m, "Set" + name)(before)
@@ -268,21 +280,25 @@ def diff_stats(a, b):
     return d.mean(), np.percentile(d, 99)
 
 
-@pytest.mark.parametrize("mode,interp", [
-    (Mapper.FUSION, Mapper.MASKED_TRILINEAR),
-    (Mapper.FUSION, Mapper.INVERSE_DISTANCE),
-    (Mapper.AMBIENT_ONLY, Mapper.TRILINEAR),
-    (Mapper.TRANSMITTED_ONLY, Mapper.MASKED_TRILINEAR),
-    (Mapper.PLAIN_DVR, Mapper.MASKED_TRILINEAR),
+@pytest.mark.parametrize("mode,interp,exposure", [
+    (Mapper.FUSION, Mapper.MASKED_TRILINEAR, 1.0),
+    (Mapper.FUSION, Mapper.INVERSE_DISTANCE, 1.0),
+    (Mapper.AMBIENT_ONLY, Mapper.TRILINEAR, 1.0),
+    (Mapper.TRANSMITTED_ONLY, Mapper.MASKED_TRILINEAR, 1.0),
+    (Mapper.PLAIN_DVR, Mapper.MASKED_TRILINEAR, 1.0),
+    (Mapper.FUSION, Mapper.MASKED_TRILINEAR, 1.7),  # Exposure: the same scale on both paths
+    (Mapper.AMBIENT_ONLY, Mapper.MASKED_TRILINEAR, 0.6),
+    (Mapper.PLAIN_DVR, Mapper.MASKED_TRILINEAR, 1.7),  # not scaled on either
 ])
-def test_gpu_matches_cpu_reference(mode, interp):
-    m = new_mapper(ShadingMode=mode, AmbientInterpolation=interp, FieldResolutionScale=0.5)
+def test_gpu_matches_cpu_reference(mode, interp, exposure):
+    m = new_mapper(ShadingMode=mode, AmbientInterpolation=interp, FieldResolutionScale=0.5, Exposure=exposure)
     s = Scene(m, image_data(shell_phantom(40), spacing=(1.0, 1.2, 0.8), origin=(-5, 3, 2)))
     gpu = s.render()
     m.SetRenderBackendToCPU()
     cpu = s.render()
     mean, p99 = diff_stats(gpu, cpu)
-    print(f"mode {mode} interpolation {interp}: mean |GPU - CPU| {mean:.3f}/255, p99 {p99:.1f}/255")
+    print(f"mode {mode} interpolation {interp} exposure {exposure}: mean |GPU - CPU| {mean:.3f}/255, "
+          f"p99 {p99:.1f}/255")
     assert gpu[..., 3].max() > 100, "the volume is visible"
     assert mean <= 2.0 and p99 <= 8.0
     assert m.GetPrecomputeCount() <= 1, "switching backends does not recompute"

@@ -32,7 +32,8 @@ def ball(n=12):
 
 
 def test_one_table_per_enumerated_mapper_property():
-    assert set(ENUMS) == {"LightSet", "FieldPrecision", "AmbientInterpolation", "ShadingMode", "RenderBackend"}
+    assert set(ENUMS) == {"LightSet", "FieldPrecision", "AmbientInterpolation", "ShadingMode", "RenderBackend",
+                          "QualityPreset"}
     for spec in ENUMS.values():
         assert [e["value"] for e in spec["entries"]] == list(range(len(spec["entries"]))), spec["name"]
 

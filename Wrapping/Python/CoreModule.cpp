@@ -845,7 +845,7 @@ py::dict glRender(const std::string& backend, const VolumeView& view, const Tran
 py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
   py::object color, double unitDistance, py::object scalarRange, py::object field, int width,
   int height, double azimuth, double elevation, double viewAngle, double dim1, double dim2,
-  const std::string& mode, const std::string& interpolation, double sampleDistance,
+  double exposure, const std::string& mode, const std::string& interpolation, double sampleDistance,
   double earlyTermination, bool linear, py::object background, int threads, py::object camera,
   const std::string& backend, int timedFrames)
 {
@@ -880,6 +880,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   rp.height = height;
   checkParameterArg(fn, "dim1", "Dim1", dim1);
   checkParameterArg(fn, "dim2", "Dim2", dim2);
+  checkParameterArg(fn, "exposure", "Exposure", exposure);
   checkParameterArg(fn, "sample_distance", "SampleDistance", sampleDistance);
   checkParameterArg(fn, "early_termination", "EarlyTerminationThreshold", earlyTermination);
   checkFraming(fn, azimuth, elevation, viewAngle);
@@ -889,6 +890,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   }
   rp.dim1 = dim1;
   rp.dim2 = dim2;
+  rp.exposure = exposure;
   rp.sampleDistance = sampleDistance;
   rp.earlyTermination = earlyTermination;
   rp.mode = choiceArg(fn, "mode", mode, Modes);
@@ -1194,6 +1196,7 @@ azimuth, elevation (degrees, finite), view_angle (degrees, in (0, 180)): the cam
 camera: None, or a dict with any of position, focal_point, view_up, view_angle, parallel,
   parallel_scale, clipping_range, world_to_ndc (4x4 row-major), overriding that framing.
 dim1, dim2, sample_distance, early_termination: Dim1, Dim2 (the weights of Eq 15),
+  Exposure (exposure: the scale on the lit colour before the background; not in 'dvr'),
   SampleDistance (0: half the in-plane spacing), EarlyTerminationThreshold of
   parameter_specs().
 mode: 'fusion', 'ambient', 'transmitted' or 'dvr' (render_defaults()).
@@ -1222,7 +1225,7 @@ void defineRender(py::module_& m)
     py::arg("scalar_range") = py::none(), py::arg("field") = py::none(), py::arg("width") = d.width,
     py::arg("height") = d.height, py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
     py::arg("view_angle") = Camera{}.viewAngle, py::arg("dim1") = limits::Dim1Default,
-    py::arg("dim2") = limits::Dim2Default, py::arg("mode") = std::string(shadingModeName(d.mode)),
+    py::arg("dim2") = limits::Dim2Default, py::arg("exposure") = limits::ExposureDefault, py::arg("mode") = std::string(shadingModeName(d.mode)),
     py::arg("interpolation") = std::string(interpolationName(d.interpolation)),
     py::arg("sample_distance") = limits::SampleDistanceDefault,
     py::arg("early_termination") = limits::EarlyTerminationThresholdDefault,
@@ -1402,6 +1405,27 @@ PYBIND11_MODULE(core, m)
     py::arg("name"), py::arg("value"), py::arg("label") = std::string(),
     "Raise ValueError with the standard message (\"LABEL is VALUE; it must be in [MIN, MAX] "
     "(NAME)\") when value is outside the range of parameter_specs()'s entry `name`.");
+  m.def("quality_presets",
+    []()
+    {
+      py::list l;
+      for (const QualityPresetValues& q : qualityPresets())
+      {
+        py::dict d;
+        d["name"] = qualityPresetSpec().nameOf(q.preset);
+        d["value"] = q.preset;
+        d["lights"] = q.numberOfLights;
+        d["field_scale"] = q.fieldResolutionScale;
+        d["precision"] = fieldPrecisionSpec().nameOf(q.fieldPrecision);
+        d["interpolation"] = ambientInterpolationSpec().nameOf(q.ambientInterpolation);
+        d["sample_distance"] = q.sampleDistance;
+        l.append(d);
+      }
+      return l;
+    },
+    "The quality presets of Limits.h's qualityPresets(), in enum_specs()'s QualityPreset order: "
+    "dicts of name, value, lights, field_scale, precision, interpolation, sample_distance (the "
+    "compute_field() and render() keywords they set).");
   m.def("enum_specs", &enumSpecsList,
     "Every enumeration a user picks from (the one table per enum in Enums.h): dicts of name "
     "(the mapper's property, e.g. ShadingMode), what, invalidates_field, and entries: dicts of "

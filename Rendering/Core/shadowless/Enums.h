@@ -44,6 +44,11 @@ const EnumSpec& shadingModeSpec();
 /// The mapper's RenderBackend: GPU (the fusion shader) or CPU (the core's ray caster).
 const EnumSpec& renderBackendSpec();
 
+/// The mapper's QualityPreset: INTERACTIVE, BALANCED (the defaults) or HIGH; the values
+/// each sets are limits' qualityPresets() (Limits.h). Selecting one does not itself
+/// invalidate the field; the knobs it sets may.
+const EnumSpec& qualityPresetSpec();
+
 /// All the tables above, in that order.
 std::vector<const EnumSpec*> enumSpecs();
 } // namespace shadowless

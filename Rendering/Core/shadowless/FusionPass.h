@@ -71,6 +71,7 @@ struct FusionPassScene
   double sampleDistance = 0.0; ///< resolved (resolveSampleDistance), dataset units
   double dim1 = limits::Dim1Default;
   double dim2 = limits::Dim2Default;
+  double exposure = limits::ExposureDefault; ///< as RenderParams::exposure
   double earlyTermination = limits::EarlyTerminationThresholdDefault;
   ShadingMode mode = ShadingMode::Fusion;
   AmbientInterpolation interpolation = AmbientInterpolation::MaskedTrilinear;

@@ -68,12 +68,20 @@ ShadingMode shadingModeFromName(const std::string& name);
  */
 bool shadingReadsField(ShadingMode mode, double dim1);
 
+/**
+ * The scale the final colour of a pixel gets before it is composited over the
+ * background: `exposure` in the lit modes, 1 in PlainDVR (the unlit image the lighting is
+ * compared with). The one rule for the CPU ray caster and the shader's in_exposure.
+ */
+double effectiveExposure(ShadingMode mode, double exposure);
+
 struct RenderParams
 {
   int width = 256;
   int height = 256;
   double dim1 = limits::Dim1Default;
   double dim2 = limits::Dim2Default;
+  double exposure = limits::ExposureDefault; ///< scale on C before the background (effectiveExposure)
   double sampleDistance = limits::SampleDistanceDefault; ///< 0: automatic (resolveSampleDistance)
   double earlyTermination = limits::EarlyTerminationThresholdDefault;
   ShadingMode mode = ShadingMode::Fusion;

@@ -44,16 +44,31 @@ constexpr int ReflectionGenerationsMin = 1;
 constexpr int ReflectionGenerationsMax = 4;
 constexpr int ReflectionGenerationsDefault = 1;
 
-// Field resolution as a divisor of the Eq 7 grid: 1 (full), 2 (half), 4 (quarter).
+// Field resolution as a divisor of the Eq 7 grid: 1 (full), 2 (half), 4 (quarter). The
+// default is the full grid: against the ground truth the half grid's coarse surface cells
+// cost 9 to 16 dB of PSNR on the CT and the MR, for 4 to 6 times less precompute and 8
+// times less memory (docs/tradeoff.md); the Interactive quality preset keeps the half grid.
 constexpr int FieldResolutionDivisorMin = 1;
 constexpr int FieldResolutionDivisorMax = 4;
-constexpr int FieldResolutionDivisorDefault = 2;
+constexpr int FieldResolutionDivisorDefault = 1;
 
 // Fusion weights of Eq 15 (A16): dim1 * ambient + dim2 * transmitted.
 constexpr double DimMin = 0.0;
 constexpr double DimMax = 8.0;
 constexpr double Dim1Default = 0.6;
 constexpr double Dim2Default = 0.4;
+
+// Exposure: one scale on the lit colour C of a pixel before it is composited over the
+// background (rgb = Exposure C + (1 - A) bg; A unchanged), in the lit modes (fusion,
+// ambient, transmitted). Plain DVR is the unlit emission-absorption image and is not
+// scaled (effectiveExposure in FusionRayCaster.h). The default compensates the fusion's
+// dimming: at exposure 1 its mean object brightness is 0.51 to 0.67 of plain DVR's on the
+// CT, the MR and a phantom; 1.5 brings it to 0.77 to 1.0 with at most 8% of the object's
+// pixels clipped, where the exposure that would equalise the means (1.9) clips up to 45%
+// (docs/tradeoff.md, "Brightness and exposure").
+constexpr double ExposureMin = 0.0;
+constexpr double ExposureMax = 16.0;
+constexpr double ExposureDefault = 1.5;
 
 // Ray-casting step in dataset units; 0 means automatic: half the Eq 7 voxel, i.e. half
 // the smallest in-plane pixel spacing (Dr = h/2, algorithm.md 2.0), but no more than the
@@ -147,6 +162,30 @@ struct ParameterSpec
     return value < this->min ? this->min : (value > this->max ? this->max : value);
   }
 };
+
+/**
+ * One quality preset (qualityPresetSpec() in Enums.h names them): the values it gives the
+ * knobs that decide the field's cost and error and the frame's, chosen from the trade
+ * study (bench/bench_tradeoff.py, docs/tradeoff.md). Selecting a preset (the mapper's
+ * SetQualityPreset, the command line's --quality, shadowless.quality_preset()) sets each
+ * of these knobs; an individual setting made afterwards (the mapper) or given
+ * explicitly (the command line, Python keywords) wins. Balanced is the defaults.
+ */
+struct QualityPresetValues
+{
+  int preset;                  ///< its value in qualityPresetSpec()
+  int numberOfLights;          ///< NumberOfLights
+  double fieldResolutionScale; ///< FieldResolutionScale: 1, 0.5 or 0.25
+  int fieldPrecision;          ///< fieldPrecisionSpec() value (0 float32, 1 float16)
+  int ambientInterpolation;    ///< ambientInterpolationSpec() value
+  double sampleDistance;       ///< SampleDistance (0: automatic, h/2)
+};
+
+/// The presets, in qualityPresetSpec() order (one source of truth for every front end).
+const std::vector<QualityPresetValues>& qualityPresets();
+
+/// A preset's values; throws std::invalid_argument naming the value and the known range.
+const QualityPresetValues& qualityPreset(int preset);
 
 /// The table of all parameters, built from the constants above (one source of truth).
 const std::vector<ParameterSpec>& parameterSpecs();

@@ -310,6 +310,15 @@ void composite(vec3 rgb, float alpha, inout vec3 C, inout float A)
   A += (1.0 - A) * alpha;
 }
 
+// ---- Exposure: one scale on the ray's colour, before the background -----------------
+uniform float in_exposure;       // effectiveExposure: 1 in plain DVR
+
+// C premultiplied: scaling it leaves A, and so the background's share 1 - A, unchanged.
+vec3 expose(vec3 C)
+{
+  return in_exposure * C;
+}
+
 //VTK::Output::Dec
 
 void main()
@@ -348,5 +357,5 @@ void main()
       break;
     }
   }
-  gl_FragData[0] = vec4(C, A);
+  gl_FragData[0] = vec4(expose(C), A);
 }

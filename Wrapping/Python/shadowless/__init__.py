@@ -29,7 +29,27 @@ _VTK_CLASSES = {
     "vtkHeadlessEGLRenderWindow": "shadowlessRenderingHeadless",
 }
 
-__all__ = ["__version__", *_LAZY_SUBMODULES, *_VTK_CLASSES]
+__all__ = ["__version__", "quality_preset", *_LAZY_SUBMODULES, *_VTK_CLASSES]
+
+#: The keys of core.quality_presets() that are compute_field() keywords; the others
+#: (interpolation, sample_distance) are render() keywords.
+_FIELD_KEYS = ("lights", "field_scale", "precision")
+_RENDER_KEYS = ("interpolation", "sample_distance")
+
+
+def quality_preset(name):
+    """The keywords a quality preset ('interactive', 'balanced', 'high') sets, from the
+    core's one table (core.quality_presets(), Limits.h): a dict with 'field' (for
+    compute_field) and 'render' (for render). Keywords given explicitly win:
+    ``compute_field(v, **{**quality_preset("high")["field"], "lights": 24})``."""
+    from . import core
+
+    presets = core.quality_presets()
+    for q in presets:
+        if q["name"] == name:
+            return dict(field={k: q[k] for k in _FIELD_KEYS}, render={k: q[k] for k in _RENDER_KEYS})
+    known = ", ".join(q["name"] for q in presets)
+    raise ValueError(f"quality preset '{name}' is unknown; known: {known}")
 
 
 def __getattr__(name):

@@ -48,6 +48,7 @@ SPEC_OPTIONS = {
     "--generations": "ReflectionGenerations",
     "--dim1": "Dim1",
     "--dim2": "Dim2",
+    "--exposure": "Exposure",
     "--sample-distance": "SampleDistance",
     "--early-termination": "EarlyTerminationThreshold",
     "--memory-limit-gib": "MemoryLimitGiB",
@@ -65,6 +66,15 @@ ENUM_OPTIONS = {
 # --backend beyond the mapper's RenderBackend: the headless GL host
 # (shadowless.core.render(backend=...)), whose names are gl::backendName's.
 GL_HOST_BACKENDS = ("egl", "osmesa")
+#: --quality: the keys of core.quality_presets() -> the option (dest) each sets unless the
+#: option is given explicitly (an explicit option wins, whatever the order).
+QUALITY_OPTIONS = {
+    "lights": "lights",
+    "field_scale": "field_scale",
+    "precision": "precision",
+    "interpolation": "interpolation",
+    "sample_distance": "sample_distance",
+}
 GPU_TIMED_RENDERS = 3  # render_ms: the median of these, after a first (upload, compile) render
 
 
@@ -87,6 +97,28 @@ def _fmt(v):
 
 
 # ---- argument types ---------------------------------------------------------------------
+
+
+class _Explicit(argparse.Action):
+    """Store the value and note the option as given (args.explicit), so that --quality
+    leaves it alone."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        given = set(getattr(namespace, "explicit", ()))
+        given.add(self.dest)
+        namespace.explicit = given
+
+
+def apply_quality(args, core):
+    """Give the knobs of the --quality preset (core.quality_presets()) its values, except
+    those given explicitly on the command line."""
+    preset = next(q for q in core.quality_presets() if q["name"] == args.quality)
+    given = set(getattr(args, "explicit", ()))
+    for key, dest in QUALITY_OPTIONS.items():
+        if hasattr(args, dest) and dest not in given:
+            setattr(args, dest, preset[key])
+    return args
 
 
 def _ranged(core, spec):
@@ -230,7 +262,7 @@ def build_parser(core):
     def enum_option(group, flag, help, extra=(), default=None):
         # Choices and default (the table's first entry) from core.enum_specs().
         names = _choices(core, flag)
-        group.add_argument(flag, choices=names + list(extra),
+        group.add_argument(flag, choices=names + list(extra), action=_Explicit,
                            default=names[0] if default is None else default, help=help)
 
     def spec_option(group, flag, **kw):
@@ -241,6 +273,7 @@ def build_parser(core):
             flag,
             type=_ranged(core, spec),
             default=default,
+            action=_Explicit,
             metavar="N" if spec["integer"] else "X",
             help=f"{doc} [{_fmt(spec['min'])}..{_fmt(spec['max'])}, default {_fmt(default)}]",
             **kw,
@@ -296,6 +329,16 @@ def build_parser(core):
             help="scalar range the transfer-function tables span (default: the data's finite range)",
         )
         fld = p.add_argument_group("ambient light field")
+        qualities = [e["name"] for e in next(
+            s for s in core.enum_specs() if s["name"] == "QualityPreset")["entries"]]
+        fld.add_argument(
+            "--quality",
+            choices=qualities,
+            default="balanced",
+            help="quality preset (default %(default)s: the defaults): sets --lights, --field-scale, "
+            "--precision and, for render, --interpolation and --sample-distance to the preset's "
+            "values (core.quality_presets(), docs/tradeoff.md); those given explicitly win",
+        )
         spec_option(fld, "--lights")
         enum_option(fld, "--light-set", "light directions (default %(default)s)")
         spec_option(fld, "--radius-scale")
@@ -303,6 +346,7 @@ def build_parser(core):
             "--field-scale",
             type=_field_scale(scales),
             default=default_scale,
+            action=_Explicit,
             metavar="{" + ",".join(_fmt(s) for s in scales) + "}",
             help=f"field resolution relative to the Eq 7 grid (default {_fmt(default_scale)})",
         )
@@ -361,6 +405,7 @@ def build_parser(core):
     )
     spec_option(rnd, "--dim1")
     spec_option(rnd, "--dim2")
+    spec_option(rnd, "--exposure")
     enum_option(rnd, "--mode", "shading; ambient and transmitted are the Fig 11 ablations (default %(default)s)")
     enum_option(
         rnd,
@@ -617,6 +662,7 @@ def _render_gpu(args, core, sio, volume, spacing, origin, tf, size):
     m.SetReflectionGenerations(args.generations)
     m.SetDim1(args.dim1)
     m.SetDim2(args.dim2)
+    m.SetExposure(args.exposure)
     m.SetSampleDistance(args.sample_distance)
     m.SetEarlyTerminationThreshold(args.early_termination)
     _set_enum(m, core, "--mode", args.mode)
@@ -827,6 +873,7 @@ def run(args, core, sio):
                 view_angle=args.view_angle,
                 dim1=args.dim1,
                 dim2=args.dim2,
+                exposure=args.exposure,
                 mode=args.mode,
                 interpolation=args.interpolation,
                 sample_distance=args.sample_distance,
@@ -853,6 +900,7 @@ def run(args, core, sio):
     if stats_path is not None:
         params = dict(
             preset=preset,
+            quality=args.quality,
             opacity=opacity,
             color=color,
             unit_distance=args.unit_distance,
@@ -865,6 +913,7 @@ def run(args, core, sio):
                 interpolation=args.interpolation,
                 dim1=args.dim1,
                 dim2=args.dim2,
+                exposure=args.exposure,
                 size=size,
                 azimuth=args.azimuth,
                 elevation=args.elevation,
@@ -971,7 +1020,7 @@ def main(argv=None):
     try:
         parser = build_parser(core)
         argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-        args = parser.parse_args(join_negative_values(parser, argv))
+        args = apply_quality(parser.parse_args(join_negative_values(parser, argv)), core)
         return run(args, core, sio)
     except KeyboardInterrupt:  # Ctrl-C, and core.Cancelled (a KeyboardInterrupt)
         print(f"{PROG}: cancelled", file=sys.stderr, flush=True)
