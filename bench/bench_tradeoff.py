@@ -25,10 +25,16 @@ interpolation {idw (Eq 13), masked trilinear, trilinear}, sample distance {h/4, 
 error, light count {24, 72, 162} x field scale {1/4, 1/2, 1}; plus the quality presets
 (core.quality_presets()). h is the smallest in-plane spacing.
 
-The reference (REFERENCE below, the one switch): "standin" renders the converged field
-(2048 lights, field scale 1, float32, F0 0) through the CPU fusion caster at sample
-distance h/4; "reference" uses the core's reference renderer (render(backend="reference"),
-branch reference) with --reference-directions directions. Reference images are cached
+The reference (REFERENCE below, the one switch): "standin" (the default) renders the
+converged field (2048 lights, field scale 1, float32, F0 0) through the CPU fusion caster
+at step h/4; "reference" is the core's reference renderer (core.render_reference: the
+fusion caster with the ambient term gathered from --reference-directions shadow-ray
+directions at every sample, no field) at camera-ray step h/4. The reference renderer costs
+about 140 s for a 64x64 image of the phantom with 64 directions on the loaded 2-core
+machine, hours at this study's size, so the sweep uses the stand-in and --validate
+measures the stand-in and the presets against the reference renderer at a small size
+(writes OUT/tradeoff-validation.json, which the report includes). The field errors are always
+measured against the converged field (the reference renderer gives no per-point values). Reference images are cached
 under --cache (keyed by scene, angle, size and switch).
 
 Volumes, sized so that the converged fields (2048 lights on the full Eq 7 grid) take
@@ -75,6 +81,7 @@ MR = ROOT / ".cache" / "data" / "brain1_image.nrrd"
 REFERENCE = "standin"
 STANDIN = dict(lights=2048, field_scale=1.0, precision="float32", f0=0.0)
 STANDIN_SD_FACTOR = 0.25
+REFERENCE_SD_FACTOR = 0.25  # the ground truth's camera-ray step over h (finer than any configuration's default)
 
 #: The defaults (filled from shadowless.core by set_defaults(): the parameter table's and
 #: render()'s); sd is the sample distance over h (the automatic one is h/2).
@@ -198,15 +205,16 @@ def render(core, s, field, angle, size, cfg, render_args, backend="cpu", mode="f
 
 def reference_image(core, s, angle, size, args, cache):
     """The ground truth for one scene and angle (REFERENCE), cached on disk."""
-    path = cache / f"{s['name']}-{angle[0]:g}-{angle[1]:g}-{size}-{REFERENCE}-{args.reference_directions}.npz"
+    which = REFERENCE if REFERENCE == "standin" else f"{REFERENCE}-{args.reference_directions}"
+    path = cache / f"{s['name']}-{angle[0]:g}-{angle[1]:g}-{size}-{which}.npz"
     if path.exists():
         d = np.load(path)
         return d["image"], float(d["seconds"])
     t0 = time.perf_counter()
     if REFERENCE == "reference":
-        img, _ = core.render(s["volume"], width=size, height=size, azimuth=angle[0], elevation=angle[1],
-                             backend="reference", reference_directions=args.reference_directions,
-                             exposure=1.0, **tf_kwargs(s))
+        img, _ = core.render_reference(s["volume"], width=size, height=size, azimuth=angle[0], elevation=angle[1],
+                                       directions=args.reference_directions, exposure=1.0,
+                                       sample_distance=REFERENCE_SD_FACTOR * s["h"], **tf_kwargs(s))
     else:
         field = standin_field(core, s)
         img, _ = core.render(s["volume"], field=field, width=size, height=size, azimuth=angle[0],
@@ -396,8 +404,13 @@ def run_scene(core, s, cfgs, args, cache, rows, log):
             f"gpu {row['gpu_ms'] or float('nan'):7.1f} ms  PSNR {row['psnr']:5.2f}  SSIM {row['ssim']:.4f}  "
             f"field err surf {row['err_surface']:.3f} int {row['err_interior']:.3f}")
     row = dict(scene=s["name"], label="reference", knob="reference", reference_seconds=sum(r[1] for r in refs))
-    if REFERENCE == "standin":
-        row.update(precompute_s=ref_field.seconds, field_bytes=int(ref_field.bytes))
+    row.update(precompute_s=ref_field.seconds, field_bytes=int(ref_field.bytes))
+    if REFERENCE == "reference":  # how far the converged field itself is from the reference
+        conv = []
+        for angle, (ref, _) in zip(s["angles"], refs):
+            img, _ = render(core, s, ref_field, angle, size, dict(DEFAULT, sd=REFERENCE_SD_FACTOR), args.render_args)
+            conv.append(compare(img, ref))
+        row.update({f"converged_{k}": float(np.mean([c[k] for c in conv])) for k in ("rmse", "psnr", "ssim")})
     rows.append(row)
 
 
@@ -462,6 +475,61 @@ def artefacts(core, s, args, cache):
                             ripple_dvr=None, precompute_s=field.seconds))
             imgs[(scale, interp)] = img
     return out, imgs
+
+
+# ---- validation against the reference renderer ---------------------------------------------------
+
+
+def validate(core, scenes, presets, args, out, cache, log):
+    """The converged field (the stand-in), the presets and the former default (field scale
+    1/2) against core.render_reference at a small size, first angle of each scene."""
+    size, m = args.validate_size, args.validate_directions
+    rows = []
+    for s in scenes:
+        angle = s["angles"][0]
+        path = cache / f"{s['name']}-{angle[0]:g}-{angle[1]:g}-{size}-reference-{m}.npz"
+        if path.exists():
+            d = np.load(path)
+            ref, seconds = d["image"], float(d["seconds"])
+        else:
+            t0 = time.perf_counter()
+            ref, _ = core.render_reference(s["volume"], width=size, height=size, azimuth=angle[0], elevation=angle[1],
+                                           directions=m, exposure=1.0, sample_distance=REFERENCE_SD_FACTOR * s["h"],
+                                           **tf_kwargs(s))
+            seconds = time.perf_counter() - t0
+            cache.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(path, image=ref, seconds=seconds)
+        log(f"  {s['name']}: reference renderer {size}x{size}, M = {m}: {seconds:.0f} s")
+        cands = [("converged field (2048 lights, scale 1), step h/4", (2048, 1.0, "float32", 0.0), "masked-trilinear",
+                  REFERENCE_SD_FACTOR)]
+        cands += [(f"preset {q['name']}", (q["lights"], q["field_scale"], q["precision"], 0.0), q["interpolation"], 0.5)
+                  for q in presets]
+        cands += [("former default (72 lights, scale 0.5)", (72, 0.5, "float32", 0.0), "masked-trilinear", 0.5)]
+        for label, fkey, interp, sd in cands:
+            field = standin_field(core, s) if fkey[0] == 2048 else compute_field(core, s, fkey, args.field_args)
+            img, _ = render(core, s, field, angle, size, dict(interpolation=interp, sd=sd), args.render_args)
+            c = compare(img, ref)
+            rows.append(dict(scene=s["name"], label=label, size=size, directions=m, reference_seconds=seconds,
+                             precompute_s=field.seconds, **c))
+            log(f"    {label:<48} PSNR {c['psnr']:5.2f}  SSIM {c['ssim']:.4f}")
+    (out / "tradeoff-validation.json").write_text(json.dumps(rows, indent=1) + "\n")
+    return rows
+
+
+def validation_section(out_dir):
+    path = pathlib.Path(out_dir) / "tradeoff-validation.json"
+    if not path.exists():
+        return []
+    rows = json.loads(path.read_text())
+    out = ["## The stand-in and the presets against the reference renderer", "",
+           "`bench/bench_tradeoff.py --validate` (the command in the JSON's rows): core.render_reference at "
+           f"{rows[0]['size']}x{rows[0]['size']} with M = {rows[0]['directions']} gather directions, first angle, "
+           "against the converged field and the presets rendered the same way. This checks how far the stand-in "
+           "ground truth of the tables above is from the image the field approximates.", "",
+           "| scene | image | reference s | PSNR dB | SSIM |", "|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['scene']} | {r['label']} | {r['reference_seconds']:.0f} | {r['psnr']:.2f} | {r['ssim']:.4f} |")
+    return out + [""]
 
 
 # ---- the report -----------------------------------------------------------------------------------
@@ -534,7 +602,7 @@ def montage(cache, rows, scenes, presets, out_png, artefact_imgs):
                              squeeze=False)
     for i, s in enumerate(scenes):
         a = s["angles"][0]
-        ref = np.load(next(cache.glob(f"{s['name']}-{a[0]:g}-{a[1]:g}-*-{REFERENCE}-*.npz")))["image"]
+        ref = np.load(next(cache.glob(f"{s['name']}-{a[0]:g}-{a[1]:g}-*-{REFERENCE}*.npz")))["image"]
         axes[i][0].imshow(np.clip(ref[..., :3], 0, 1))
         axes[i][0].set_title(f"{s['name']}: reference", fontsize=7)
         for k, n in enumerate(names):
@@ -604,6 +672,7 @@ def write_report(result, out_md):
     lines += knob_section(rows, info["scenes"])
     for scene in info["scenes"]:
         lines += scene_table(rows, scene)
+    lines += validation_section(pathlib.Path(out_md).parent)
     lines += brightness_section(result)
     lines += artefact_section(result)
     lines += presets_section(result)
@@ -617,9 +686,11 @@ def scene_table(rows, scene):
     pts_cpu = [(r["cpu_ms"], 1 - r["ssim"]) for r in rs]
     f_pre, f_cpu = set(pareto(pts_pre)), set(pareto(pts_cpu))
     out = [f"## {scene}", "",
-           f"Reference: {ref.get('reference_seconds', float('nan')):.1f} s for its images"
-           + (f"; its converged field took {ref['precompute_s']:.1f} s and {ref['field_bytes'] / 2**20:.1f} MiB."
-              if "precompute_s" in ref else "."), "",
+           f"Ground truth: {ref.get('reference_seconds', float('nan')):.1f} s for its images (cached runs count the "
+           "first run's time); the converged field (2048 lights, scale 1) took "
+           f"{ref.get('precompute_s', float('nan')):.1f} s and {ref.get('field_bytes', 0) / 2**20:.1f} MiB"
+           + (f", and rendered at step h/4 it is {ref['converged_psnr']:.2f} dB PSNR, SSIM {ref['converged_ssim']:.4f} "
+              "from the reference." if "converged_psnr" in ref else "."), "",
            "| configuration | lights | scale | precision | interp. | sd/h | F0 | precompute s | field MiB | CPU ms | "
            "GPU ms | field err surface | field err interior | RMSE | PSNR dB | SSIM | front |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -739,11 +810,16 @@ def main():
     ap.add_argument("--base", action="append", help="KEY=VALUE,...: the setting to vary around")
     ap.add_argument("--field-arg", dest="field_args", action="append", help="KEY=VALUE for compute_field()")
     ap.add_argument("--render-arg", dest="render_args", action="append", help="KEY=VALUE for render()")
-    ap.add_argument("--reference-directions", type=int, default=512)
+    ap.add_argument("--reference-directions", type=int, default=256,
+                    help="M of the reference renderer (default 256; the core's default is 512)")
     ap.add_argument("--exposure", type=float, default=None, help="the default exposure to check (default: measured)")
     ap.add_argument("--no-gpu", action="store_true")
     ap.add_argument("--keep-images", action="store_true", help="keep every angle's images (default: the first)")
     ap.add_argument("--report", help="rewrite the report from this JSON")
+    ap.add_argument("--validate", action="store_true",
+                    help="only the check of the stand-in and the presets against core.render_reference")
+    ap.add_argument("--validate-size", type=int, default=64)
+    ap.add_argument("--validate-directions", type=int, default=64)
     args = ap.parse_args()
     out = pathlib.Path(args.out)
     stem = "tradeoff-quick" if args.quick else "tradeoff"
@@ -760,13 +836,17 @@ def main():
                 size=args.size, reference=REFERENCE, field_args=args.field_args, render_args=args.render_args,
                 reference_text="the converged field, 2048 lights, field scale 1, float32, F0 0, through the CPU "
                 "fusion caster at sample distance h/4" if REFERENCE == "standin" else
-                f"the core's reference renderer, {args.reference_directions} directions")
+                f"core.render_reference, {args.reference_directions} gather directions, camera-ray step h/4")
     set_defaults(core)
     base = dict(DEFAULT, **parse_kv(args.base))
     info["base"] = base
     presets = core.quality_presets()
     cfgs = configurations(base, args.quick, presets)
     scenes = load_scenes(args.scenes.split(","), args.quick)
+    if args.validate:
+        out.mkdir(parents=True, exist_ok=True)
+        validate(core, scenes, presets, args, out, pathlib.Path(args.cache), lambda m: print(m, flush=True))
+        return 0
     info["scenes"] = [s["name"] for s in scenes]
     cache = pathlib.Path(args.cache)
     log = lambda m: print(m, flush=True)

@@ -44,6 +44,7 @@ void closedForms()
   const double as = 1.0 - std::pow(1.0 - alpha, sd / t.unitDistance());
   const int n = static_cast<int>(std::floor(10.0 / sd)); // samples at entry + k sd, k = 1..n
   RenderParams rp;
+  rp.exposure = 1.0; // the closed forms of Eqs 14-16, before any exposure
   rp.width = rp.height = 33;
   rp.sampleDistance = sd;
   rp.earlyTermination = 1.0;
@@ -246,6 +247,7 @@ void ablation()
   const TransferTable t(tf, 0.0, 1.0);
   const AmbientField f = computeAmbientField(p.view, t, fieldParams(72));
   RenderParams rp;
+  rp.exposure = 1.0; // the closed forms of Eqs 14-16, before any exposure
   rp.width = rp.height = 64;
   const Camera cam = Camera::framing(p.view.pointBox(), 20, 15);
   rp.mode = ShadingMode::Fusion;
@@ -345,6 +347,7 @@ void exposure()
   const FieldGrid g = FieldGrid::forVolume(slab.view, 1);
   const AmbientField field = AmbientField::fromValues(g, std::vector<float>(g.cellCount(), 0.25f), FieldPrecision::Float32);
   RenderParams rp;
+  rp.exposure = 1.0; // the image at exposure 1 first
   rp.width = rp.height = 17;
   rp.sampleDistance = 0.5;
   rp.background = glm::dvec3(0.2, 0.3, 0.4);

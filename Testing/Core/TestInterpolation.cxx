@@ -114,6 +114,7 @@ void surfaceBrightness()
     rp.width = rp.height = 64;
     rp.mode = ShadingMode::AmbientOnly;
     rp.dim1 = 1.0;
+    rp.exposure = 1.0; // pixels read back in field units
     rp.interpolation = modes[m];
     const Image img = renderFusion(ball.view, t, &field, Camera::framing(ball.view.pointBox(), 20, 10), rp);
     double s = 0.0;

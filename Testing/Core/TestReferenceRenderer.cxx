@@ -258,6 +258,7 @@ RenderParams smallRender(int size, ShadingMode mode)
   rp.width = rp.height = size;
   rp.mode = mode;
   rp.threads = 2;
+  rp.exposure = 1.0; // the images before any exposure (the closed forms are at exposure 1)
   return rp;
 }
 

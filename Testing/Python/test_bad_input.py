@@ -200,6 +200,7 @@ def test_duplicate_x_follows_vtk_on_the_cpu_path():
     ("ReflectionGenerations", "generations", "compute_field"),
     ("Dim1", "dim1", "render"),
     ("Dim2", "dim2", "render"),
+    ("Exposure", "exposure", "render"),
     ("SampleDistance", "sample_distance", "render"),
     ("EarlyTerminationThreshold", "early_termination", "render"),
 ])

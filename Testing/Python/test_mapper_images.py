@@ -53,6 +53,8 @@ def assert_matches_baseline(s, name, mean_limit=0.5, max_limit=8.0):
 
 
 def scene(**settings):
+    # The baselines were recorded at exposure 1 (before the Exposure default of 1.5).
+    settings.setdefault("Exposure", 1.0)
     return Scene(new_mapper(FieldResolutionScale=0.5, **settings), image_data(shell_phantom(40)), size=128)
 
 
