@@ -13,8 +13,9 @@ renders a reference and, for each configuration, records:
 - the field's error at visible surface points (where a camera ray's accumulated opacity
   reaches 0.5) and at interior points (random voxels of non-zero opacity): the mean
   |V - V_ref| / mean V_ref, V read trilinearly from the cell centres;
-- the image's RMSE, PSNR and SSIM (scikit-image) over the object's pixels against the
-  reference image, at each angle (tables give the mean over the angles).
+- the image's RMSE, PSNR and SSIM over the object's pixels against the reference image
+  (shadowless.compare.compare_images, as `shadowless compare`), at each angle (tables give
+  the mean over the angles).
 
 Configurations: one knob at a time around the base setting (the defaults, read from
 shadowless.core: 72 lights, field scale 1, float32, masked trilinear, sample distance h/2,
@@ -237,18 +238,12 @@ def standin_field(core, s):
 
 def compare(img, ref):
     """RMSE, PSNR and SSIM (scikit-image) over the object's pixels (either image's alpha
-    above 1/255), on RGB in [0, 1]."""
-    from skimage.metrics import structural_similarity
+    above 0), on RGB in [0, 1]: shadowless.compare.compare_images, the metric of
+    `shadowless compare`."""
+    from shadowless.compare import compare_images
 
-    mask = (ref[..., 3] > 1.0 / 255.0) | (img[..., 3] > 1.0 / 255.0)
-    if not mask.any():
-        return dict(rmse=0.0, psnr=float("inf"), ssim=1.0)
-    d = img[..., :3].astype(np.float64) - ref[..., :3]
-    rmse = float(np.sqrt(np.mean(d[mask] ** 2)))
-    _, smap = structural_similarity(img[..., :3].astype(np.float64), ref[..., :3].astype(np.float64),
-                                    channel_axis=-1, data_range=1.0, full=True)
-    ssim = float(smap.mean(axis=-1)[mask].mean())
-    return dict(rmse=rmse, psnr=20 * math.log10(1.0 / max(rmse, 1e-12)), ssim=ssim)
+    c = compare_images(img, ref)
+    return dict(rmse=c["rmse"], psnr=c["psnr"] if math.isfinite(c["psnr"]) else 99.0, ssim=c["ssim"])
 
 
 def luminance(img):
