@@ -121,6 +121,8 @@ class _Explicit(argparse.Action):
 def apply_quality(args, core):
     """Give the knobs of the --quality preset (core.quality_presets()) its values, except
     those given explicitly on the command line."""
+    if not hasattr(args, "quality"):  # a subcommand without the field's options (compare)
+        return args
     preset = next(q for q in core.quality_presets() if q["name"] == args.quality)
     given = set(getattr(args, "explicit", ()))
     for key, dest in QUALITY_OPTIONS.items():
