@@ -118,6 +118,6 @@ expect(count, "a light-count change after the abort")
 source.SampleRateI = 8  # new data on a coarser grid: recomputes (the piece is not reused)
 source.SampleRateJ = 8
 expect(count + 1, "new data (every 8th pixel)")
-if list(mapper.GetFieldDimensions())[0] >= 64:
+if list(mapper.GetFieldDimensions())[0] > 64:  # every 8th of 512 pixels: 64 cells on the default full grid
     pc.fail(f"the field {mapper.GetFieldDimensions()} was not made from the new, coarser data")
 print("TestShadowlessPrecomputeCount: ok")

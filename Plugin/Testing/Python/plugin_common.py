@@ -104,6 +104,10 @@ def show_ct(view=None, source=None):
     if display.Representation != REPRESENTATION:
         fail(f"Representation is {display.Representation!r} after SetRepresentationType")
     lut, pwf = apply_ct_bone(display)
+    # The baselines were recorded before the defaults moved to Exposure 1.5 and the full
+    # field grid (docs/tradeoff.md): keep their look.
+    display.Exposure = 1.0
+    display.FieldResolutionScale = 0.5
     frame_anterior(view, source)
     return view, display, source, lut, pwf
 
