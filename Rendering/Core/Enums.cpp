@@ -91,9 +91,17 @@ const EnumSpec& transmittedReadingSpec()
   return spec;
 }
 
+const EnumSpec& qualityPresetSpec()
+{
+  static const EnumSpec spec{ "QualityPreset", "quality preset",
+    { { 0, "INTERACTIVE", "interactive" }, { 1, "BALANCED", "balanced" },
+      { 2, "HIGH", "high" } } };
+  return spec;
+}
+
 std::vector<const EnumSpec*> enumSpecs()
 {
   return { &lightSetSpec(), &fieldPrecisionSpec(), &fieldSamplingSpec(), &ambientInterpolationSpec(),
-    &shadingModeSpec(), &renderBackendSpec(), &transmittedReadingSpec() };
+    &shadingModeSpec(), &renderBackendSpec(), &transmittedReadingSpec(), &qualityPresetSpec() };
 }
 } // namespace shadowless

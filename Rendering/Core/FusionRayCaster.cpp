@@ -95,6 +95,7 @@ void RenderParams::validate() const
   }
   checkParameter("Dim1", this->dim1);
   checkParameter("Dim2", this->dim2);
+  checkParameter("Exposure", this->exposure);
   checkParameter("SampleDistance", this->sampleDistance);
   checkParameter("EarlyTerminationThreshold", this->earlyTermination);
   for (int a = 0; a < 3; ++a)
@@ -123,6 +124,11 @@ bool shadingReadsField(ShadingMode mode, double dim1, BlendMode blend)
 {
   return blend == BlendMode::Composite && (mode == ShadingMode::Fusion || mode == ShadingMode::AmbientOnly) &&
     dim1 > 0.0;
+}
+
+double effectiveExposure(ShadingMode mode, double exposure)
+{
+  return mode == ShadingMode::PlainDVR ? 1.0 : exposure;
 }
 
 namespace
@@ -504,6 +510,13 @@ glm::dvec3 scalarGradient(const SampleScalar& sampleScalar, const glm::dvec3& p,
   return grad;
 }
 
+/// Exposure: the ray's premultiplied colour scaled once, after the ray and before the
+/// background, so that A and the background stay as they are (the shader's expose()).
+glm::dvec3 expose(const glm::dvec3& C, double exposure)
+{
+  return exposure * C;
+}
+
 /// Compositing: premultiplied front to back (Eq 16).
 void composite(const glm::dvec3& rgb, float alpha, glm::dvec3& C, double& A)
 {
@@ -530,6 +543,7 @@ struct FusionCaster
   Shading shading;
   double sampleDistance;
   double earlyTermination;
+  double exposure; ///< effectiveExposure
   glm::dvec3 background;
   CropRegion crop; ///< samples in a region it removes are skipped (the shader's cropKeeps)
   glm::dvec3 spacing; ///< the volume's, for the gradient
@@ -591,7 +605,7 @@ struct FusionCaster
         {
           samples += this->castRay(ray, sampleScalar, C, A);
         }
-        writePixel(C, A, this->background, img.pixel(x, static_cast<int>(y)));
+        writePixel(expose(C, this->exposure), A, this->background, img.pixel(x, static_cast<int>(y)));
       }
     }
     return samples;
@@ -650,8 +664,8 @@ Image detail::renderWithAmbient(const VolumeView& volume, const TransferTable& t
     ? InterfaceWeight::forRange(volume.finiteRange()[1] - volume.finiteRange()[0])
     : InterfaceWeight{};
   const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
-    Shading::forParams(params, ambient, weight), sd, params.earlyTermination, params.background, params.crop,
-    volume.spacing };
+    Shading::forParams(params, ambient, weight), sd, params.earlyTermination,
+    effectiveExposure(params.mode, params.exposure), params.background, params.crop, volume.spacing };
 
   Image img;
   img.width = params.width;

@@ -50,6 +50,11 @@ const EnumSpec& renderBackendSpec();
 /// headlight 1 - A, Schlick at F0 = 0 or a Lambert headlight on the scalar gradient.
 const EnumSpec& transmittedReadingSpec();
 
+/// The mapper's QualityPreset: INTERACTIVE, BALANCED (the defaults) or HIGH; the values
+/// each sets are limits' qualityPresets() (Limits.h). Selecting one does not itself
+/// invalidate the field; the knobs it sets may.
+const EnumSpec& qualityPresetSpec();
+
 /// All the tables above, in that order.
 std::vector<const EnumSpec*> enumSpecs();
 } // namespace shadowless

@@ -459,6 +459,15 @@ void composite(vec3 rgb, float alpha, inout vec3 C, inout float A)
   A += (1.0 - A) * alpha;
 }
 
+// ---- Exposure: one scale on the ray's colour, before the background -----------------
+uniform float in_exposure;       // effectiveExposure: 1 in plain DVR
+
+// C premultiplied: scaling it leaves A, and so the background's share 1 - A, unchanged.
+vec3 expose(vec3 C)
+{
+  return in_exposure * C;
+}
+
 //VTK::Output::Dec
 
 void main()
@@ -497,6 +506,7 @@ void main()
       break;
     }
   }
+  C = expose(C);
   if (in_clampToAlpha == 1)
   {
     C = min(C, vec3(A)); // valid premultiplied colour for 8-bit compositing

@@ -52,6 +52,7 @@ SPEC_OPTIONS = {
     "--generations": "ReflectionGenerations",
     "--dim1": "Dim1",
     "--dim2": "Dim2",
+    "--exposure": "Exposure",
     "--sample-distance": "SampleDistance",
     "--early-termination": "EarlyTerminationThreshold",
     "--memory-limit-gib": "MemoryLimitGiB",
@@ -74,6 +75,15 @@ GL_HOST_BACKENDS = ("egl", "osmesa")
 #: Which window the gpu backend renders in: vtkHeadlessEGLRenderWindow::IsDefaultForThisProcess.
 WINDOW_RULE = ("headless EGL by default, with no X server: DISPLAY unset or SHADOWLESS_EGL=1; "
                "VTK's X window when DISPLAY is set, or SHADOWLESS_EGL=0")
+#: --quality: the keys of core.quality_presets() -> the option (dest) each sets unless the
+#: option is given explicitly (an explicit option wins, whatever the order).
+QUALITY_OPTIONS = {
+    "lights": "lights",
+    "field_scale": "field_scale",
+    "precision": "precision",
+    "interpolation": "interpolation",
+    "sample_distance": "sample_distance",
+}
 # --backend reference: the core's reference renderer (no field, docs/reference.md).
 REFERENCE_BACKEND = "reference"
 # Options of the field, which the reference backend does not compute (dest names).
@@ -112,6 +122,30 @@ def _fmt(v):
 
 
 # ---- argument types ---------------------------------------------------------------------
+
+
+class _Explicit(argparse.Action):
+    """Store the value and note the option as given (args.explicit), so that --quality
+    leaves it alone."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        given = set(getattr(namespace, "explicit", ()))
+        given.add(self.dest)
+        namespace.explicit = given
+
+
+def apply_quality(args, core):
+    """Give the knobs of the --quality preset (core.quality_presets()) its values, except
+    those given explicitly on the command line."""
+    if not hasattr(args, "quality"):  # a subcommand without the field's options (compare)
+        return args
+    preset = next(q for q in core.quality_presets() if q["name"] == args.quality)
+    given = set(getattr(args, "explicit", ()))
+    for key, dest in QUALITY_OPTIONS.items():
+        if hasattr(args, dest) and dest not in given:
+            setattr(args, dest, preset[key])
+    return args
 
 
 def _ranged(core, spec):
@@ -294,7 +328,7 @@ def build_parser(core):
     def enum_option(group, flag, help, extra=(), default=None):
         # Choices and default (the table's first entry) from core.enum_specs().
         names = _choices(core, flag)
-        group.add_argument(flag, choices=names + list(extra),
+        group.add_argument(flag, choices=names + list(extra), action=_Explicit,
                            default=names[0] if default is None else default, help=help)
 
     def spec_option(group, flag, **kw):
@@ -305,6 +339,7 @@ def build_parser(core):
             flag,
             type=_ranged(core, spec),
             default=default,
+            action=_Explicit,
             metavar="N" if spec["integer"] else "X",
             help=f"{doc} [{_fmt(spec['min'])}..{_fmt(spec['max'])}, default {_fmt(default)}]",
             **kw,
@@ -372,6 +407,16 @@ def build_parser(core):
             help="scalar range the transfer-function tables span (default: the data's finite range)",
         )
         fld = p.add_argument_group("ambient light field")
+        qualities = [e["name"] for e in next(
+            s for s in core.enum_specs() if s["name"] == "QualityPreset")["entries"]]
+        fld.add_argument(
+            "--quality",
+            choices=qualities,
+            default="balanced",
+            help="quality preset (default %(default)s: the defaults): sets --lights, --field-scale, "
+            "--precision and, for render, --interpolation and --sample-distance to the preset's "
+            "values (core.quality_presets(), docs/tradeoff.md); those given explicitly win",
+        )
         spec_option(fld, "--lights")
         enum_option(fld, "--light-set", "light directions (default %(default)s)")
         spec_option(fld, "--radius-scale")
@@ -379,6 +424,7 @@ def build_parser(core):
             "--field-scale",
             type=_field_scale(scales),
             default=default_scale,
+            action=_Explicit,
             metavar="{" + ",".join(_fmt(s) for s in scales) + "}",
             help=f"field resolution relative to the Eq 7 grid (default {_fmt(default_scale)})",
         )
@@ -455,6 +501,7 @@ def build_parser(core):
     )
     spec_option(rnd, "--dim1")
     spec_option(rnd, "--dim2")
+    spec_option(rnd, "--exposure")
     enum_option(rnd, "--mode", "shading; ambient and transmitted are the Fig 11 ablations (default %(default)s)")
     enum_option(
         rnd,
@@ -871,6 +918,7 @@ def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
     m.SetReflectionGenerations(args.generations)
     m.SetDim1(args.dim1)
     m.SetDim2(args.dim2)
+    m.SetExposure(args.exposure)
     m.SetSampleDistance(_sample_distance(core, args, image))
     m.SetEarlyTerminationThreshold(args.early_termination)
     _set_enum(m, core, "--mode", args.mode)
@@ -987,6 +1035,8 @@ def _check_reference_options(args, core):
         if args.reference_directions != defaults["reference_directions"]:
             raise CLIError("--reference-directions needs --backend reference")
         return
+    if args.quality != defaults["quality"]:
+        raise CLIError(f"--quality {args.quality}: no effect with --backend reference, which renders without a field")
     changed = [d for d in FIELD_OPTIONS if getattr(args, d) != defaults[d]]
     if changed:
         names = ", ".join("--" + d.replace("_", "-") for d in changed)
@@ -1188,6 +1238,7 @@ def run(args, core, sio):
                 view_angle=args.view_angle,
                 dim1=args.dim1,
                 dim2=args.dim2,
+                exposure=args.exposure,
                 mode=args.mode,
                 interpolation=args.interpolation,
                 sample_distance=_sample_distance(core, args, image),
@@ -1218,6 +1269,7 @@ def run(args, core, sio):
     if stats_path is not None:
         params = dict(
             preset=preset,
+            quality=args.quality,
             opacity=opacity,
             color=color,
             unit_distance=unit_distance,
@@ -1233,6 +1285,7 @@ def run(args, core, sio):
                 interpolation=args.interpolation,
                 dim1=args.dim1,
                 dim2=args.dim2,
+                exposure=args.exposure,
                 size=size,
                 azimuth=args.azimuth,
                 elevation=args.elevation,
@@ -1366,7 +1419,7 @@ def main(argv=None):
     try:
         parser = build_parser(core)
         argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-        args = parser.parse_args(join_negative_values(parser, argv))
+        args = apply_quality(parser.parse_args(join_negative_values(parser, argv)), core)
         return run(args, core, sio)
     except KeyboardInterrupt:  # Ctrl-C, and core.Cancelled (a KeyboardInterrupt)
         print(f"{PROG}: cancelled", file=sys.stderr, flush=True)
