@@ -59,6 +59,7 @@ RenderParams keyLightParams()
   rp.height = N;
   rp.dim1 = 0.0; // no field: the key light alone
   rp.dim2 = 0.0;
+  rp.exposure = 1.0; // the closed forms are of the unexposed colour
   rp.threads = 2;
   return rp;
 }

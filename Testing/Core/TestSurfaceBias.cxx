@@ -23,8 +23,9 @@ namespace
 {
 AmbientField fieldWith(const Phantom& p, const TransferTable& table, FieldSampling sampling)
 {
-  AmbientFieldParams params = fieldParams(72); // the default divisor, below
-  params.resolutionDivisor = limits::FieldResolutionDivisorDefault;
+  // Field scale 1/2 (the default before the trade study, and the quality preset
+  // Interactive's): the opaque ball's optical depth per cell is then 3.2.
+  AmbientFieldParams params = fieldParams(72, 2);
   params.sampling = sampling;
   return computeAmbientField(p.view, table, params);
 }

@@ -325,7 +325,7 @@ int testShader()
   check(src.vertex.rfind("#version 150\n", 0) == 0, "the vertex shader starts with #version 150");
   check(!contains(src.fragment, "//VTK::") && !contains(src.vertex, "//VTK::"), "no VTK template token is left");
   check(!contains(src.fragment, "gl_FragData") && contains(src.fragment, "out vec4 fragOutput0;") &&
-      contains(src.fragment, "fragOutput0 = vec4(expose(C), A);"),
+      contains(src.fragment, "fragOutput0 = vec4(C, A);"),
     "gl_FragData[0] became fragOutput0, declared once");
   check(contains(src.fragment, "uniform sampler3D in_occupancy;") && contains(src.fragment, "float ambientAt(vec3 p)"),
     "the text is the mapper's shadowlessFusionFS.glsl");

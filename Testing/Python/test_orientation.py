@@ -306,8 +306,9 @@ def test_field_of_an_oriented_volume_is_placed_in_its_world(tmp_path):
     np.testing.assert_array_equal([[m.GetElement(i, j) for j in range(3)] for i in range(3)], PERMUTED)
     fb = reader.GetOutput().GetBounds()
     vb = sio.read_image(path).world_bounds()
-    for a in range(3):  # the field's cell centres lie inside the volume's world box
-        assert vb[2 * a] - 1e-6 <= fb[2 * a] <= fb[2 * a + 1] <= vb[2 * a + 1] + 1e-6
+    pad = 0.5 * max(s) + 1e-6  # the field covers the cell box: half a voxel beyond the points
+    for a in range(3):  # the field's cell centres lie inside the volume's world cell box
+        assert vb[2 * a] - pad <= fb[2 * a] <= fb[2 * a + 1] <= vb[2 * a + 1] + pad
     extra = ["--mode", "fusion", "--backend", "cpu"]
     a = render_png(path, tmp_path, "a", "--lights", "8", *extra)
     b = render_png(path, tmp_path, "b", "--field", field, *extra)

@@ -126,10 +126,10 @@ try:
     time.sleep(1.0)
     window.RemoveObserver(tag)
     text = open(log_path).read()
-    ranks_reporting = sorted(set(re.findall(r"\[pvserver\.(\d+)\s*\].*blend mode 5 is not supported", text)))
+    ranks_reporting = sorted(set(re.findall(r"\[pvserver\.(\d+)\s*\].*blend mode ISOSURFACE_BLEND \(5\) is not supported", text)))
     print(f"after an unsupported blend mode: {len(seen)} error event(s) on the client; the server's "
           f"ranks {ranks_reporting} logged it", flush=True)
-    if "blend mode 5 is not supported" not in text or not seen:
+    if "blend mode ISOSURFACE_BLEND (5) is not supported" not in text or not seen:
         pc.fail("the unsupported blend mode's error did not reach the server's log and the client")
     display.BlendMode = "Composite"
     simple.Render(view)
