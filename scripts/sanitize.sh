@@ -26,12 +26,13 @@ cd "${SHADOWLESS_ROOT}"
 ASAN_DIR="${SHADOWLESS_ROOT}/build-asan"
 SANITIZE="${SHADOWLESS_SANITIZE:-address,undefined}"
 WITH_VTK="${SHADOWLESS_SANITIZE_VTK:-1}"
-# shadowless.core alone, and the mapper through its Python wrappers (VTK parts only).
-SANITIZED_PYTESTS=(test_core_api)
+# shadowless.core alone (with the reference renderer and compare), and the mapper through
+# its Python wrappers, key lights included (VTK parts only).
+SANITIZED_PYTESTS=(test_core_api test_reference)
 # The mapper's C++ regression tests: GPU shader, CPU backend, headless EGL window.
 SANITIZED_MAPPER_TESTS=(TestAmbientFieldPhantom TestAmbientFieldCPUBackend TestHeadlessEGLRenderWindow)
 if [[ "${WITH_VTK}" == 1 ]]; then
-  SANITIZED_PYTESTS+=(test_mapper)
+  SANITIZED_PYTESTS+=(test_mapper test_keylights)
 fi
 export SHADOWLESS_FUZZ_CASES="${SHADOWLESS_FUZZ_CASES:-10000}"
 export SHADOWLESS_FUZZ_SEED="${SHADOWLESS_FUZZ_SEED:-1}"
