@@ -82,7 +82,7 @@
       <DoubleVectorProperty name="FieldResolutionScale"
                             command="SetFieldResolutionScale"
                             number_of_elements="1"
-                            default_values="1">
+                            default_values="0.5">
         <DoubleRangeDomain name="range" min="0.25" max="1" />
         <Documentation>Resolution of the ambient field relative to the grid of the paper's Eq 7 (isotropic cells of the in-plane pixel spacing): 1 (default), 0.5 or 0.25; other values snap to the nearest of these. 0.5 computes 4 to 6 times faster with 8 times less memory, at a visible loss at opaque surfaces (docs/tradeoff.md). Recomputes the field.</Documentation>
       </DoubleVectorProperty>

@@ -131,7 +131,7 @@ def test_field_recomputes_exactly_when_a_dependency_changes():
     expect(True, "F0")
     m.SetEpsilon(0.02)
     expect(True, "epsilon while F0 > 0")
-    m.SetFieldResolutionScale(0.5)  # the default is 1
+    m.SetFieldResolutionScale(1.0)  # the default is 0.5
     expect(True, "field resolution")
     m.SetFieldPrecisionToFloat16()
     expect(True, "field precision")
@@ -140,7 +140,7 @@ def test_field_recomputes_exactly_when_a_dependency_changes():
     arr.Modified()
     expect(True, "data values")
     assert m.GetLastPrecomputeSeconds() > 0.0
-    assert m.GetFieldMemoryBytes() == 12 * 12 * 12 * 2  # float16 at scale 0.5
+    assert m.GetFieldMemoryBytes() == 24 * 24 * 24 * 2  # float16 at scale 1
 
 
 def test_field_needs_update_sees_edits_made_since_the_last_render():

@@ -56,7 +56,7 @@ def test_compute_field_refuses_over_the_limit(core):
         core.compute_field(vol, opacity=OPACITY, memory_limit_gib=1e-6)
     with pytest.raises(ValueError, match=r"memory_limit_gib is -1; it must be in \[0, 16384\]"):
         core.compute_field(vol, opacity=OPACITY, memory_limit_gib=-1)
-    assert core.compute_field(vol, opacity=OPACITY, memory_limit_gib=0.01).dims == (24, 24, 24)  # the default full grid
+    assert core.compute_field(vol, opacity=OPACITY, memory_limit_gib=0.01).dims == (12, 12, 12)  # the default half grid
 
 
 def test_the_automatic_limit(core):

@@ -45,12 +45,14 @@ constexpr int ReflectionGenerationsMax = 4;
 constexpr int ReflectionGenerationsDefault = 1;
 
 // Field resolution as a divisor of the Eq 7 grid: 1 (full), 2 (half), 4 (quarter). The
-// default is the full grid: against the ground truth the half grid's coarse surface cells
-// cost 9 to 16 dB of PSNR on the CT and the MR, for 4 to 6 times less precompute and 8
-// times less memory (docs/tradeoff.md); the Interactive quality preset keeps the half grid.
+// default is the half grid. Against the study's stand-in ground truth the full grid gains
+// 10 to 17 dB of PSNR on downsampled volumes (docs/tradeoff.md), but on the full-resolution
+// CT it is a 512x512x421 field: 441 MB and 35 s of precompute on an idle 2-core machine
+// (scripts/quickstart.sh's stats), against 8 times less memory and a few seconds. A
+// low-frequency field is the method's point, so the full grid is the High quality preset.
 constexpr int FieldResolutionDivisorMin = 1;
 constexpr int FieldResolutionDivisorMax = 4;
-constexpr int FieldResolutionDivisorDefault = 1;
+constexpr int FieldResolutionDivisorDefault = 2;
 
 // Fusion weights of Eq 15 (A16): dim1 * ambient + dim2 * transmitted.
 constexpr double DimMin = 0.0;
