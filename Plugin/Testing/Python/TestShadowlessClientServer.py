@@ -11,49 +11,24 @@ Usage (ctest): pvpython TestShadowlessClientServer.py <pvserver executable>
 """
 import os
 import re
-import socket
-import subprocess
 import sys
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plugin_common as pc  # noqa: E402
 
 pc.require_environment()
-pvserver = sys.argv[1]
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
-port = free_port()
-log_path = os.path.join(pc.TEMP, "pvserver.log")
-os.makedirs(pc.TEMP, exist_ok=True)
-log = open(log_path, "w")
-env = dict(os.environ, PARAVIEW_LOG_RENDERING_VERBOSITY="INFO")
-server = subprocess.Popen([pvserver, f"--server-port={port}"], stdout=log, stderr=subprocess.STDOUT,
-                          env=env)
+server = pc.Server(sys.argv[1])
 
 
 def server_count():
     """The number of the server's last logged precompute (0 before any)."""
-    log.flush()
-    time.sleep(0.3)  # the server writes its log asynchronously to this client
-    found = re.findall(r"Shadowless: ambient field precompute (\d+):", open(log_path).read())
+    found = re.findall(r"Shadowless: ambient field precompute (\d+):", server.log_text())
     return int(found[-1]) if found else 0
 
-try:
-    deadline = time.time() + 60
-    while "Accepting connection" not in open(log_path).read():
-        if server.poll() is not None or time.time() > deadline:
-            pc.fail(f"pvserver did not start (exit {server.poll()}):\n" + open(log_path).read())
-        time.sleep(0.2)
 
+with server:
     from paraview import simple
-    simple.Connect("localhost", port)
+    simple.Connect("localhost", server.port)
     if not simple.servermanager.ActiveConnection.IsRemote():
         pc.fail("the connection is not remote")
     pc.load_plugin(remote=True)
@@ -79,11 +54,3 @@ try:
         pc.fail(f"server PrecomputeCount {counts}, expected [1, 1, 2]")
     simple.Disconnect()
     print("TestShadowlessClientServer: ok", flush=True)
-finally:
-    if server.poll() is None:
-        server.terminate()
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            server.kill()
-    log.close()

@@ -15,8 +15,6 @@ Usage (ctest): pvpython TestShadowlessClientServerMPI.py <reference folder> <mpi
 """
 import os
 import re
-import socket
-import subprocess
 import sys
 import time
 
@@ -29,28 +27,14 @@ split = sys.argv.index("--")
 mpi_options, pvserver = sys.argv[4:split], sys.argv[split + 1]
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
-port = free_port()
-os.makedirs(pc.TEMP, exist_ok=True)
-log_path = os.path.join(pc.TEMP, "pvserver.log")
-log = open(log_path, "w")
 # pvpython runs as an MPI singleton: its Open MPI / PMIx variables would make mpiexec fail.
 env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "OPAL_", "PRTE_"))}
-env["PARAVIEW_LOG_RENDERING_VERBOSITY"] = "INFO"
-server = subprocess.Popen([mpiexec, *mpi_options, "-n", str(ranks), pvserver, f"--server-port={port}"],
-                          stdout=log, stderr=subprocess.STDOUT, env=env)
+server = pc.Server(pvserver, launcher=[mpiexec, *mpi_options, "-n", str(ranks)], env=env, startup_s=120)
 
 
 def server_counts():
     """The number of each rank's last logged precompute (0 before any)."""
-    log.flush()
-    time.sleep(0.5)  # the ranks write their logs asynchronously to this client
-    text = open(log_path).read()
+    text = server.log_text(settle_s=0.5)  # the ranks write their logs asynchronously
     counts = [0] * ranks
     for r, n in re.findall(r"\[pvserver\.(\d+)\s*\].*Shadowless: ambient field precompute (\d+):", text):
         counts[int(r)] = max(counts[int(r)], int(n))
@@ -71,15 +55,9 @@ def difference(path_a, path_b):
     return d.mean(), (d.max(axis=1) > 16).mean()
 
 
-try:
-    deadline = time.time() + 120
-    while "Accepting connection" not in open(log_path).read():
-        if server.poll() is not None or time.time() > deadline:
-            pc.fail(f"pvserver did not start (exit {server.poll()}):\n" + open(log_path).read())
-        time.sleep(0.2)
-
+with server:
     from paraview import simple
-    simple.Connect("localhost", port)
+    simple.Connect("localhost", server.port)
     pc.load_plugin(remote=True)
     simple.GetSettingsProxy("RenderViewSettings").CompressorConfig = "NULL"  # lossless
     view, display, source, lut, pwf = pc.show_ct(source=pc.open_ct_pieces())
@@ -112,7 +90,7 @@ try:
           flush=True)
     if counts != [[1] * ranks, [1] * ranks, [2] * ranks]:
         pc.fail(f"per-rank counts {counts}, expected one precompute per rank, then none, then one")
-    gathered = set(re.findall(r"Shadowless: whole volume gathered on rank (\d+) of", open(log_path).read()))
+    gathered = set(re.findall(r"Shadowless: whole volume gathered on rank (\d+) of", server.log_text(0)))
     if gathered != {str(r) for r in range(ranks)}:
         pc.fail(f"the ranks that gathered the whole volume: {sorted(gathered)}")
 
@@ -125,7 +103,7 @@ try:
     simple.Render(view)
     time.sleep(1.0)
     window.RemoveObserver(tag)
-    text = open(log_path).read()
+    text = server.log_text(0)
     ranks_reporting = sorted(set(re.findall(r"\[pvserver\.(\d+)\s*\].*blend mode ISOSURFACE_BLEND \(5\) is not supported", text)))
     print(f"after an unsupported blend mode: {len(seen)} error event(s) on the client; the server's "
           f"ranks {ranks_reporting} logged it", flush=True)
@@ -135,11 +113,3 @@ try:
     simple.Render(view)
     simple.Disconnect()
     print("TestShadowlessClientServerMPI: ok", flush=True)
-finally:
-    if server.poll() is None:
-        server.terminate()
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            server.kill()
-    log.close()

@@ -12,10 +12,8 @@ Each of the four renders runs in its own pvpython (with its own pvserver for the
 client-server ones, lossless image delivery); the table compares their screenshots.
 """
 import os
-import socket
 import subprocess
 import sys
-import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
@@ -28,18 +26,8 @@ def render(mode, representation, out):
 
     server = None
     if mode == "client-server":
-        with socket.socket() as s:
-            s.bind(("localhost", 0))
-            port = s.getsockname()[1]
-        log_path = out + ".pvserver.log"
-        server = subprocess.Popen(["pvserver", f"--server-port={port}"],
-                                  stdout=open(log_path, "w"), stderr=subprocess.STDOUT)
-        deadline = time.time() + 60
-        while "Accepting connection" not in open(log_path).read():
-            if server.poll() is not None or time.time() > deadline:
-                pc.fail("pvserver did not start")
-            time.sleep(0.2)
-        simple.Connect("localhost", port)
+        server = pc.Server("pvserver", log_path=out + ".pvserver.log")
+        simple.Connect("localhost", server.port)
         simple.GetSettingsProxy("RenderViewSettings").CompressorConfig = "NULL"
     pc.load_plugin(remote=mode == "client-server")
     view, display, source, lut, pwf = pc.show_ct()
@@ -50,7 +38,7 @@ def render(mode, representation, out):
     simple.SaveScreenshot(out, view, ImageResolution=pc.VIEW_SIZE)
     if server:
         simple.Disconnect()
-        server.terminate()
+        server.stop()
     os._exit(0)
 
 

@@ -11,7 +11,11 @@ Environment (set by Plugin/Testing/CMakeLists.txt):
                         to copy into the baselines)
 """
 import os
+import signal
+import socket
+import subprocess
 import sys
+import time
 
 PLUGIN = os.environ.get("SHADOWLESS_PLUGIN", "")
 CT = os.environ.get("SHADOWLESS_CT", "")
@@ -36,7 +40,73 @@ def fail(message):
     tearing down after sys.exit() once a view exists (even sys.exit(0))."""
     print("FAILED: " + message, flush=True)
     sys.stderr.flush()
+    for server in list(_SERVERS):  # os._exit skips the callers' finally blocks
+        server.stop()
     os._exit(1)
+
+
+_SERVERS = []
+
+
+class Server:
+    """A pvserver on a free localhost port, its output in TEMP/pvserver.log.
+
+    `launcher` goes before the pvserver command (e.g. [mpiexec, "-n", "2"]). The server
+    runs in its own process group, so stop() also ends the ranks that mpiexec starts;
+    fail() stops every running server before it exits. Use as a context manager."""
+
+    def __init__(self, pvserver, launcher=(), env=None, startup_s=60, log_path=None):
+        with socket.socket() as s:
+            s.bind(("localhost", 0))
+            self.port = s.getsockname()[1]
+        os.makedirs(TEMP, exist_ok=True)
+        self.log_path = log_path or os.path.join(TEMP, "pvserver.log")
+        self._log = open(self.log_path, "w")
+        env = dict(os.environ if env is None else env, PARAVIEW_LOG_RENDERING_VERBOSITY="INFO")
+        command = [*launcher, pvserver, f"--server-port={self.port}"]
+        self._process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
+                                         env=env, start_new_session=True)
+        _SERVERS.append(self)
+        self._wait_for_connection(startup_s)
+
+    def _wait_for_connection(self, startup_s):
+        deadline = time.time() + startup_s
+        while "Accepting connection" not in self.log_text(settle_s=0):
+            if self._process.poll() is not None or time.time() > deadline:
+                fail(f"pvserver did not start (exit {self._process.poll()}):\n" + self.log_text(0))
+            time.sleep(0.2)
+
+    def log_text(self, settle_s=0.3):
+        """The server's log so far; settle_s lets its asynchronous writes arrive."""
+        self._log.flush()
+        time.sleep(settle_s)
+        with open(self.log_path) as f:
+            return f.read()
+
+    def stop(self):
+        if self in _SERVERS:
+            _SERVERS.remove(self)
+        if self._process.poll() is None:
+            self._signal(signal.SIGTERM)
+            try:
+                self._process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self._signal(signal.SIGKILL)
+                self._process.wait()
+        self._signal(signal.SIGKILL)  # ranks that outlive their launcher
+        self._log.close()
+
+    def _signal(self, sig):
+        try:
+            os.killpg(self._process.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
 
 
 def require_environment():
