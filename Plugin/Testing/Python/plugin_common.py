@@ -109,6 +109,17 @@ class Server:
         self.stop()
 
 
+PLUGIN_XML = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "ShadowlessPlugin",
+                          "ShadowlessVolume.xml")
+
+
+def panel_group_in_xml(label):
+    """The property names of the plugin XML's panel group `label`, in order."""
+    import xml.etree.ElementTree as ET
+    groups = ET.parse(PLUGIN_XML).getroot().iter("PropertyGroup")
+    return next([p.get("name") for p in g.findall("Property")] for g in groups if g.get("label") == label)
+
+
 def require_environment():
     for name, value in (("SHADOWLESS_PLUGIN", PLUGIN), ("SHADOWLESS_CT", CT)):
         if not value or not os.path.exists(value):
