@@ -1,6 +1,7 @@
 #include "SurfaceBias.h"
 
 #include "Parallel.h"
+#include "shadowless/ReferenceRenderer.h"
 
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
@@ -42,14 +43,26 @@ bool intersect(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t
   return t1 > t0;
 }
 
-double extinction(const VolumeView& volume, const TransferTable& table, const glm::dvec3& p)
+// The core's reference gather (docs/reference.md) at every point: the mean over
+// `directions` Fibonacci directions of the exact transmittance from the point to the cell
+// box, shadow step half the smallest spacing, cut off at T = 1e-6.
+std::vector<double> referenceAt(const VolumeView& volume, const TransferTable& table,
+  const std::vector<glm::dvec3>& points, int directions, int threads)
 {
-  const double a = table.opacity(sampleScalar(volume, p));
-  if (a <= 0.0)
-  {
-    return 0.0;
-  }
-  return a >= 1.0 ? std::numeric_limits<double>::infinity() : -std::log1p(-a) / table.unitDistance();
+  ReferenceParams params;
+  params.directions = directions;
+  params.shadowCutoff = 1e-6;
+  const ReferenceAmbient reference(volume, table, params);
+  std::vector<double> truth(points.size());
+  detail::parallelFor(detail::resolveThreads(threads), points.size(), 4,
+    [&](std::size_t b, std::size_t e)
+    {
+      for (std::size_t i = b; i < e; ++i)
+      {
+        truth[i] = reference.meanTransmittance(points[i]);
+      }
+    });
+  return truth;
 }
 
 double minSpacing(const VolumeView& v)
@@ -83,44 +96,6 @@ BiasFigure figure(const std::vector<double>& field, const std::vector<double>& t
   return f;
 }
 } // namespace
-
-std::vector<glm::dvec3> sphereDirections(int m)
-{
-  std::vector<glm::dvec3> dirs(m);
-  const double golden = M_PI * (3.0 - std::sqrt(5.0));
-  for (int i = 0; i < m; ++i)
-  {
-    const double z = 1.0 - (2.0 * i + 1.0) / m;
-    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
-    dirs[i] = glm::dvec3(r * std::cos(golden * i), r * std::sin(golden * i), z);
-  }
-  return dirs;
-}
-
-double groundTruthAmbient(const VolumeView& volume, const TransferTable& table, const glm::dvec3& p,
-  const std::vector<glm::dvec3>& dirs)
-{
-  const Box box = volume.cellBox();
-  const double step = 0.5 * minSpacing(volume);
-  constexpr double stopDepth = 13.8; // e^-13.8 = 1e-6
-  double sum = 0.0;
-  for (const glm::dvec3& w : dirs)
-  {
-    double t0, t1, tau = 0.0;
-    if (intersect(box, p, w, t0, t1) && t1 > 0.0)
-    {
-      const double len = t1 - std::max(t0, 0.0);
-      const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
-      const double dt = len / n;
-      for (int m = 0; m < n && tau < stopDepth; ++m)
-      {
-        tau += extinction(volume, table, p + (std::max(t0, 0.0) + (m + 0.5) * dt) * w) * dt;
-      }
-    }
-    sum += tau < stopDepth ? std::exp(-tau) : 0.0;
-  }
-  return sum / static_cast<double>(dirs.size());
-}
 
 std::vector<WeightedSample> visibleSamples(const VolumeView& volume, const TransferTable& table,
   const Camera& camera, int pixels, double sampleDistance, double minWeight, int row)
@@ -199,16 +174,7 @@ BiasProbe makeBiasProbe(const VolumeView& volume, const TransferTable& table, co
       probe.interiorPoints.push_back(p);
     }
   }
-  const std::vector<glm::dvec3> dirs = sphereDirections(directions);
-  probe.interiorTruth.resize(probe.interiorPoints.size());
-  detail::parallelFor(detail::resolveThreads(threads), probe.interiorPoints.size(), 4,
-    [&](std::size_t b, std::size_t e)
-    {
-      for (std::size_t i = b; i < e; ++i)
-      {
-        probe.interiorTruth[i] = groundTruthAmbient(volume, table, probe.interiorPoints[i], dirs);
-      }
-    });
+  probe.interiorTruth = referenceAt(volume, table, probe.interiorPoints, directions, threads);
   probe.sampleTruth = groundTruthAt(volume, table, probe.samples, directions, threads);
   return probe;
 }
@@ -216,17 +182,9 @@ BiasProbe makeBiasProbe(const VolumeView& volume, const TransferTable& table, co
 std::vector<double> groundTruthAt(const VolumeView& volume, const TransferTable& table,
   const std::vector<WeightedSample>& samples, int directions, int threads)
 {
-  const std::vector<glm::dvec3> dirs = sphereDirections(directions);
-  std::vector<double> truth(samples.size());
-  detail::parallelFor(detail::resolveThreads(threads), samples.size(), 4,
-    [&](std::size_t b, std::size_t e)
-    {
-      for (std::size_t i = b; i < e; ++i)
-      {
-        truth[i] = groundTruthAmbient(volume, table, samples[i].p, dirs);
-      }
-    });
-  return truth;
+  std::vector<glm::dvec3> points(samples.size());
+  std::transform(samples.begin(), samples.end(), points.begin(), [](const WeightedSample& s) { return s.p; });
+  return referenceAt(volume, table, points, directions, threads);
 }
 
 void visibleAmbient(const std::vector<WeightedSample>& samples, const std::vector<double>& truth,

@@ -20,13 +20,6 @@
 
 namespace shadowless_test
 {
-/// M near-uniform unit directions (Fibonacci sphere).
-std::vector<glm::dvec3> sphereDirections(int m);
-
-/// The ground truth at p: mean over `dirs` of exp(-optical depth from p to the box).
-double groundTruthAmbient(const shadowless::VolumeView& volume, const shadowless::TransferTable& table,
-  const glm::dvec3& p, const std::vector<glm::dvec3>& dirs);
-
 /// A point the viewer reads and its weight in the pixel's colour.
 struct WeightedSample
 {
@@ -46,7 +39,8 @@ std::vector<WeightedSample> visibleSamples(const shadowless::VolumeView& volume,
   const shadowless::TransferTable& table, const shadowless::Camera& camera, int pixels, double sampleDistance,
   double minWeight = 1e-3, int row = -1);
 
-/// Ground truth at every sample (threads: 0 for all).
+/// Ground truth at every sample: the core reference gather (ReferenceAmbient) over
+/// `directions` directions (threads: 0 for all).
 std::vector<double> groundTruthAt(const shadowless::VolumeView& volume, const shadowless::TransferTable& table,
   const std::vector<WeightedSample>& samples, int directions, int threads = 0);
 
