@@ -1,5 +1,6 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/Enums.h"
+#include "shadowless/GradientOpacity.h"
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -169,6 +170,26 @@ std::vector<float> logTransmittanceTable(const TransferTable& table)
   return logTable;
 }
 
+namespace
+{
+/// One row along x of the gradient opacity factors, blended bilinearly from four rows of
+/// the per-point volume with the scalars' (y, z) weights.
+void blendFactorRow(const float* factors, int vx, int vy, int y0, int y1, int z0, int z1, float fy, float fz,
+  float* out)
+{
+  const float* r00 = factors + (static_cast<std::size_t>(z0) * vy + y0) * vx;
+  const float* r10 = factors + (static_cast<std::size_t>(z0) * vy + y1) * vx;
+  const float* r01 = factors + (static_cast<std::size_t>(z1) * vy + y0) * vx;
+  const float* r11 = factors + (static_cast<std::size_t>(z1) * vy + y1) * vx;
+  for (int x = 0; x < vx; ++x)
+  {
+    const float a = r00[x] + fy * (r10[x] - r00[x]);
+    const float c = r01[x] + fy * (r11[x] - r01[x]);
+    out[x] = a + fz * (c - a);
+  }
+}
+} // namespace
+
 ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& table,
   const FieldGrid& grid, int divisor, int threads, const CutRegion* cut)
 {
@@ -181,6 +202,13 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   m.mask.assign(n, 0);
   const int k = std::max(1, divisor);
   const std::vector<float> logTable = logTransmittanceTable(table);
+  // The gradient opacity (only when set): its factor per point, interpolated like the
+  // scalars, scales each sub-sample's opacity (modulatedLogTransmittance).
+  const bool gradient = table.gradientOpacity().enabled();
+  const std::vector<float> factors =
+    gradient ? gradientOpacityVolume(volume, table.gradientOpacity(), threads) : std::vector<float>();
+  const std::vector<float>& alphaTable = table.opacityTable();
+  const double unit = table.unitDistance();
   const int w = table.width();
   const double r0 = table.rangeMin();
   const double scale = w / (table.rangeMax() - table.rangeMin());
@@ -222,6 +250,7 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
         [&](std::size_t b, std::size_t e)
         {
           std::vector<Sample> line(vx);
+          std::vector<float> factorLine(gradient ? vx : 0);
           std::vector<float> sums(grid.dims[0]);
           for (std::size_t row = b; row < e; ++row)
           {
@@ -247,6 +276,10 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
                   const Sample c = static_cast<Sample>(r01[x]) + fy * (static_cast<Sample>(r11[x]) - static_cast<Sample>(r01[x]));
                   line[x] = a + fz * (c - a);
                 }
+                if (gradient)
+                {
+                  blendFactorRow(factors.data(), vx, vy, y0, y1, z0, z1, fy, fz, factorLine.data());
+                }
                 for (int ix = 0; ix < grid.dims[0]; ++ix)
                 {
                   float acc = 0.0f;
@@ -267,7 +300,14 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
                     const int i0 = static_cast<int>(x);
                     const int i1 = i0 + 1 < w ? i0 + 1 : w - 1;
                     const float f = x - static_cast<float>(i0);
-                    acc += logTable[i0] + f * (logTable[i1] - logTable[i0]);
+                    float l = logTable[i0] + f * (logTable[i1] - logTable[i0]);
+                    if (gradient)
+                    {
+                      const float g = factorLine[xi0[q]] + xf[q] * (factorLine[xi1[q]] - factorLine[xi0[q]]);
+                      const float a = alphaTable[i0] + f * (alphaTable[i1] - alphaTable[i0]);
+                      l = static_cast<float>(modulatedLogTransmittance(l, a, g, unit));
+                    }
+                    acc += l;
                   }
                   sums[ix] += acc;
                 }
@@ -313,6 +353,10 @@ double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParam
 {
   const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
   double bytes = detail::fieldWorkingBytes(g, params);
+  if (params.gradientOpacity)
+  {
+    bytes += gradientOpacityVolumeBytes(volume); // the classification's factor per point
+  }
   if (params.f0 > 0.0)
   {
     bytes += detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
@@ -352,7 +396,9 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   {
     throw std::invalid_argument("transfer table is empty");
   }
-  const double need = checkPrecomputeMemory(volume, params);
+  AmbientFieldParams checked = params;
+  checked.gradientOpacity = table.gradientOpacity().enabled();
+  const double need = checkPrecomputeMemory(volume, checked);
   const int threads = detail::resolveThreads(params.threads);
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
   ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads, &params.cut);

@@ -5,6 +5,7 @@ add_library(shadowless_core SHARED
   MemoryLimit.cpp
   Volume.cpp
   TransferFunction.cpp
+  GradientOpacity.cpp
   LightRig.cpp
   AmbientField.cpp
   Sweep.cpp

@@ -1,6 +1,7 @@
 #include "shadowless/FusionPass.h"
 
 #include "shadowless/Enums.h"
+#include "shadowless/GradientOpacity.h"
 #include "shadowless/Interpolation.h"
 #include "shadowless/Limits.h"
 
@@ -22,6 +23,10 @@ constexpr unsigned long NoFieldVersion = ~0ul;
 /// The in_shadow<k> texture of a headlight or an unused slot: one texel, fully lit.
 const float NoShadowTexel = 1.0f;
 constexpr unsigned long NoShadowVersion = ~0ul - 1;
+/// The in_gradientTable texture without a gradient opacity: one texel of 1 (never read).
+const float NoGradientTexel = 1.0f;
+/// The texture unit of in_gradientTable: after the five of addTextures and the shadows.
+constexpr int GradientTableUnit = 5 + limits::KeyLightsMax;
 
 std::string dimsText(const std::array<int, 3>& d)
 {
@@ -148,6 +153,37 @@ void addRayUniforms(const FusionPassScene& s, UniformList& u)
   u.integer("in_cropFlags", s.crop.flags);
 }
 
+bool hasGradientOpacity(const FusionPassScene& s)
+{
+  return s.gradientOpacity && s.gradientTableWidth >= 1;
+}
+
+/// The gradient opacity: VTK's stencil (GradientStencil) with the weights divided by the
+/// table's maximum magnitude, so that the shader's length is the table coordinate.
+void addGradientUniforms(const FusionPassScene& s, UniformList& u)
+{
+  const bool on = hasGradientOpacity(s);
+  const GradientStencil stencil = GradientStencil::forVolume(s.volume);
+  u.integer("in_gradientOpacity", on ? 1 : 0);
+  u.vec3("in_gradientOffset", stencil.offset);
+  u.vec3("in_gradientWeight", on ? stencil.weight / s.gradientMaxMagnitude : glm::dvec3(0.0));
+}
+
+/// The gradient opacity table on its unit (one texel of 1 without one).
+void addGradientTexture(const FusionPassScene& s, FusionPassInputs& in)
+{
+  if (hasGradientOpacity(s))
+  {
+    in.textures.push_back({ "in_gradientTable", GradientTableUnit, 2, { s.gradientTableWidth, 1, 1 },
+      TexelFormat::R32F, s.linear, s.gradientOpacity, s.tableVersion });
+  }
+  else
+  {
+    in.textures.push_back({ "in_gradientTable", GradientTableUnit, 2, { 1, 1, 1 }, TexelFormat::R32F, false,
+      &NoGradientTexel, NoFieldVersion });
+  }
+}
+
 /// Classification, empty-space skipping, the ambient field and the fusion weights.
 void addSampleUniforms(const FusionPassScene& s, UniformList& u)
 {
@@ -168,6 +204,7 @@ void addSampleUniforms(const FusionPassScene& s, UniformList& u)
   u.integer("in_interpolation", static_cast<int>(s.interpolation));
   u.real("in_zeroThreshold", DefaultZeroThreshold);
   u.real("in_invNorm", 1.0 / limits::AmbientNormalisation);
+  addGradientUniforms(s, u);
   u.integer("in_mode", static_cast<int>(s.mode));
   u.real("in_dim1", s.dim1);
   u.real("in_dim2", s.dim2);
@@ -341,6 +378,7 @@ FusionPassInputs buildFusionPass(const FusionPassScene& scene)
   addKeyLightUniforms(scene, u);
   addTextures(scene, in);
   addShadowTextures(scene, in);
+  addGradientTexture(scene, in);
   return in;
 }
 

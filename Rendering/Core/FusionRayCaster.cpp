@@ -1,5 +1,6 @@
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Enums.h"
+#include "shadowless/GradientOpacity.h"
 #include "shadowless/Limits.h"
 
 #include "AmbientSource.h"
@@ -142,15 +143,31 @@ struct Tables
   double r0, invRange;
   int w;
   bool linear;
+  const GradientOpacityTable* gradient; ///< the property's gradient opacity, when enabled
+  GradientStencil stencil;
 
-  Tables(const TransferTable& table, double sampleDistance, bool linearScalars)
+  Tables(const TransferTable& table, const VolumeView& volume, double sampleDistance, bool linearScalars)
     : alpha(table.correctedOpacityTable(sampleDistance))
     , rgb(&table.colorTable())
     , r0(table.rangeMin())
     , invRange(1.0 / (table.rangeMax() - table.rangeMin()))
     , w(table.width())
     , linear(linearScalars)
+    , gradient(table.gradientOpacity().enabled() ? &table.gradientOpacity() : nullptr)
+    , stencil(GradientStencil::forVolume(volume))
   {
+  }
+
+  /// The step opacity a times the gradient opacity at p, as VTK's computeLighting
+  /// multiplies it (after the scalar opacity's > 0 test); false when that leaves none.
+  template <typename SampleScalar>
+  bool applyGradientOpacity(const SampleScalar& sampleScalar, const glm::dvec3& p, float& a) const
+  {
+    if (this->gradient)
+    {
+      a *= gradientOpacityAt(sampleScalar, p, this->stencil, *this->gradient, this->linear);
+    }
+    return a > 0.0f;
   }
 
   /// The step opacity and the clamped colour of scalar s (the shader's classify); false
@@ -571,7 +588,8 @@ struct FusionCaster
       }
       float alpha = 0.0f;
       glm::dvec3 rgb;
-      if (!this->tables.classify(sampleScalar(p), alpha, rgb))
+      if (!this->tables.classify(sampleScalar(p), alpha, rgb) ||
+        !this->tables.applyGradientOpacity(sampleScalar, p, alpha))
       {
         continue;
       }
@@ -663,7 +681,7 @@ Image detail::renderWithAmbient(const VolumeView& volume, const TransferTable& t
   const InterfaceWeight weight = params.transmitted == TransmittedReading::Schlick
     ? InterfaceWeight::forRange(volume.finiteRange()[1] - volume.finiteRange()[0])
     : InterfaceWeight{};
-  const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, sd, params.linearScalars),
+  const FusionCaster caster{ PixelRays(volume.pointBox(), camera, params), Tables(table, volume, sd, params.linearScalars),
     Shading::forParams(params, ambient, weight), sd, params.earlyTermination,
     effectiveExposure(params.mode, params.exposure), params.background, params.crop, volume.spacing };
 

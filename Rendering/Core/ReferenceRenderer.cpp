@@ -16,6 +16,7 @@
 //   cutoff / V_norm.
 
 #include "shadowless/ReferenceRenderer.h"
+#include "shadowless/GradientOpacity.h"
 #include "shadowless/Occupancy.h"
 
 #include "AmbientSource.h"
@@ -165,6 +166,12 @@ public:
     , Width(table.width())
     , LogCut(params.shadowCutoff > 0.0 ? std::log(params.shadowCutoff) : -Infinity)
     , Skip(params.emptySpaceSkipping)
+    , Alpha(table.opacityTable())
+    , UnitDistance(table.unitDistance())
+    , Factors(table.gradientOpacity().enabled()
+          ? gradientOpacityVolume(volume, table.gradientOpacity(), 0)
+          : std::vector<float>())
+    , FactorSampler(detail::makeSampler(volume, this->Factors.data()))
   {
     this->step = resolveShadowStep(volume, params.shadowStep);
     this->directions = referenceDirections(params.directions);
@@ -203,6 +210,22 @@ private:
     const int j = i + 1 < this->Width ? i + 1 : this->Width - 1;
     const double f = x - i;
     return this->LogTable[i] + f * (this->LogTable[j] - this->LogTable[i]);
+  }
+
+  /// l(s) at continuous index q with the gradient opacity, when set: its factor per point
+  /// interpolated at q (the field's classification, classifyMedium).
+  double logTransmittance(double s, const glm::dvec3& q) const
+  {
+    const double l = this->logTransmittance(s);
+    if (this->Factors.empty())
+    {
+      return l;
+    }
+    const double x = texelCoordinate((s - this->R0) * this->InvRange, this->Width);
+    const int i = static_cast<int>(x);
+    const int j = i + 1 < this->Width ? i + 1 : this->Width - 1;
+    const double a = this->Alpha[i] + (x - i) * (this->Alpha[j] - this->Alpha[i]);
+    return modulatedLogTransmittance(l, a, this->FactorSampler.atIndex(q), this->UnitDistance);
   }
 
   /// Where the ray leaves the box of cells [lo, lo + size) along every axis (index
@@ -288,7 +311,7 @@ private:
       {
         continue; // NaN and Inf scalars are transparent
       }
-      sum += this->logTransmittance(s);
+      sum += this->logTransmittance(s, q);
       if (sum < cut)
       {
         return 0.0;
@@ -306,6 +329,10 @@ private:
   double LogCut;
   bool Skip;
   EmptySpace Empty;
+  std::vector<float> Alpha; ///< the opacity table, for the gradient opacity
+  double UnitDistance;
+  std::vector<float> Factors; ///< gradientOpacityVolume; empty without a gradient opacity
+  detail::ScalarSampler<float> FactorSampler;
 };
 } // namespace
 

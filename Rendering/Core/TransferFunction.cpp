@@ -121,6 +121,24 @@ int transferTableWidth(int idealSamples)
   return std::max(1024, nearestPowerOfTwo(clamped));
 }
 
+namespace
+{
+void validateOpacityNodes(const std::vector<OpacityPoint>& nodes, const char* what)
+{
+  for (std::size_t i = 0; i < nodes.size(); ++i)
+  {
+    const auto& p = nodes[i];
+    if (!std::isfinite(p.x) || !(p.a >= 0.0 && p.a <= 1.0))
+    {
+      std::ostringstream msg;
+      msg << what << " point " << i << " (" << p.x << ", " << p.a
+          << ") is invalid: the scalar must be finite and the opacity in [0, 1]";
+      throw std::invalid_argument(msg.str());
+    }
+  }
+}
+} // namespace
+
 void TransferFunction::validate() const
 {
   if (!(std::isfinite(this->unitDistance) && this->unitDistance > 0.0))
@@ -141,6 +159,7 @@ void TransferFunction::validate() const
       throw std::invalid_argument(msg.str());
     }
   }
+  validateOpacityNodes(this->gradientOpacity, "gradient opacity");
   for (std::size_t i = 0; i < this->color.size(); ++i)
   {
     const auto& p = this->color[i];
@@ -156,13 +175,16 @@ void TransferFunction::validate() const
   }
 }
 
-double TransferFunction::opacityAt(double x) const
+namespace
 {
-  if (this->opacity.empty() || !std::isfinite(x))
+/// A piecewise-linear opacity function at x, clamped at its ends (VTK's Clamping on).
+double piecewiseAt(const std::vector<OpacityPoint>& nodes, double x)
+{
+  if (nodes.empty() || !std::isfinite(x))
   {
     return 0.0;
   }
-  const auto pts = effectiveNodes(this->opacity);
+  const auto pts = effectiveNodes(nodes);
   if (x <= pts.front().x)
   {
     return pts.front().a;
@@ -181,6 +203,12 @@ double TransferFunction::opacityAt(double x) const
     }
   }
   return pts.back().a;
+}
+} // namespace
+
+double TransferFunction::opacityAt(double x) const
+{
+  return piecewiseAt(this->opacity, x);
 }
 
 glm::dvec3 TransferFunction::colorAt(double x) const
@@ -302,6 +330,85 @@ TransferTable::TransferTable(const TransferFunction& tf, double r0, double r1, i
     this->Color[3 * i + 1] = static_cast<float>(c.g);
     this->Color[3 * i + 2] = static_cast<float>(c.b);
   }
+  if (!tf.gradientOpacity.empty())
+  {
+    this->Gradient = GradientOpacityTable(tf.gradientOpacity, r1 - r0);
+  }
+}
+
+GradientOpacityTable::GradientOpacityTable(const std::vector<OpacityPoint>& nodes, double dataSpan, int width)
+{
+  validateOpacityNodes(nodes, "gradient opacity");
+  this->MaxMagnitude = 0.25 * (dataSpan > 0.0 && std::isfinite(dataSpan) ? dataSpan : 1.0);
+  if (width <= 0)
+  {
+    // VTK estimates the gradient table's width from the function over the data range
+    // (vtkOpenGLVolumeLookupTable::ComputeIdealTextureSize), not over [0, M].
+    width = transferTableWidth(idealWidth(effectiveNodes(nodes), 0.0, 4.0 * this->MaxMagnitude));
+  }
+  if (width < 2 || width > limits::TransferTableWidthMax)
+  {
+    std::ostringstream msg;
+    msg << "gradient opacity table width " << width << " is outside [2, " << limits::TransferTableWidthMax << "]";
+    throw std::invalid_argument(msg.str());
+  }
+  this->Values.resize(width);
+  for (int i = 0; i < width; ++i)
+  {
+    this->Values[i] = nodes.empty() ? 1.0f : static_cast<float>(piecewiseAt(nodes, i * this->MaxMagnitude / (width - 1)));
+  }
+  this->finish();
+}
+
+GradientOpacityTable GradientOpacityTable::fromTable(std::vector<float> values, double dataSpan)
+{
+  if (values.size() < 2 || values.size() > static_cast<std::size_t>(limits::TransferTableWidthMax))
+  {
+    std::ostringstream msg;
+    msg << "gradient opacity table has " << values.size() << " entries; it needs 2 to " << limits::TransferTableWidthMax;
+    throw std::invalid_argument(msg.str());
+  }
+  GradientOpacityTable t;
+  t.MaxMagnitude = 0.25 * (dataSpan > 0.0 && std::isfinite(dataSpan) ? dataSpan : 1.0);
+  for (float& v : values)
+  {
+    v = std::isfinite(v) ? std::min(1.0f, std::max(0.0f, v)) : 0.0f;
+  }
+  t.Values = std::move(values);
+  t.finish();
+  return t;
+}
+
+void GradientOpacityTable::finish()
+{
+  this->Enabled = std::any_of(this->Values.begin(), this->Values.end(), [](float v) { return v != 1.0f; });
+}
+
+float GradientOpacityTable::factor(double magnitude, bool linear) const
+{
+  const int w = this->width();
+  if (w == 0)
+  {
+    return 1.0f;
+  }
+  double m = magnitude / this->MaxMagnitude;
+  m = m > 0.0 ? (m < 1.0 ? m : 1.0) : 0.0; // NaN reads as 0
+  if (!linear)
+  {
+    const int i = static_cast<int>(std::floor(m * w));
+    return this->Values[i < w - 1 ? i : w - 1];
+  }
+  const double x = texelCoordinate(m, w);
+  const int i = static_cast<int>(x);
+  const int j = i + 1 < w ? i + 1 : w - 1;
+  const float f = static_cast<float>(x - i);
+  return this->Values[i] + f * (this->Values[j] - this->Values[i]);
+}
+
+std::uint64_t GradientOpacityTable::hash(std::uint64_t h) const
+{
+  h = fnv(h, this->Values.data(), this->Values.size() * sizeof(float));
+  return fnv(h, &this->MaxMagnitude, sizeof(double));
 }
 
 TransferTable TransferTable::fromTables(std::vector<float> opacity, std::vector<float> rgb, double r0,
@@ -411,7 +518,9 @@ std::uint64_t TransferTable::opacityHash() const
   h = fnv(h, &this->R0, sizeof(double));
   h = fnv(h, &this->R1, sizeof(double));
   h = fnv(h, &this->UnitDistance, sizeof(double));
-  return h;
+  // Only an enabled gradient opacity: a constant 1 (or none) leaves the hash, and so the
+  // field key, as it was.
+  return this->Gradient.enabled() ? this->Gradient.hash(h) : h;
 }
 
 std::uint64_t TransferTable::colorHash() const

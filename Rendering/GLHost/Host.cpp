@@ -138,6 +138,12 @@ struct HostScene
     s.stepOpacity = this->stepOpacity.data();
     s.rangeMin = table.rangeMin();
     s.rangeMax = table.rangeMax();
+    if (table.gradientOpacity().enabled())
+    {
+      s.gradientOpacity = table.gradientOpacity().values().data();
+      s.gradientTableWidth = table.gradientOpacity().width();
+      s.gradientMaxMagnitude = table.gradientOpacity().maxMagnitude();
+    }
     if (field)
     {
       this->fieldValues = field->toFloat32();

@@ -29,6 +29,7 @@
 #include "shadowless/Enums.h"
 #include "shadowless/FusionPass.h"
 #include "shadowless/FusionRayCaster.h"
+#include "shadowless/GradientOpacity.h"
 #include "shadowless/KeyLights.h"
 #include "shadowless/Limits.h"
 #include "shadowless/Occupancy.h"
@@ -470,6 +471,29 @@ int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r
   return shadowless::transferTableWidth(ideal);
 }
 
+// The property's gradient opacity, when it has one that is not disabled, sampled as
+// vtkOpenGLVolumeGradientOpacityTable does (VTK 9.2): over the magnitudes [0, R / 4], R
+// the data range, with the width VTK estimates from the function over the data range; an
+// empty function reads as VTK makes it ((r0, 0), (r1, 0.5)), without editing the user's.
+// Never calls GetGradientOpacity() on a property without one (that would create one).
+shadowless::GradientOpacityTable sampleGradientOpacity(vtkVolumeProperty* prop, const double range[2])
+{
+  if (!prop->HasGradientOpacity(0) || prop->GetDisableGradientOpacity(0))
+  {
+    return shadowless::GradientOpacityTable{};
+  }
+  vtkPiecewiseFunction* f = prop->GetGradientOpacity(0);
+  const double span = range[1] - range[0];
+  if (f->GetSize() < 1)
+  {
+    return shadowless::GradientOpacityTable({ { range[0], 0.0 }, { range[1], 0.5 } }, span);
+  }
+  const int w = shadowless::transferTableWidth(f->EstimateMinNumberOfSamples(range[0], range[1]));
+  std::vector<float> values(w);
+  f->GetTable(0.0, 0.25 * span, w, values.data());
+  return shadowless::GradientOpacityTable::fromTable(std::move(values), span);
+}
+
 // The property's opacity and colour (or gray) functions sampled over the finite data
 // range, as vtkGPUVolumeRayCastMapper does. Throws (the core's message) on a bad table.
 shadowless::TransferTable sampleTransferFunctions(vtkVolumeProperty* prop, vtkPiecewiseFunction* opacity,
@@ -492,8 +516,10 @@ shadowless::TransferTable sampleTransferFunctions(vtkVolumeProperty* prop, vtkPi
       rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g[i];
     }
   }
-  return shadowless::TransferTable::fromTables(
+  shadowless::TransferTable table = shadowless::TransferTable::fromTables(
     std::move(a), std::move(rgb), r0, r1, prop->GetScalarOpacityUnitDistance(0));
+  table.setGradientOpacity(sampleGradientOpacity(prop, range));
+  return table;
 }
 
 // The first n values of component 0 as float.
@@ -819,6 +845,7 @@ bool vtkAmbientFieldVolumeMapper::ConvertScalars(const ScalarInput& input)
   view.dims = { input.dims[0], input.dims[1], input.dims[2] };
   view.spacing = glm::dvec3(input.spacing[0], input.spacing[1], input.spacing[2]);
   view.origin = glm::dvec3(input.origin[0], input.origin[1], input.origin[2]);
+  view.cellCentred = input.cellData;
   try
   {
     view.validate();
@@ -853,6 +880,10 @@ bool vtkAmbientFieldVolumeMapper::UpdateTables(vtkVolume* vol, vtkDataArray* sca
   vtkPiecewiseFunction* gray = color ? nullptr : prop->GetGrayTransferFunction(0);
   vtkMTimeType tableTime = std::max(prop->GetMTime(), opacity->GetMTime());
   tableTime = std::max(tableTime, color ? color->GetMTime() : gray->GetMTime());
+  if (prop->HasGradientOpacity(0))
+  {
+    tableTime = std::max(tableTime, prop->GetStoredGradientOpacity(0)->GetMTime());
+  }
   if (in.tableProperty != prop || in.tableTime != tableTime || in.tableRange[0] != range[0] ||
     in.tableRange[1] != range[1] || in.tableVersion == 0)
   {
@@ -899,6 +930,11 @@ void vtkAmbientFieldVolumeMapper::DescribeView(vtkVolume* vol, bool usesField, P
   out.TableWidth = in.table.width();
   out.StepOpacity = in.stepOpacity.data();
   out.Color = in.table.colorTable().data();
+  const shadowless::GradientOpacityTable& gradient = in.table.gradientOpacity();
+  out.CellData = in.view.cellCentred;
+  out.GradientOpacity = gradient.enabled() ? gradient.values().data() : nullptr;
+  out.GradientTableWidth = gradient.enabled() ? gradient.width() : 0;
+  out.GradientMaxMagnitude = gradient.maxMagnitude();
   out.TableVersion = in.tableVersion * 1000003ul + static_cast<unsigned long>(sd * 1e6);
   out.LinearInterpolation = vol->GetProperty()->GetInterpolationType() == VTK_LINEAR_INTERPOLATION;
   // While an asynchronous precompute runs: the previous field if it belongs to the same
@@ -1042,12 +1078,6 @@ bool vtkAmbientFieldVolumeMapper::CheckUnsupportedInputs(vtkVolume* vol)
   {
     this->WarnOnce("UseJittering", "UseJittering is on but not supported by the fusion ray caster; its rays are "
                                    "not jittered (docs/mapper.md)");
-  }
-  if (prop->HasGradientOpacity(0) && !prop->GetDisableGradientOpacity(0))
-  {
-    this->WarnOnce("GradientOpacity", "the volume property's gradient opacity transfer function (component 0) is "
-                                      "ignored by the fusion ray caster and the precompute; set "
-                                      "DisableGradientOpacityOn() or remove it to silence this (docs/mapper.md)");
   }
   return true;
 }

@@ -647,6 +647,10 @@ protected:
     const float* StepOpacity;     ///< W entries, corrected for SampleDistance
     const float* Color;           ///< 3 W entries
     unsigned long TableVersion;   ///< changes whenever the tables change
+    bool CellData;                ///< the values are cell data (the gradient's stencil)
+    const float* GradientOpacity; ///< the gradient opacity table; nullptr when none is set
+    int GradientTableWidth;
+    double GradientMaxMagnitude;  ///< the magnitude of its last entry (a quarter of the range)
     bool LinearInterpolation;
     bool UsesField;
     int FieldDims[3];

@@ -443,7 +443,11 @@ void vtkOpenGLAmbientFieldVolumeMapper::FillFusionScene(
   s.volume.dims = { v.Dims[0], v.Dims[1], v.Dims[2] };
   s.volume.spacing = glm::dvec3(v.Spacing[0], v.Spacing[1], v.Spacing[2]);
   s.volume.origin = glm::dvec3(v.Origin[0], v.Origin[1], v.Origin[2]);
+  s.volume.cellCentred = v.CellData;
   s.linear = v.LinearInterpolation;
+  s.gradientOpacity = v.GradientOpacity;
+  s.gradientTableWidth = v.GradientTableWidth;
+  s.gradientMaxMagnitude = v.GradientMaxMagnitude;
   s.tableWidth = v.TableWidth;
   s.colour = v.Color;
   s.stepOpacity = v.StepOpacity;

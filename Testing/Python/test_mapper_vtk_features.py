@@ -328,25 +328,6 @@ def test_unsupported_sampling_settings_warn_once(setting, word):
     assert np.array_equal(plain, first), "the fixed, unjittered sampling"
 
 
-def test_gradient_opacity_warns_once_naming_the_property():
-    prop = volume_property()
-    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
-
-    g = vtkPiecewiseFunction()
-    g.AddPoint(0, 0.0)
-    g.AddPoint(100, 1.0)
-    prop.SetGradientOpacity(g)
-    m = new_mapper()
-    warnings = _observe(m, "WarningEvent")
-    s = Scene(m, phantom_image(), prop)
-    s.render()
-    s.render()
-    assert sum("gradient opacity" in w for w in warnings) == 1
-    prop.DisableGradientOpacityOn()
-    s.render()
-    assert sum("gradient opacity" in w for w in warnings) == 1
-
-
 def test_a_mask_and_a_2d_transfer_function_are_refused():
     m = new_mapper()
     s = Scene(m, phantom_image())

@@ -115,7 +115,10 @@ def test_cli_renders_a_slicer_preset_with_voxel_unit_distance(tmp_path):
     assert params["opacity"] == [list(n) for n in tfpresets.resolve(core, "CT-Bone", 0, 1).opacity]
     assert params["unit_distance"] == pytest.approx(1.0)  # (0.5 * 1 * 2) ** (1/3): one voxel
     assert params["preset_lighting_not_applied"]["shade"] == 1.0
-    # A gradient opacity the cpu backend cannot apply: refused, not ignored.
-    assert_bad_input(run_cli("render", path, "-o", tmp_path / "x.png", "--backend", "cpu",
-                             "--preset", "uCT-Skull"), "uCT-Skull", "gradient opacity",
-                     "--backend gpu")
+    # A preset's gradient opacity is applied by every backend (docs/core.md, "Gradient opacity").
+    r = run_cli("render", path, "-o", tmp_path / "x.png", "--backend", "cpu", "--preset", "uCT-Skull",
+                "--size", "16", "--stats", stats)
+    assert r.returncode == 0, r.stderr
+    params = json.loads(stats.read_text())["parameters"]
+    skull = tfpresets.resolve(core, "uCT-Skull", 0, 1).gradient_opacity
+    assert params["gradient_opacity"] == [list(n) for n in skull]

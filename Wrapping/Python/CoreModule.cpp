@@ -326,12 +326,14 @@ std::vector<ColorPoint> colorArg(const std::string& fn, py::handle obj)
   return out;
 }
 
-TransferFunction tfArg(const std::string& fn, py::handle opacity, py::handle color, double unitDistance)
+TransferFunction tfArg(const std::string& fn, py::handle opacity, py::handle color, double unitDistance,
+  py::handle gradientOpacity = py::none())
 {
   TransferFunction tf;
   prefixed(fn, [&] {
     tf.opacity = opacityArg(fn, opacity);
     tf.color = colorArg(fn, color);
+    tf.gradientOpacity = opacityArg(fn + " (gradient_opacity)", gradientOpacity);
   });
   if (!(std::isfinite(unitDistance) && unitDistance > 0.0))
   {
@@ -581,11 +583,11 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
   const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
   const std::string& sampling, double f0, double epsilon, double spawnEpsilon, int generations, int threads,
-  bool audit, py::object progress, double memoryLimitGiB)
+  bool audit, py::object progress, double memoryLimitGiB, py::object gradientOpacity)
 {
   const std::string fn = "compute_field";
   VolumeArg vol = volumeArg(fn, volume, spacing, origin);
-  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance, gradientOpacity);
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
   checkParameterArg(fn, "lights", "NumberOfLights", lights);
@@ -1035,7 +1037,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   double exposure, const std::string& mode, const std::string& interpolation, double sampleDistance,
   double earlyTermination, bool linear, py::object background, int threads, py::object camera,
   const std::string& backend, int timedFrames, py::object keyLights, bool shade, py::object material,
-  const std::string& transmitted, double shadowScale)
+  const std::string& transmitted, double shadowScale, py::object gradientOpacity)
 {
   const std::string fn = "render";
   const bool onGL = backend != "cpu";
@@ -1055,7 +1057,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
   }
 #endif
   VolumeArg vol = volumeArg(fn, volume, spacing, origin);
-  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance, gradientOpacity);
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
   RenderParams rp = renderParamsArg(fn, width, height, azimuth, elevation, viewAngle, dim1, dim2, exposure, mode,
@@ -1173,11 +1175,12 @@ py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object o
   py::object color, double unitDistance, py::object scalarRange, int width, int height, double azimuth,
   double elevation, double viewAngle, double dim1, double dim2, double exposure, const std::string& mode,
   double sampleDistance, double earlyTermination, bool linear, py::object background, int threads,
-  py::object camera, int directions, double shadowStep, double shadowCutoff, py::object progress)
+  py::object camera, int directions, double shadowStep, double shadowCutoff, py::object progress,
+  py::object gradientOpacity)
 {
   const std::string fn = "render_reference";
   VolumeArg vol = volumeArg(fn, volume, spacing, origin);
-  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance, gradientOpacity);
   const auto range = rangeArg(fn, scalarRange, vol.view);
   const RenderParams rp = renderParamsArg(fn, width, height, azimuth, elevation, viewAngle, dim1, dim2, exposure, mode,
     sampleDistance, earlyTermination, linear, background, threads);
@@ -1431,6 +1434,10 @@ opacity: [(x, a), ...] (a in [0, 1], opacity per unit_distance) or "x:a,..."; co
   [(x, r, g, b), ...] (in [0, 1]) or "x:r:g:b,..."; None: transparent, white. Nodes come
   in any order; one at the x of an earlier one replaces it (vtkPiecewiseFunction::AddPoint).
 unit_distance: the opacity's unit distance in dataset units (> 0).
+gradient_opacity: vtkVolumeProperty's gradient opacity, [(m, a), ...] or "m:a,...": the
+  factor a (in [0, 1]) the step opacity is multiplied by at gradient magnitude m, in data
+  units per average spacing as VTK measures it (docs/core.md, "Gradient opacity"); None or
+  1 everywhere: none.
 scalar_range: (min, max) the transfer-function tables span; None: the volume's finite range.
 lights, radius_scale, f0, epsilon, spawn_epsilon, generations: NumberOfLights,
   DiscRadiusScale, F0, Epsilon, SpawnEpsilon, ReflectionGenerations of parameter_specs().
@@ -1467,7 +1474,8 @@ void defineComputeField(py::module_& m)
     py::arg("epsilon") = limits::EpsilonDefault, py::arg("spawn_epsilon") = limits::SpawnEpsilonDefault,
     py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = d.threads,
     py::arg("audit") = d.energyAudit, py::arg("progress") = py::none(),
-    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault, ComputeFieldDoc);
+    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault, py::arg("gradient_opacity") = py::none(),
+    ComputeFieldDoc);
 }
 
 const char* const RenderDoc = R"doc(Render a volume (Eqs 13-16); returns (image, stats).
@@ -1531,7 +1539,8 @@ void defineRender(py::module_& m)
     py::arg("timed_frames") = 0, py::arg("key_lights") = py::none(), py::arg("shade") = d.shade,
     py::arg("material") = py::none(),
     py::arg("transmitted") = std::string(transmittedReadingName(d.transmitted)),
-    py::arg("shadow_scale") = 1.0 / limits::FieldResolutionDivisorDefault, RenderDoc);
+    py::arg("shadow_scale") = 1.0 / limits::FieldResolutionDivisorDefault, py::arg("gradient_opacity") = py::none(),
+    RenderDoc);
 }
 
 const char* const RenderReferenceDoc = R"doc(Render the reference image (docs/reference.md); returns (image, stats).
@@ -1572,7 +1581,8 @@ void defineRenderReference(py::module_& m)
     py::arg("linear") = d.linearScalars, py::arg("background") = tuple3(d.background),
     py::arg("threads") = d.threads, py::arg("camera") = py::none(),
     py::arg("directions") = r.directions, py::arg("shadow_step") = r.shadowStep,
-    py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("progress") = py::none(), RenderReferenceDoc);
+    py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("progress") = py::none(),
+    py::arg("gradient_opacity") = py::none(), RenderReferenceDoc);
   m.def("reference_defaults",
     []()
     {

@@ -125,6 +125,10 @@ struct AmbientFieldParams
   /// coordinates: empty to the light (classifyMedium), so a cut face is lit as if the
   /// data beyond it were gone. Empty (the default): the whole volume absorbs.
   CutRegion cut;
+  /// Whether the table has a gradient opacity (TransferTable::gradientOpacity): the
+  /// classification then holds one factor per point (gradientOpacityVolume), which the
+  /// memory estimate counts. computeAmbientField sets it from the table it is given.
+  bool gradientOpacity = false;
   /// The precompute's estimate must fit under it; by default the automatic limit as it
   /// stands when the params are made (Limits.h, memoryLimitBytes()).
   double memoryLimitBytes = shadowless::memoryLimitBytes(limits::MemoryLimitGiBDefault);

@@ -45,6 +45,12 @@ struct FusionPassScene
   const float* stepOpacity = nullptr;
   double rangeMin = 0.0;
   double rangeMax = 1.0;
+  /// vtkVolumeProperty's gradient opacity (GradientOpacity.h): gradientTableWidth factors
+  /// over the magnitudes [0, gradientMaxMagnitude]; nullptr when there is none (or it is
+  /// 1 everywhere). The stencil follows from `volume` (its cellCentred too).
+  const float* gradientOpacity = nullptr;
+  int gradientTableWidth = 0;
+  double gradientMaxMagnitude = 0.25;
 
   /// The ambient field as float32 (x fastest) on fieldGrid; nullptr when there is none
   /// (the shader reads it only where shadingReadsField(mode, dim1) holds).

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace shadowless
@@ -38,6 +39,10 @@ struct TransferFunction
   std::vector<OpacityPoint> opacity;
   std::vector<ColorPoint> color;
   double unitDistance = 1.0;
+  /// vtkVolumeProperty's gradient opacity: x is the gradient magnitude in data units per
+  /// average spacing (GradientOpacity.h, gradientMagnitude), a the factor the step opacity
+  /// is multiplied by (not step corrected, as in VTK). Empty: none.
+  std::vector<OpacityPoint> gradientOpacity;
 
   /// Checks the nodes; throws std::invalid_argument naming the bad node.
   void validate() const;
@@ -48,6 +53,43 @@ struct TransferFunction
   /// effect: sorted by x, a later node at the same x replacing an earlier one.
   static std::vector<OpacityPoint> parseOpacity(const std::string& text);
   static std::vector<ColorPoint> parseColor(const std::string& text);
+};
+
+/**
+ * The gradient opacity table as VTK 9.2's vtkOpenGLVolumeGradientOpacityTable builds it:
+ * W entries of the function at i M / (W - 1), M = maxMagnitude() = a quarter of the
+ * data range (VTK assumes the magnitudes lie in [0, R / 4]), looked up at the normalised
+ * magnitude clamp(m / M, 0, 1) with GL texel-centre addressing, linear or nearest as the
+ * scalar table. The factor multiplies the step-corrected scalar opacity of a sample.
+ *
+ * A table that is 1 everywhere is no gradient opacity (enabled() is false): it changes
+ * nothing, so none of the gradient work is done and images are those without it.
+ */
+class GradientOpacityTable
+{
+public:
+  GradientOpacityTable() = default;
+  /// The nodes sampled over [0, dataSpan / 4]; width 0 chooses VTK's rule (the function's
+  /// EstimateMinNumberOfSamples over the data range, as VTK estimates it). Throws
+  /// std::invalid_argument naming a bad node.
+  GradientOpacityTable(const std::vector<OpacityPoint>& nodes, double dataSpan, int width = 0);
+  /// A table sampled elsewhere (vtkPiecewiseFunction::GetTable over [0, dataSpan / 4]).
+  static GradientOpacityTable fromTable(std::vector<float> values, double dataSpan);
+
+  bool enabled() const { return this->Enabled; }
+  int width() const { return static_cast<int>(this->Values.size()); }
+  /// M: the magnitude the last entry stands for, dataSpan / 4 (1 / 4 for a constant volume).
+  double maxMagnitude() const { return this->MaxMagnitude; }
+  const std::vector<float>& values() const { return this->Values; }
+  /// The factor for a gradient magnitude m (>= 0; NaN reads as 0), texel-centre lookup.
+  float factor(double magnitude, bool linear) const;
+  std::uint64_t hash(std::uint64_t h) const;
+
+private:
+  void finish();
+  std::vector<float> Values;
+  double MaxMagnitude = 0.25;
+  bool Enabled = false;
 };
 
 /**
@@ -139,6 +181,10 @@ public:
   /// True when every entry of the opacity table is 0.
   bool fullyTransparent() const;
 
+  /// The gradient opacity (disabled by default); opacityHash() covers it when enabled.
+  const GradientOpacityTable& gradientOpacity() const { return this->Gradient; }
+  void setGradientOpacity(GradientOpacityTable gradient) { this->Gradient = std::move(gradient); }
+
 private:
   double R0 = 0.0;
   double R1 = 1.0;
@@ -146,6 +192,7 @@ private:
   double UnitDistance = 1.0;
   std::vector<float> Opacity;
   std::vector<float> Color;
+  GradientOpacityTable Gradient;
   int lookupIndex(double v, float& frac) const;
 };
 

@@ -47,6 +47,9 @@ struct VolumeView
   std::array<int, 3> dims{ 0, 0, 0 };
   glm::dvec3 spacing{ 1.0 };
   glm::dvec3 origin{ 0.0 };
+  /// The values are cell data (at cell centres, as the VTK mapper passes them): only
+  /// the gradient's VTK stencil reads it (GradientOpacity.h).
+  bool cellCentred = false;
 
   std::size_t pointCount() const
   {

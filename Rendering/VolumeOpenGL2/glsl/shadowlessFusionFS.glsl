@@ -163,8 +163,37 @@ uniform sampler2D in_table;      // W x 1: rgb = colour, a = opacity of one step
 uniform float in_r0;             // TF table range
 uniform float in_invRange;
 
-// The table's colour and step opacity at p; false for a transparent sample (a NaN or
-// Inf scalar, or no opacity).
+float scalarAt(vec3 p)
+{
+  return texture(in_scalars, ((p - in_dataOrigin) / in_dataSpacing + 0.5) / in_dataDims).r;
+}
+
+// vtkVolumeProperty's gradient opacity as VTK's computeGradient and computeGradientOpacity
+// apply it (shadowless/GradientOpacity.h, gradientOpacityAt in the CPU caster).
+uniform int in_gradientOpacity;     // 1: the step opacity is multiplied by the gradient opacity
+uniform sampler2D in_gradientTable; // W x 1: the factor over the normalised magnitude m / M
+uniform vec3 in_gradientOffset;     // dataset units: VTK's fetch offsets (GradientStencil)
+uniform vec3 in_gradientWeight;     // avgSpacing / (2 spacing_a) / M; 0 on an axis of one point
+
+float gradientOpacityAt(vec3 p)
+{
+  vec3 d = vec3(0.0);
+  for (int a = 0; a < 3; ++a)
+  {
+    if (in_gradientWeight[a] > 0.0)
+    {
+      vec3 o = vec3(0.0);
+      o[a] = in_gradientOffset[a];
+      d[a] = (scalarAt(p + o) - scalarAt(p - o)) * in_gradientWeight[a];
+    }
+  }
+  float m = length(d);
+  m = isnan(m) ? 0.0 : clamp(m, 0.0, 1.0);
+  return texture(in_gradientTable, vec2(m, 0.5)).r;
+}
+
+// The table's colour and step opacity at p (times the gradient opacity when there is
+// one); false for a transparent sample (a NaN or Inf scalar, or no opacity).
 bool classify(vec3 p, out vec4 tf)
 {
   float s = texture(in_scalars, ((p - in_dataOrigin) / in_dataSpacing + 0.5) / in_dataDims).r;
@@ -173,6 +202,10 @@ bool classify(vec3 p, out vec4 tf)
     return false;
   }
   tf = texture(in_table, vec2((s - in_r0) * in_invRange, 0.5));
+  if (tf.a > 0.0 && in_gradientOpacity == 1)
+  {
+    tf.a *= gradientOpacityAt(p);
+  }
   return tf.a > 0.0;
 }
 
@@ -340,11 +373,6 @@ struct Surface
   bool hasNormal; // false where the gradient is zero or not finite
   float weight;   // the interface weight g
 };
-
-float scalarAt(vec3 p)
-{
-  return texture(in_scalars, ((p - in_dataOrigin) / in_dataSpacing + 0.5) / in_dataDims).r;
-}
 
 // Central differences one point spacing apart (scalarGradient in the CPU caster).
 Surface surfaceAt(vec3 p)

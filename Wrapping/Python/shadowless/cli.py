@@ -387,6 +387,14 @@ def build_parser(core):
             help="scalar opacity nodes (opacity per unit distance), replacing the preset's",
         )
         tf.add_argument(
+            "--gradient-opacity",
+            type=_tf_text(core.parse_opacity),
+            metavar="M:A,...",
+            help="gradient opacity nodes (vtkVolumeProperty's: the opacity is multiplied by A at "
+            "gradient magnitude M, in data units per average spacing as VTK measures it), "
+            "replacing the preset's",
+        )
+        tf.add_argument(
             "--color",
             type=_tf_text(core.parse_color),
             metavar="X:R:G:B,...",
@@ -887,7 +895,7 @@ def _key_lights_arg(core, args, camera, image):
             for d, i in _key_light_directions(core, args, cam)]
 
 
-def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
+def _render_gpu(args, core, sio, image, tf, size):
     """Render through shadowless.vtkAmbientFieldVolumeMapper in an off-screen window.
     Returns (image (h, w, 4) float32 top row first, stats dict)."""
     import statistics
@@ -928,7 +936,7 @@ def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
     m.SetRenderBackendToGPU()
     prop = scene.volume_property(opacity, color, unit_distance=tf["unit_distance"],
                                  linear=not args.nearest,
-                                 gradient_opacity=gradient_opacity)
+                                 gradient_opacity=tf["gradient_opacity"])
     vol = vtkVolume()
     vol.SetMapper(m)
     vol.SetProperty(prop)
@@ -1158,10 +1166,8 @@ def run(args, core, sio):
     if scalar_range[0] > scalar_range[1]:
         raise CLIError(f"--scalar-range {scalar_range[0]:g},{scalar_range[1]:g}: MIN > MAX")
     preset, opacity, color, preset_tf, unit_distance = _choose_tf(core, args, data_range, image)
-    if preset_tf.gradient_opacity is not None and backend != "gpu":
-        raise CLIError(f"--preset {preset}: its gradient opacity is not 1 everywhere, and the "
-                       f"{backend} backend applies no gradient opacity; use --backend gpu or "
-                       "another preset")
+    gradient_opacity = (list(args.gradient_opacity) if args.gradient_opacity is not None
+                        else preset_tf.gradient_opacity)
     tf = dict(
         spacing=spacing,
         origin=origin,
@@ -1169,6 +1175,7 @@ def run(args, core, sio):
         color=color,
         unit_distance=unit_distance,
         scalar_range=scalar_range,
+        gradient_opacity=gradient_opacity,
     )
 
     field = None
@@ -1210,8 +1217,7 @@ def run(args, core, sio):
     if command == "render":
         size = args.size or (nx, ny)
         if backend == "gpu":
-            rgba, gpu_stats = _render_gpu(args, core, sio, image, tf, size,
-                                          gradient_opacity=preset_tf.gradient_opacity)
+            rgba, gpu_stats = _render_gpu(args, core, sio, image, tf, size)
             render_stats = dict(seconds=gpu_stats["render_ms"] / 1000.0, samples=None,
                                 sample_distance=gpu_stats["sample_distance"])
             if gpu_stats["precompute_seconds"] is not None:
@@ -1276,6 +1282,7 @@ def run(args, core, sio):
             scalar_range=scalar_range,
             preset_source=preset_tf.source,
             preset_gradient_opacity=preset_tf.gradient_opacity,
+            gradient_opacity=gradient_opacity,
             preset_lighting_not_applied=preset_tf.lighting,
             **_field_kwargs(args),
         )
