@@ -11,6 +11,7 @@
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/GradientOpacity.h"
 #include "shadowless/KeyLights.h"
+#include "shadowless/Occupancy.h"
 #include "shadowless/ReferenceRenderer.h"
 
 #include <algorithm>
@@ -24,11 +25,11 @@ constexpr int N = 48;
 constexpr double R1 = 7.0, R2 = 21.0; // plateau radius, outer radius of the ramp
 constexpr double Opacity = 0.1;
 
-Phantom rampBall()
+Phantom rampBall(double r1 = R1, double r2 = R2)
 {
   Phantom p(N, N, N);
   const glm::dvec3 c(0.5 * (N - 1));
-  p.fill([&](const glm::dvec3& x) { return std::clamp((R2 - glm::length(x - c)) / (R2 - R1), 0.0, 1.0); });
+  p.fill([&](const glm::dvec3& x) { return std::clamp((r2 - glm::length(x - c)) / (r2 - r1), 0.0, 1.0); });
   return p;
 }
 
@@ -199,6 +200,34 @@ void fieldFollowsTheClassification()
   check(m.mask[centre] == 0 && m.logTransmittance[centre] == 0.0f, "the key lights' shadow medium: plateau empty");
 }
 
+/// Occupancy: the plateau's blocks (homogeneous, gradient opacity 0) are empty, exactly:
+/// no block is emptied where some sample inside it has a non-zero gradient opacity.
+void occupancySkipsWhatTheGradientOpacityEmpties()
+{
+  const Phantom ball = rampBall(14.0, 21.0); // a plateau wider than a block and its reach
+  const TransferTable graded = gradientTable();
+  const OccupancyGrid with = computeOccupancy(ball.view, graded, 4);
+  const OccupancyGrid without = computeOccupancy(ball.view, constantTable(), 4);
+  const std::size_t centre = (static_cast<std::size_t>(with.dims[2] / 2) * with.dims[1] + with.dims[1] / 2) *
+      with.dims[0] + with.dims[0] / 2;
+  const auto empty = [](const OccupancyGrid& g) { return std::count(g.occupied.begin(), g.occupied.end(), 0); };
+  check(with.occupied[centre] == 0 && without.occupied[centre] == 1 && empty(without) == 0,
+    fmt("the plateau's block is empty with the gradient opacity: %ld of %zu blocks empty (none without)",
+      static_cast<long>(empty(with)), with.blockCount()));
+  const GradientStencil stencil = GradientStencil::forVolume(ball.view);
+  const auto sample = [&](const glm::dvec3& q) { return sampleScalar(ball.view, q); };
+  int wrong = 0;
+  for (int k = 0; k < N - 1; ++k)
+    for (int j = 0; j < N - 1; ++j)
+      for (int i = 0; i < N - 1; ++i)
+      {
+        const std::size_t b = (static_cast<std::size_t>(k / 4) * with.dims[1] + j / 4) * with.dims[0] + i / 4;
+        const glm::dvec3 p = ball.point(i, j, k) + 0.5;
+        wrong += !with.occupied[b] && gradientOpacityAt(sample, p, stencil, graded.gradientOpacity(), true) > 0.0f;
+      }
+  check(wrong == 0, fmt("no sample of an emptied block has a gradient opacity (%d do)", wrong));
+}
+
 void referenceFollows()
 {
   const Phantom ball = rampBall();
@@ -222,5 +251,5 @@ int main()
   return runTests("TestGradientOpacity",
     { { "VTK's stencil and magnitude", stencilIsVtks }, { "the table", tableRules },
       { "the CPU caster", casterRemovesThePlateau }, { "the field", fieldFollowsTheClassification },
-      { "the reference renderer", referenceFollows } });
+      { "occupancy", occupancySkipsWhatTheGradientOpacityEmpties }, { "the reference renderer", referenceFollows } });
 }

@@ -27,7 +27,8 @@ from mapper_scenes import Mapper, Scene, image_data, new_mapper, shell_phantom, 
 SD = 0.5
 # The shell phantom spans [150, 1150]: a quarter of the range is 250, the magnitudes the
 # table spans. Its shell's magnitudes reach about 170 per spacing, the core's about 100.
-GRADIENT = ((0.0, 0.0), (30.0, 0.1), (120.0, 1.0))
+# 0 up to 10: the nearly homogeneous background's blocks are empty to the skipping.
+GRADIENT = ((0.0, 0.0), (10.0, 0.0), (30.0, 0.1), (120.0, 1.0))
 
 
 def phantom(spacing=(1.0, 1.0, 1.0)):

@@ -17,6 +17,11 @@ namespace shadowless
  * entries of the table under texel-centre lookup. Empty blocks can only hold
  * zero-opacity samples, so skipping them by whole steps changes no sample (exact).
  *
+ * With a gradient opacity (TransferTable::gradientOpacity) a block is empty too when the
+ * gradient opacity is 0 at every sample it can take (a bound on the gradient magnitude from
+ * the scalars within reach of its samples' differences): a homogeneous region the
+ * gradient opacity removes is skipped, still exactly.
+ *
  * Scalars are compared as float (the value the GPU's R32F texture holds); non-finite
  * values are ignored (transparent). One implementation for the VTK mapper and the
  * VTK-free GL host.
