@@ -208,7 +208,7 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
   const std::vector<float> factors =
     gradient ? gradientOpacityVolume(volume, table.gradientOpacity(), threads) : std::vector<float>();
   const std::vector<float>& alphaTable = table.opacityTable();
-  const double unit = table.unitDistance();
+  const float unitF = static_cast<float>(table.unitDistance());
   const int w = table.width();
   const double r0 = table.rangeMin();
   const double scale = w / (table.rangeMax() - table.rangeMin());
@@ -305,7 +305,7 @@ ClassifiedMedium classifyMedium(const VolumeView& volume, const TransferTable& t
                     {
                       const float g = factorLine[xi0[q]] + xf[q] * (factorLine[xi1[q]] - factorLine[xi0[q]]);
                       const float a = alphaTable[i0] + f * (alphaTable[i1] - alphaTable[i0]);
-                      l = static_cast<float>(modulatedLogTransmittance(l, a, g, unit));
+                      l = modulatedLogTransmittance(l, a, g, unitF);
                     }
                     acc += l;
                   }

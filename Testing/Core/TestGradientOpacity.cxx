@@ -94,6 +94,21 @@ void stencilIsVtks()
   p.view.cellCentred = true;
   const GradientStencil c = GradientStencil::forVolume(p.view);
   check(c.offset == p.view.spacing, "cell data: offsets of one spacing");
+  // The per-point factors (the field's) are gradientOpacityAt at the points.
+  const Phantom ball = rampBall();
+  const TransferTable t = gradientTable();
+  const std::vector<float> factors = gradientOpacityVolume(ball.view, t.gradientOpacity(), 2);
+  const GradientStencil bs = GradientStencil::forVolume(ball.view);
+  const auto ballSample = [&](const glm::dvec3& q) { return sampleScalar(ball.view, q); };
+  double worst = 0.0;
+  for (int k = 0; k < N; k += 3)
+    for (int j = 0; j < N; ++j)
+      for (int i = 0; i < N; ++i)
+      {
+        const float g = gradientOpacityAt(ballSample, ball.point(i, j, k), bs, t.gradientOpacity(), true);
+        worst = std::max(worst, std::abs(static_cast<double>(g - factors[(static_cast<std::size_t>(k) * N + j) * N + i])));
+      }
+  check(worst < 1e-5, fmt("gradientOpacityVolume = gradientOpacityAt at the points (max difference %.2g)", worst));
   Phantom slab(6, 6, 1);
   check(GradientStencil::forVolume(slab.view).weight.z == 0.0, "an axis of one point has no gradient");
 }

@@ -14,6 +14,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -84,17 +85,18 @@ double gradientOpacityVolumeBytes(const VolumeView& volume);
  * factor of 0 or 1 classifies as the scalar table alone would. The field and the
  * reference renderer's shadow rays read the gradient opacity through it.
  */
-inline double modulatedLogTransmittance(double logAlpha, double alpha, double g, double unit)
+template <typename Real>
+inline Real modulatedLogTransmittance(Real logAlpha, Real alpha, Real g, Real unit)
 {
-  if (!(g < 1.0))
+  if (!(g < Real(1)))
   {
     return logAlpha;
   }
-  if (!(g > 0.0) || !(alpha > 0.0))
+  if (!(g > Real(0)) || !(alpha > Real(0)))
   {
-    return 0.0;
+    return Real(0);
   }
-  const double ag = alpha * g;
-  return ag >= 1.0 ? -1e30 : std::max(std::log1p(-ag) / unit, -1e30);
+  const Real ag = alpha * g;
+  return ag >= Real(1) ? Real(-1e30) : std::max(std::log1p(-ag) / unit, Real(-1e30));
 }
 } // namespace shadowless
