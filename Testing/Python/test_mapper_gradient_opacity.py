@@ -73,6 +73,15 @@ def test_plain_dvr_with_a_gradient_opacity_equals_vtk(spacing, linear):
           f"mean {diff(theirs, without)[0]:.1f}/255")
     assert diff(theirs, without)[0] > 3.0, "the gradient opacity changes VTK's image"
     assert mean <= 0.5 and p99 <= 2.0
+    if spacing == (1.0, 1.0, 1.0) and linear:
+        # The counterfactual of offsets of one spacing (magnitudes 39/40 of VTK's on 40
+        # points): the criterion tells it from VTK's rule.
+        shifted = tuple((x * 40.0 / 39.0, a) for x, a in GRADIENT)
+        wrong = Scene(new_mapper(ShadingMode=Mapper.PLAIN_DVR, SampleDistance=SD), img,
+                      prop_with(shifted, linear=linear)).render()
+        w_mean, w_p99, w_max = diff(wrong, theirs)
+        print(f"  counterfactual, one-spacing offsets: mean {w_mean:.4f}/255, p99 {w_p99:.1f}/255, max {w_max:.0f}/255")
+        assert w_p99 > 2.0
 
 
 def test_gpu_equals_cpu_with_a_gradient_opacity_in_fusion():
