@@ -40,8 +40,9 @@ FieldGrid FieldGrid::forVolume(const VolumeView& volume, int divisor)
     msg << "field resolution divisor is " << divisor << "; it must be 1, 2 or 4 (FieldResolutionScale 1, 0.5, 0.25)";
     throw std::invalid_argument(msg.str());
   }
-  // Eq 7: isotropic cells of the in-plane pixel spacing, times the divisor.
-  const double ps = std::min(volume.spacing.x, volume.spacing.y);
+  // Eq 7: isotropic cells of the in-plane pixel spacing, times the divisor (the in-plane
+  // axes are those nearest world x and y: the grid of a permuted file is the axial one's).
+  const double ps = volume.inPlaneSpacing();
   const double h = ps * divisor;
   const Box box = volume.cellBox();
   FieldGrid g;
@@ -357,7 +358,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
   ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads, &params.cut);
   const auto classified = std::chrono::steady_clock::now();
-  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
+  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box(), volume.direction);
 
   detail::InterfaceField interfaces;
   std::vector<std::int64_t> fluence;

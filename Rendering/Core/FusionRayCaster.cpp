@@ -116,7 +116,7 @@ double resolveSampleDistance(const VolumeView& volume, double requested)
   // ray caster's domain: a slab thinner than h/2 would otherwise get none and be blank.
   const glm::dvec3 extent = volume.pointBox().size();
   const double thinnest = std::min({ extent.x, extent.y, extent.z });
-  return std::min(0.5 * std::min(volume.spacing.x, volume.spacing.y),
+  return std::min(0.5 * volume.inPlaneSpacing(),
     thinnest / limits::SamplesAcrossThinnestExtent);
 }
 

@@ -4,6 +4,7 @@
 #include "shadowless/Limits.h"
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -127,8 +128,24 @@ std::vector<glm::dvec3> sphereDirections(int n, LightSet set)
   return set == LightSet::Antipodal ? antipodal(n) : fibonacci(n);
 }
 
-LightRig::LightRig(int count, LightSet set, double discRadiusScale, const Box& box)
-  : LightRig(sphereDirections(count, set), discRadiusScale, box)
+std::vector<glm::dvec3> worldToDataset(const std::vector<glm::dvec3>& world, const glm::dmat3& direction)
+{
+  if (direction == glm::dmat3(1.0))
+  {
+    return world;
+  }
+  const glm::dmat3 toData = glm::inverse(direction);
+  std::vector<glm::dvec3> d;
+  d.reserve(world.size());
+  for (const glm::dvec3& w : world)
+  {
+    d.push_back(glm::normalize(toData * w));
+  }
+  return d;
+}
+
+LightRig::LightRig(int count, LightSet set, double discRadiusScale, const Box& box, const glm::dmat3& direction)
+  : LightRig(worldToDataset(sphereDirections(count, set), direction), discRadiusScale, box)
 {
   this->Set = set;
 }

@@ -167,7 +167,8 @@ public:
     , Skip(params.emptySpaceSkipping)
   {
     this->step = resolveShadowStep(volume, params.shadowStep);
-    this->directions = referenceDirections(params.directions);
+    // Generated in the world, as the field's light rig: the reference belongs to the anatomy too.
+    this->directions = worldToDataset(referenceDirections(params.directions), volume.direction);
     if (this->Skip)
     {
       this->Empty = EmptySpace(volume, table);

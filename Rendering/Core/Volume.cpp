@@ -3,6 +3,9 @@
 #include "shadowless/Limits.h"
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
+
+#include <algorithm>
 
 #include <cmath>
 #include <limits>
@@ -61,6 +64,50 @@ void VolumeView::validateGrid() const
       throw std::invalid_argument(msg.str());
     }
   }
+  // A direction matrix maps the index axes into the world: a rotation, possibly with a
+  // reflection. One that folds the axes together (|det| near 0) or holds NaN has no inverse.
+  constexpr double DeterminantMin = 1e-6;
+  const double det = glm::determinant(this->direction);
+  if (!(std::abs(det) >= DeterminantMin))
+  {
+    std::ostringstream msg;
+    msg << "volume direction matrix has determinant " << det << "; it must be finite with |det| >= "
+        << DeterminantMin << " (a rotation, or a rotation with a reflection)";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+std::array<int, 3> VolumeView::nearestWorldAxes() const
+{
+  std::array<int, 3> world{ 0, 1, 2 };
+  bool taken[3] = { false, false, false };
+  for (int a = 0; a < 3; ++a)
+  {
+    const glm::dvec3& column = this->direction[a]; // glm is column-major: index axis a
+    int w = 0;
+    for (int r = 1; r < 3; ++r)
+    {
+      w = std::abs(column[r]) > std::abs(column[w]) ? r : w;
+    }
+    if (taken[w])
+    {
+      return { 0, 1, 2 }; // two index axes nearest one world axis: no clear assignment
+    }
+    taken[w] = true;
+    world[a] = w;
+  }
+  return world;
+}
+
+double VolumeView::inPlaneSpacing() const
+{
+  const std::array<int, 3> world = this->nearestWorldAxes();
+  double ps = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a)
+  {
+    ps = world[a] != 2 ? std::min(ps, this->spacing[a]) : ps;
+  }
+  return ps;
 }
 
 void VolumeView::validate() const

@@ -232,18 +232,23 @@ struct vtkAmbientFieldVolumeMapper::FieldKey
   const void* wholeArray = nullptr;         // later of their MTimes
   vtkMTimeType wholeTime = 0;
   std::vector<double> cut; // what LightCutFaces makes empty to the light (CutRegion::values())
+  // The image's direction matrix: the light rig is fixed to the world through it, and the
+  // grid's in-plane spacing is that of the index axes nearest world x and y (Volume.h).
+  glm::dmat3 direction{ 1.0 };
 
   bool operator==(const FieldKey& o) const
   {
     return std::tie(image, array, dataTime, opacityHash, parameters, whole, wholeArray, wholeTime, cut) ==
-      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters, o.whole, o.wholeArray, o.wholeTime, o.cut);
+      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters, o.whole, o.wholeArray, o.wholeTime,
+        o.cut) &&
+      direction == o.direction;
   }
   /// Whether a field made for `o` lies on the grid of this key over the same data (the
   /// grid follows from the data and FieldResolutionScale alone).
   bool sameDataAndGrid(const FieldKey& o) const
   {
     return image == o.image && array == o.array && dataTime == o.dataTime && whole == o.whole &&
-      wholeArray == o.wholeArray && wholeTime == o.wholeTime &&
+      wholeArray == o.wholeArray && wholeTime == o.wholeTime && direction == o.direction &&
       parameters.at("FieldResolutionScale") == o.parameters.at("FieldResolutionScale");
   }
 };
@@ -256,7 +261,8 @@ struct vtkAmbientFieldVolumeMapper::ScalarInput
   int dims[3] = { 0, 0, 0 };
   double origin[3] = { 0, 0, 0 }; // of the first value (a cell centre for cell data)
   double spacing[3] = { 1, 1, 1 };
-  bool cellData = false; // values at cell centres
+  glm::dmat3 direction{ 1.0 }; // the image's direction matrix (VolumeView::direction)
+  bool cellData = false;       // values at cell centres
 };
 
 struct vtkAmbientFieldVolumeMapper::Internals
@@ -723,6 +729,7 @@ void vtkAmbientFieldVolumeMapper::DescribeDelegatedView(const ScalarInput& input
   grid.dims = { input.dims[0], input.dims[1], input.dims[2] };
   grid.spacing = glm::dvec3(input.spacing[0], input.spacing[1], input.spacing[2]);
   grid.origin = glm::dvec3(input.origin[0], input.origin[1], input.origin[2]);
+  grid.direction = input.direction;
   for (int a = 0; a < 3; ++a)
   {
     out.Dims[a] = input.dims[a];
@@ -770,6 +777,14 @@ bool vtkAmbientFieldVolumeMapper::SelectScalars(vtkImageData* image, ScalarInput
   }
   image->GetOrigin(input.origin);
   image->GetSpacing(input.spacing);
+  const double* dir = image->GetDirectionMatrix()->GetData(); // row-major; glm: [column][row]
+  for (int c = 0; c < 3; ++c)
+  {
+    for (int r = 0; r < 3; ++r)
+    {
+      input.direction[c][r] = dir[3 * r + c];
+    }
+  }
   for (int a = 0; a < 3; ++a)
   {
     input.origin[a] += extent[2 * a] * input.spacing[a];
@@ -819,6 +834,7 @@ bool vtkAmbientFieldVolumeMapper::ConvertScalars(const ScalarInput& input)
   view.dims = { input.dims[0], input.dims[1], input.dims[2] };
   view.spacing = glm::dvec3(input.spacing[0], input.spacing[1], input.spacing[2]);
   view.origin = glm::dvec3(input.origin[0], input.origin[1], input.origin[2]);
+  view.direction = input.direction; // the light rig follows the world (LightRig.h)
   try
   {
     view.validate();
@@ -1200,6 +1216,7 @@ vtkAmbientFieldVolumeMapper::FieldKey vtkAmbientFieldVolumeMapper::CurrentFieldK
   k.wholeArray = in.whole ? in.wholeArray : nullptr;
   k.wholeTime = in.whole ? in.wholeTime : 0;
   k.cut = in.lightingCut.values();
+  k.direction = in.fieldVolume().direction;
   return k;
 }
 

@@ -88,7 +88,7 @@ ReferenceResult gatherReference(const VolumeView& volume, const TransferTable& t
 {
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
   const ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, 0);
-  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
+  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box(), volume.direction);
   const Box box = grid.box();
   const double h = std::min({ grid.spacing.x, grid.spacing.y, grid.spacing.z });
   ReferenceResult out;
@@ -131,7 +131,7 @@ ReferenceResult shootingReference(const VolumeView& volume, const TransferTable&
 {
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
   const ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, 0);
-  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
+  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box(), volume.direction);
   const Box box = grid.box();
   const double h = std::min({ grid.spacing.x, grid.spacing.y, grid.spacing.z });
   const double s = discSpacing * h;

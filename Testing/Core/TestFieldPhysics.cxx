@@ -152,7 +152,7 @@ void homogeneous()
     const double alpha = 0.05;
     const AmbientFieldParams p = fieldParams(72);
     const AmbientField f = computeAmbientField(box.view, constantTable(alpha), p);
-    const LightRig rig(72, LightSet::Antipodal, p.discRadiusScale, f.grid().box());
+    const LightRig rig(72, LightSet::Antipodal, p.discRadiusScale, f.grid().box(), box.view.direction);
     const Box b = f.grid().box();
     std::vector<float> analytic(f.grid().cellCount());
     for (int k = 0; k < f.grid().dims[2]; ++k)

@@ -1,12 +1,15 @@
 // The light rig of Eq 6 and algorithm.md 2.1: sizes, determinism, antipodal symmetry,
-// the shadowless hemisphere property, uniformity, disc geometry and bad input.
+// the shadowless hemisphere property, uniformity, disc geometry, bad input, and the rig
+// fixed to the world (a re-ordered file gets the same field).
 
+#include "Phantoms.h"
 #include "TestHarness.h"
 
 #include "shadowless/AmbientField.h"
 #include "shadowless/LightRig.h"
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -126,7 +129,7 @@ void uniformity()
 void discGeometry()
 {
   const Box box{ glm::dvec3(-1, -2, -3), glm::dvec3(3, 2, 1) };
-  const LightRig rig(12, LightSet::Antipodal, 1.001, box);
+  const LightRig rig(12, LightSet::Antipodal, 1.001, box, glm::dmat3(1.0));
   check(std::abs(rig.boundingRadius() - 0.5 * std::sqrt(16.0 + 16.0 + 16.0)) < 1e-12, "R_radius is half the box diagonal");
   check(std::abs(rig.discRadius() - 1.001 * rig.boundingRadius()) < 1e-12, "disc radius = scale x R_radius");
   bool ok = true;
@@ -147,7 +150,7 @@ void discGeometry()
       all = all && rig.covers(j, p);
     }
   check(all, "every box corner lies in every beam at radius scale 1.001");
-  const LightRig small(12, LightSet::Antipodal, 0.5, box);
+  const LightRig small(12, LightSet::Antipodal, 0.5, box, glm::dmat3(1.0));
   // The corner lies at R from the centre, so beam j reaches it only within 30 degrees
   // of the corner's axis (rho = R sin(angle) <= R / 2).
   int missed = 0, expected = 0;
@@ -168,7 +171,7 @@ void badInput()
   expectInvalid([] { sphereDirections(4097, LightSet::Fibonacci); }, "4097", "4097 lights is refused, naming the value");
   expectInvalid([] { lightSetFromName("latlong"); }, "antipodal, fibonacci", "unknown light set names the known ones");
   const Box box{ glm::dvec3(0.0), glm::dvec3(1.0) };
-  expectInvalid([&] { LightRig(6, LightSet::Antipodal, 0.0, box); }, "disc radius scale", "radius scale 0 is refused");
+  expectInvalid([&] { LightRig(6, LightSet::Antipodal, 0.0, box, glm::dmat3(1.0)); }, "disc radius scale", "radius scale 0 is refused");
 }
 
 // The sweep orders its slices along a light's dominant axis.
@@ -188,6 +191,111 @@ void dominantAxes()
   check(std::abs(slabStep(g, glm::normalize(glm::dvec3(0.2, 0.3, -0.9))) - 2.0 / (0.9 / std::sqrt(0.94))) < 1e-12,
     "slabStep: h_a / |omega_a| along the dominant axis");
 }
+// worldToDataset: the identity leaves the set alone to the bit; another direction D
+// gives directions that D takes back onto the world set.
+void worldDirections()
+{
+  const auto world = sphereDirections(32, LightSet::Antipodal);
+  const auto same = worldToDataset(world, glm::dmat3(1.0));
+  check(same == world, "the identity direction leaves the directions bit-identical");
+  const double c = std::cos(0.5), s = std::sin(0.5);
+  const glm::dmat3 oblique = glm::dmat3(c, s, 0, -s, c, 0, 0, 0, 1) * glm::dmat3(-1, 0, 0, 0, 1, 0, 0, 0, 1);
+  const auto data = worldToDataset(world, oblique);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < world.size(); ++i)
+  {
+    worst = std::max(worst, glm::length(oblique * data[i] - world[i]));
+  }
+  check(worst < 1e-12, fmt("D x worldToDataset(w, D) = w for a mirrored rotation (worst %.2g)", worst));
+}
+
+// The same anatomy stored with its axes flipped or permuted (a signed permutation D) gets
+// the same field: every cell of the re-ordered file's field holds the value of the cell
+// at the same world position in the axial file's field. The phantom is asymmetric (a
+// ball and an off-centre block) and anisotropic, so a rig fixed to the index axes, or a
+// grid whose in-plane spacing followed the index axes, would show.
+void fieldFollowsTheWorld()
+{
+  const glm::dvec3 spacing(0.9, 0.7, 1.3);
+  Phantom axial(14, 18, 11, spacing);
+  axial.fill([](const glm::dvec3& x)
+    {
+      const double r = glm::length(x - glm::dvec3(5.0, 6.0, 6.5));
+      const bool block = x.x > 8.0 && x.x < 11.0 && x.y < 4.0 && x.z < 5.0;
+      return block ? 1.0 : 0.5 * (1.0 - std::tanh((r - 3.5) / 1.0));
+    });
+  const TransferTable table = rampTable(0.6);
+  const AmbientField base = computeAmbientField(axial.view, table, fieldParams(16, 1));
+  // File axis a runs along world axis axes[a] with sign signs[a]; D's column a is that.
+  const int cases[2][3] = { { 0, 1, 2 }, { 2, 0, 1 } };
+  const double signs[2][3] = { { -1.0, 1.0, 1.0 }, { 1.0, -1.0, 1.0 } };
+  for (int c = 0; c < 2; ++c)
+  {
+    const int* axes = cases[c];
+    glm::dmat3 d(0.0);
+    std::array<int, 3> n{};
+    glm::dvec3 sp(0.0);
+    for (int a = 0; a < 3; ++a)
+    {
+      d[a][axes[a]] = signs[c][a];
+      n[a] = axial.view.dims[axes[a]];
+      sp[a] = spacing[axes[a]];
+    }
+    Phantom file(n[0], n[1], n[2], sp);
+    file.view.direction = d;
+    auto worldIndex = [&](int i, int j, int k, const std::array<int, 3>& dims)
+    {
+      const int f[3] = { i, j, k };
+      std::array<int, 3> w{};
+      for (int a = 0; a < 3; ++a)
+      {
+        w[axes[a]] = signs[c][a] > 0 ? f[a] : dims[axes[a]] - 1 - f[a];
+      }
+      return w;
+    };
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i)
+        {
+          const auto w = worldIndex(i, j, k, axial.view.dims);
+          file.at(i, j, k) = axial.at(w[0], w[1], w[2]);
+        }
+    const AmbientField f = computeAmbientField(file.view, table, fieldParams(16, 1));
+    const FieldGrid& g = f.grid();
+    std::array<int, 3> baseDims = base.grid().dims;
+    bool sameGrid = true;
+    for (int a = 0; a < 3; ++a)
+    {
+      sameGrid = sameGrid && g.dims[a] == baseDims[axes[a]];
+    }
+    check(sameGrid, fmt("case %d: the field grid is the axial one's, re-ordered", c));
+    if (!sameGrid)
+    {
+      continue;
+    }
+    double worst = 0.0, peak = 0.0;
+    for (int k = 0; k < g.dims[2]; ++k)
+      for (int j = 0; j < g.dims[1]; ++j)
+        for (int i = 0; i < g.dims[0]; ++i)
+        {
+          const auto w = worldIndex(i, j, k, baseDims);
+          const double b = base.at(w[0], w[1], w[2]);
+          worst = std::max(worst, std::abs(f.at(i, j, k) - b));
+          peak = std::max(peak, b);
+        }
+    check(peak > 0.3 && worst < 1e-4,
+      fmt("case %d (%s): the re-ordered file's field equals the axial one's at every cell (worst %.2g of %.2f)", c,
+        c == 0 ? "x flipped" : "permuted and flipped", worst, peak));
+  }
+}
+
+// A direction matrix without an inverse is refused, naming it.
+void singularDirection()
+{
+  Phantom p(4, 4, 4);
+  p.view.direction = glm::dmat3(1, 0, 0, 1, 0, 0, 0, 0, 1);
+  expectInvalid([&] { p.view.validate(); }, "direction matrix has determinant 0", "a singular direction is refused");
+}
 } // namespace
 
 int main()
@@ -196,5 +304,7 @@ int main()
     { { "sizes and unit vectors", sizesAndUnitVectors }, { "determinism", deterministic },
       { "antipodal symmetry and the shadowless hemisphere property", antipodalSymmetry },
       { "uniformity", uniformity }, { "disc geometry (Eq 6)", discGeometry }, { "bad input", badInput },
-      { "dominant axis", dominantAxes } });
+      { "dominant axis", dominantAxes }, { "world directions", worldDirections },
+      { "a re-ordered file gets the same field", fieldFollowsTheWorld },
+      { "a singular direction is refused", singularDirection } });
 }

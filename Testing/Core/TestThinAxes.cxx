@@ -137,7 +137,7 @@ void opaqueSlab()
   {
     const AmbientField f = slabField(c, constantTable(1.0), limits::DiscRadiusScaleDefault);
     const FieldGrid& g = f.grid();
-    const LightRig rig(c.lights, LightSet::Antipodal, limits::DiscRadiusScaleDefault, g.box());
+    const LightRig rig(c.lights, LightSet::Antipodal, limits::DiscRadiusScaleDefault, g.box(), glm::dmat3(1.0));
     const double expected = opaqueSlabInterior(g, rig);
     double worst = 0.0;
     for (int j = 2; j < g.dims[1] - 2; ++j)

@@ -272,20 +272,163 @@ def test_dicom_series_selection_and_gaps(tmp_path):
         sio.read_image(tmp_path / "gap")
 
 
-def test_fusion_of_a_reoriented_file_differs_only_by_the_light_directions(tmp_path):
-    """The ambient field is computed in the dataset frame, its light directions fixed to the
-    index axes: a flipped or permuted file samples the sphere of lights in other world
-    directions, so fusion renders differ a little (DVR, above, not at all)."""
+@pytest.mark.parametrize("backend", ["cpu", "gpu"])
+def test_fusion_of_a_reoriented_file_is_the_same_world_image(tmp_path, backend):
+    """The ambient field belongs to the anatomy: the light rig is generated in the world and
+    taken into the dataset frame by the direction matrix (worldToDataset, LightRig.h), and
+    the field grid's in-plane spacing is that of the axes nearest world x and y. A flipped
+    or a permuted file then samples the same world grid of values at the same world
+    lights, so fusion renders equal the axial file's as DVR renders do (within 1/255).
+    With the rig fixed to the index axes they differed by up to 35/255 (permuted, 64
+    lights, this phantom; 1/255 flipped)."""
     v = phantom()
     write_nrrd(tmp_path / "id.nrrd", v, SPACING, ORIGIN, np.eye(3))
-    extra = ["--mode", "fusion", "--lights", "64", "--backend", "cpu"]
+    extra = ["--mode", "fusion", "--lights", "64", "--backend", backend]
+    if backend == "gpu":
+        extra += ["--view", "anterior", "--azimuth", "20"]
     base = render_png(tmp_path / "id.nrrd", tmp_path, "a", *extra)
     for name, direction in (("flip", FLIP_X), ("perm", PERMUTED)):
         f, s, o = reoriented(v, SPACING, ORIGIN, direction)
         write_nrrd(tmp_path / f"{name}.nrrd", f, s, o, direction)
         diff = np.abs(render_png(tmp_path / f"{name}.nrrd", tmp_path, name, *extra) - base)
-        print(f"fusion, 64 lights, {name}: max {diff.max()}/255, mean {diff.mean():.3f}/255")
-        assert diff.mean() < 2.0 and diff.max() < 64, (name, diff.max(), diff.mean())
+        print(f"fusion, {backend}, 64 lights, {name}: max {diff.max()}/255, mean {diff.mean():.3f}/255")
+        assert base.max() > 50 and diff.max() <= 1, (name, diff.max(), diff.mean())
+
+
+# ---- an oblique file: the same anatomy sampled on a turned grid --------------------------------
+
+FINE_SPACING = (0.5, 0.5, 0.5)
+FINE_SHAPE = (36, 36, 36)  # [z, y, x]
+
+
+def anatomy(world):
+    """HU at world points (N, 3): a smooth bone ball and an off-centre bone block, edges
+    two to three voxels wide so that a grid turned by OBLIQUE samples it to within 1/255."""
+    c = fine_centre()
+    r = np.linalg.norm(world - (c + [-1.5, 0.0, 0.0]), axis=1)
+    ball = 0.5 * (1 - np.tanh((r - 4.0) / 1.0))
+    q = (world - (c + [4.5, -3.5, -4.5])) / [2.0, 1.6, 1.8]
+    block = np.prod(0.5 * (1 - np.tanh((np.abs(q) - 1.0) / 0.5)), axis=1)
+    return -1000.0 + 2200.0 * np.maximum(ball, block)
+
+
+def fine_centre():
+    return np.asarray(ORIGIN) + 0.5 * (np.asarray(FINE_SHAPE[::-1]) - 1) * FINE_SPACING
+
+
+def sampled_image(direction):
+    """The anatomy sampled on a FINE_SHAPE grid centred on it, its axes along `direction`."""
+    d = np.asarray(direction, dtype=np.float64)
+    n = np.asarray(FINE_SHAPE[::-1])
+    origin = fine_centre() - d @ (0.5 * (n - 1) * np.asarray(FINE_SPACING))
+    k, j, i = np.meshgrid(*[np.arange(m) for m in FINE_SHAPE], indexing="ij")
+    index = np.stack([i.ravel(), j.ravel(), k.ravel()], 1) * FINE_SPACING
+    values = anatomy(origin + index @ d.T).reshape(FINE_SHAPE).astype(np.float32)
+    return sio.VolumeImage(volume=values, spacing=FINE_SPACING, origin=tuple(origin),
+                           direction=tuple(d.ravel()))
+
+
+SOFT_OPACITY = [(-1000, 0.0), (-200, 0.0), (600, 0.35), (1200, 0.6)]
+SOFT_COLOR = [(-1000, 1.0, 1.0, 1.0), (1200, 1.0, 0.95, 0.9)]
+
+
+def world_camera(size):
+    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the renderer's factory)
+    from vtkmodules.vtkRenderingCore import vtkRenderer
+
+    from shadowless import scene
+
+    bounds = sampled_image(np.eye(3)).world_bounds()
+    return scene.frame_camera(vtkRenderer(), bounds, 20.0, 10.0, 30.0, view="anterior"), bounds
+
+
+def core_render(image, mode, size, direction):
+    """core.render of `image` through the world camera; `direction` is what the core is
+    told (the image's, or None: the rig fixed to the index axes, as before)."""
+    from shadowless import scene
+
+    cam, _ = world_camera(size)
+    kw = dict(spacing=image.spacing, origin=image.origin, direction=direction, opacity=SOFT_OPACITY,
+              color=SOFT_COLOR, scalar_range=(-1000.0, 1200.0))
+    field = core.compute_field(image.volume, lights=8, **kw) if mode == "fusion" else None
+    rgba, _ = core.render(image.volume, field=field, width=size[0], height=size[1], mode=mode,
+                          camera=dict(world_to_ndc=scene.world_to_ndc(cam, *size, image.data_to_world())),
+                          **kw)
+    return np.rint(np.clip(rgba[..., :3], 0, 1) * 255).astype(int)
+
+
+def test_fusion_of_an_oblique_file_is_the_identity_file_turned():
+    """The same anatomy sampled on an axial grid and on one turned by OBLIQUE (a rotation of
+    30 and 20 degrees) renders the same from one world camera. DVR differs by trilinear
+    sampling alone (max 1/255); fusion adds the field grid's own sampling of the turned
+    box (max 6/255, mean 0.06/255 measured): the tolerance, max 8 and mean 0.1, sits
+    above both. With 8 lights the rig's orientation shows: fixed to the index axes (the
+    rule before, direction not given) the field differs by a turn of the rig, max 22/255
+    and mean 0.19/255, three times the world rig's mean."""
+    size = (80, 72)
+    axial, oblique = sampled_image(np.eye(3)), sampled_image(OBLIQUE)
+    dvr = np.abs(core_render(axial, "dvr", size, axial.direction) -
+                 core_render(oblique, "dvr", size, oblique.direction))
+    base = core_render(axial, "fusion", size, axial.direction)
+    world = np.abs(core_render(oblique, "fusion", size, oblique.direction) - base)
+    index = np.abs(core_render(oblique, "fusion", size, None) - base)
+    print(f"oblique vs axial, 8 lights: dvr max {dvr.max()} mean {dvr.mean():.3f}; fusion, rig in the "
+          f"world: max {world.max()} mean {world.mean():.3f}; rig on the index axes: max {index.max()} "
+          f"mean {index.mean():.3f} (/255)")
+    assert base.max() > 150 and dvr.max() <= 1
+    assert world.max() <= 8 and world.mean() < 0.1, (world.max(), world.mean())
+    assert index.mean() > 2.0 * world.mean(), "the test sees the rig's orientation"
+
+
+def test_mapper_fusion_of_an_oblique_image_is_the_identity_image_turned():
+    """Through vtkAmbientFieldVolumeMapper: the image's DirectionMatrix reaches the rig (the
+    mapper's field key holds it), so the turned image renders as the axial one from the
+    same world camera, within the tolerance above, and as the core renders it."""
+    import shadowless
+    from shadowless import scene
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    size = (80, 72)
+
+    def mapper_render(image):
+        window, renderer = scene.offscreen_window(*size)
+        m = shadowless.vtkAmbientFieldVolumeMapper()
+        m.SetInputData(scene.image_data(image.volume, image.spacing, image.origin, direction=image.direction))
+        m.SetNumberOfLights(8)
+        m.SetSampleDistance(core.resolve_sample_distance(list(image.volume.shape[::-1]), image.spacing, 0.0,
+                                                         direction=image.direction))
+        vol = vtkVolume()
+        vol.SetMapper(m)
+        vol.SetProperty(scene.volume_property(SOFT_OPACITY, SOFT_COLOR))
+        renderer.AddVolume(vol)
+        cam, bounds = world_camera(size)
+        renderer.SetActiveCamera(cam)
+        renderer.ResetCameraClippingRange(bounds)
+        window.Render()
+        rgba = scene.read_rgba(window)
+        assert m.GetLastErrorText() == "", m.GetLastErrorText()
+        window.Finalize()
+        return np.rint(np.clip(rgba[..., :3], 0, 1) * 255).astype(int)
+
+    axial, oblique = sampled_image(np.eye(3)), sampled_image(OBLIQUE)
+    a, b = mapper_render(axial), mapper_render(oblique)
+    diff = np.abs(a - b)
+    cpu = np.abs(b - core_render(oblique, "fusion", size, oblique.direction))
+    print(f"mapper, oblique vs axial, 8 lights: max {diff.max()} mean {diff.mean():.3f}; "
+          f"mapper vs core on the oblique image: max {cpu.max()} mean {cpu.mean():.3f} (/255)")
+    assert a.max() > 150 and diff.max() <= 8 and diff.mean() < 0.1, (diff.max(), diff.mean())
+    assert cpu.max() <= 3 and cpu.mean() < 0.2, (cpu.max(), cpu.mean())
+
+
+def test_a_field_of_another_direction_is_refused():
+    image = sampled_image(OBLIQUE)
+    kw = dict(spacing=image.spacing, origin=image.origin, opacity=SOFT_OPACITY, scalar_range=(-1000.0, 1200.0))
+    field = core.compute_field(image.volume, lights=4, direction=image.direction, **kw)
+    assert field.parameters["direction"] == pytest.approx(image.direction)
+    with pytest.raises(ValueError, match="render: field was computed for another direction matrix"):
+        core.render(image.volume, field=field, width=8, height=8, **kw)
+    with pytest.raises(ValueError, match="direction matrix has determinant 0"):
+        core.compute_field(image.volume, direction=[1, 0, 0, 1, 0, 0, 0, 0, 1], **kw)
 
 
 def test_field_of_an_oriented_volume_is_placed_in_its_world(tmp_path):

@@ -189,6 +189,49 @@ glm::dvec3 originArg(const std::string& fn, py::handle obj)
 
 // ---- volumes ----------------------------------------------------------------------------
 
+/// The image's direction matrix (VolumeView::direction): None for the identity, or 9
+/// numbers row-major / a 3x3 nested sequence or array, column j index axis j in the world.
+glm::dmat3 directionArg(const std::string& fn, py::handle obj)
+{
+  glm::dmat3 d(1.0);
+  if (obj.is_none())
+  {
+    return d;
+  }
+  const std::string what = fn + ": direction must be None or 9 numbers (3x3, row-major)";
+  py::object flat;
+  try
+  {
+    flat = py::module_::import("numpy").attr("asarray")(obj, "float64").attr("reshape")(-1);
+  }
+  catch (const py::error_already_set&)
+  {
+    valueError(what + ", got " + reprOf(obj));
+  }
+  const auto v = numbers(flat.attr("tolist")(), 9, what + ", got " + reprOf(obj));
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      d[c][r] = v[3 * r + c]; // glm is column-major
+    }
+  }
+  return d;
+}
+
+py::tuple directionTuple(const glm::dmat3& d)
+{
+  py::list l;
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      l.append(d[c][r]);
+    }
+  }
+  return py::tuple(l);
+}
+
 struct VolumeArg
 {
   py::array array; ///< keeps the (possibly copied) data alive while the view is used
@@ -197,7 +240,8 @@ struct VolumeArg
 
 const char* const AllowedDtypes = "uint8, int16, uint16, int32, float32, float64";
 
-VolumeArg volumeArg(const std::string& fn, py::handle obj, py::handle spacing, py::handle origin)
+VolumeArg volumeArg(const std::string& fn, py::handle obj, py::handle spacing, py::handle origin,
+  py::handle direction = py::none())
 {
   if (!py::isinstance<py::array>(obj))
   {
@@ -271,6 +315,7 @@ VolumeArg volumeArg(const std::string& fn, py::handle obj, py::handle spacing, p
     static_cast<int>(a.shape(0)) };
   out.view.spacing = spacingArg(fn, spacing);
   out.view.origin = originArg(fn, origin);
+  out.view.direction = directionArg(fn, direction);
   prefixed(fn, [&] { out.view.validate(); });
   return out;
 }
@@ -430,6 +475,8 @@ struct FieldHandle
   int divisor = 0;          ///< 0 when unknown (from_values)
   py::dict parameters;      ///< the arguments it was computed with
   std::uint64_t opacityHash = 0;
+  glm::dmat3 direction{ 1.0 }; ///< the volume's: the light rig is fixed to the world through it
+  bool directionKnown = true;  ///< false for from_values without one (not checked)
 };
 
 py::object auditDict(const FieldHandle& h)
@@ -473,7 +520,7 @@ py::array fieldValues(py::object self)
 }
 
 FieldHandle fieldFromValues(py::object values, py::object spacing, py::object origin,
-  const std::string& precision, int lights, std::uint64_t opacityHash)
+  const std::string& precision, int lights, std::uint64_t opacityHash, py::object direction)
 {
   const std::string fn = "Field.from_values";
   if (!py::isinstance<py::array>(values))
@@ -496,6 +543,8 @@ FieldHandle fieldFromValues(py::object values, py::object spacing, py::object or
   h.field = AmbientField::fromValues(g, std::move(v), choiceArg(fn, "precision", precision, Precisions));
   h.field.lights = lights;
   h.opacityHash = opacityHash;
+  h.direction = directionArg(fn, direction);
+  h.directionKnown = !direction.is_none();
   h.parameters["precision"] = precision;
   return h;
 }
@@ -577,14 +626,14 @@ void checkProgressArg(const std::string& fn, const py::object& progress)
 
 // ---- compute_field ------------------------------------------------------------------------
 
-FieldHandle computeField(py::object volume, py::object spacing, py::object origin,
+FieldHandle computeField(py::object volume, py::object spacing, py::object origin, py::object direction,
   py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
   const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
   const std::string& sampling, double f0, double epsilon, double spawnEpsilon, int generations, int threads,
   bool audit, py::object progress, double memoryLimitGiB)
 {
   const std::string fn = "compute_field";
-  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin, direction);
   const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
@@ -647,6 +696,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
     pending.restoreAndThrow();
   }
   h.divisor = params.resolutionDivisor;
+  h.direction = vol.view.direction;
   py::dict& p = h.parameters;
   p["lights"] = lights;
   p["light_set"] = lightSet;
@@ -662,6 +712,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   p["scalar_range"] = py::make_tuple(range[0], range[1]);
   p["threads"] = threads;
   p["audit"] = audit;
+  p["direction"] = directionTuple(h.direction);
   return h;
 }
 
@@ -669,8 +720,8 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
 
 /// The memory check of compute_field for a volume that need not exist: its shape, spacing
 /// and dtype only (the core reads no scalar before the check).
-py::dict checkFieldMemory(py::object shape, py::object spacing, py::object dtype, int lights,
-  double fieldScale, double f0, double memoryLimitGiB)
+py::dict checkFieldMemory(py::object shape, py::object spacing, py::object direction, py::object dtype,
+  int lights, double fieldScale, double f0, double memoryLimitGiB)
 {
   const std::string fn = "check_field_memory";
   const auto zyx = numbers(shape, 3, fn + ": shape must be 3 integers (z, y, x)");
@@ -700,6 +751,7 @@ py::dict checkFieldMemory(py::object shape, py::object spacing, py::object dtype
     valueError(fn + ": dtype " + typeName + " is not supported; allowed: " + allowed);
   }
   view.spacing = vec3Arg(fn, "spacing", spacing);
+  view.direction = directionArg(fn, direction); // the grid's in-plane axes follow the world
   static const char never_read = 0;
   view.data = &never_read; // validate() asks for data; nothing reads it
   checkParameterArg(fn, "lights", "NumberOfLights", lights);
@@ -1029,7 +1081,7 @@ double computeShadows(const VolumeView& v, const TransferTable& table, int divis
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-py::tuple render(py::object volume, py::object spacing, py::object origin, py::object opacity,
+py::tuple render(py::object volume, py::object spacing, py::object origin, py::object direction, py::object opacity,
   py::object color, double unitDistance, py::object scalarRange, py::object field, int width,
   int height, double azimuth, double elevation, double viewAngle, double dim1, double dim2,
   double exposure, const std::string& mode, const std::string& interpolation, double sampleDistance,
@@ -1054,7 +1106,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
       "(configure with -DSHADOWLESS_BUILD_GLHOST=ON)");
   }
 #endif
-  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin, direction);
   const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
   const auto range = rangeArg(fn, scalarRange, vol.view);
 
@@ -1077,6 +1129,7 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
 
   const AmbientField* f = nullptr;
   std::uint64_t fieldOpacityHash = 0;
+  glm::dmat3 fieldDirection{ 1.0 };
   if (!field.is_none())
   {
     try
@@ -1084,12 +1137,19 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
       const FieldHandle& fh = field.cast<FieldHandle&>();
       f = &fh.field;
       fieldOpacityHash = fh.opacityHash;
+      fieldDirection = fh.directionKnown ? fh.direction : vol.view.direction;
     }
     catch (const py::cast_error&)
     {
       throw py::type_error(fn + ": field must be None or a shadowless.core.Field, got " + reprOf(field));
     }
-    // A field belongs to one volume geometry: its grid covers the volume's cell box.
+    // A field belongs to one volume geometry: its grid covers the volume's cell box, and
+    // its lights were fixed to the world by the volume's direction matrix.
+    if (fieldDirection != vol.view.direction)
+    {
+      valueError(fn + ": field was computed for another direction matrix, " + reprOf(directionTuple(fieldDirection)) +
+        "; the volume's is " + reprOf(directionTuple(vol.view.direction)) + " (its lights are fixed to the world)");
+    }
     const Box fb = f->grid().box();
     const Box vb = vol.view.cellBox();
     const double tol = 1e-4 * glm::length(vb.size());
@@ -1169,14 +1229,15 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
 
 // ---- render_reference -------------------------------------------------------------------
 
-py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object origin, py::object opacity,
+py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object origin, py::object direction,
+  py::object opacity,
   py::object color, double unitDistance, py::object scalarRange, int width, int height, double azimuth,
   double elevation, double viewAngle, double dim1, double dim2, double exposure, const std::string& mode,
   double sampleDistance, double earlyTermination, bool linear, py::object background, int threads,
   py::object camera, int directions, double shadowStep, double shadowCutoff, py::object progress)
 {
   const std::string fn = "render_reference";
-  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin, direction);
   const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
   const auto range = rangeArg(fn, scalarRange, vol.view);
   const RenderParams rp = renderParamsArg(fn, width, height, azimuth, elevation, viewAngle, dim1, dim2, exposure, mode,
@@ -1383,13 +1444,14 @@ py::list enumSpecsList()
   return out;
 }
 
-double resolveSampleDistanceArg(py::handle dims, py::handle spacing, double sampleDistance)
+double resolveSampleDistanceArg(py::handle dims, py::handle spacing, double sampleDistance, py::handle direction)
 {
   const std::string fn = "resolve_sample_distance";
   checkParameterArg(fn, "sample_distance", "SampleDistance", sampleDistance);
   const auto d = numbers(dims, 3, fn + ": dims must be 3 point counts (x, y, z)");
   VolumeView v;
   v.spacing = vec3Arg(fn, "spacing", spacing);
+  v.direction = directionArg(fn, direction);
   for (int a = 0; a < 3; ++a)
   {
     if (!(d[a] >= 1 && d[a] <= INT_MAX && d[a] == std::floor(d[a])))
@@ -1427,6 +1489,11 @@ volume: 3-D numpy array [z, y, x] of uint8, int16, uint16, int32, float32 or flo
   and Inf are transparent.
 spacing, origin: (x, y, z) of the point grid; each spacing within volume_limits()'s
   spacing_min..spacing_max, the widest at most spacing_ratio_max times the thinnest.
+direction: None (the identity) or the image's direction matrix, 9 numbers row-major or
+  3x3 (column j: index axis j in the world, VolumeImage.direction): the volume stays in
+  its dataset frame (origin + spacing * index), but the lights are fixed to the world
+  and the grid's in-plane spacing is that of the index axes nearest world x and y, so
+  a flipped or permuted file gets the axial file's field. Finite, |det| >= 1e-6.
 opacity: [(x, a), ...] (a in [0, 1], opacity per unit_distance) or "x:a,..."; color:
   [(x, r, g, b), ...] (in [0, 1]) or "x:r:g:b,..."; None: transparent, white. Nodes come
   in any order; one at the x of an earlier one replaces it (vtkPiecewiseFunction::AddPoint).
@@ -1456,7 +1523,7 @@ void defineComputeField(py::module_& m)
   const AmbientFieldParams d;
   const VolumeView v;
   m.def("compute_field", &computeField, py::arg("volume"), py::kw_only(),
-    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin),
+    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin), py::arg("direction") = py::none(),
     py::arg("opacity") = py::none(), py::arg("color") = py::none(),
     py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
     py::arg("lights") = limits::NumberOfLightsDefault, py::arg("light_set") = lightSetName(d.lightSet),
@@ -1475,7 +1542,8 @@ const char* const RenderDoc = R"doc(Render a volume (Eqs 13-16); returns (image,
 backend: 'cpu', the core's CPU fusion ray caster; or the VTK mapper's fusion shader
   through the VTK-free headless GL host: 'egl', 'osmesa' or 'auto' (EGL, else OSMesa), no
   display needed; a missing library raises RuntimeError naming the Debian packages.
-volume, spacing, origin, opacity, color, unit_distance, scalar_range: as compute_field.
+volume, spacing, origin, direction, opacity, color, unit_distance, scalar_range: as
+  compute_field (a field of another direction matrix raises ValueError).
 field: a Field from compute_field() on the same volume, opacity, unit distance and scalar
   range; modes 'fusion' and 'ambient' need one ('transmitted' and 'dvr' none). A field of
   another volume geometry raises ValueError, of another opacity warns (RuntimeWarning).
@@ -1517,7 +1585,7 @@ void defineRender(py::module_& m)
   const RenderParams d;
   const VolumeView v;
   m.def("render", &render, py::arg("volume"), py::kw_only(), py::arg("spacing") = tuple3(v.spacing),
-    py::arg("origin") = tuple3(v.origin), py::arg("opacity") = py::none(),
+    py::arg("origin") = tuple3(v.origin), py::arg("direction") = py::none(), py::arg("opacity") = py::none(),
     py::arg("color") = py::none(), py::arg("unit_distance") = TransferFunction{}.unitDistance,
     py::arg("scalar_range") = py::none(), py::arg("field") = py::none(), py::arg("width") = d.width,
     py::arg("height") = d.height, py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
@@ -1540,9 +1608,10 @@ The CPU fusion ray caster of render(backend='cpu') with no field: at every sampl
 ambient term is V_ref / V_norm, V_ref the mean over `directions` spherical-Fibonacci
 directions of the exact transmittance of a shadow ray from the sample to the volume's cell
 box (post-classified, the field's classification), marched with `shadow_step`.
-volume, spacing, origin, opacity, color, unit_distance, scalar_range, width, height,
-azimuth, elevation, view_angle, camera, dim1, dim2, exposure, mode, sample_distance,
-early_termination, linear, background, threads: as render().
+volume, spacing, origin, direction, opacity, color, unit_distance, scalar_range, width,
+height, azimuth, elevation, view_angle, camera, dim1, dim2, exposure, mode,
+sample_distance, early_termination, linear, background, threads: as render() (the
+directions are fixed to the world through `direction`, as the field's lights).
 directions: M, in [reference_defaults()["directions_min"], ["directions_max"]].
 shadow_step: in dataset units, at most half the smallest spacing; 0 chooses that.
 shadow_cutoff: a shadow ray stops once its transmittance is below it and counts as 0
@@ -1560,7 +1629,7 @@ void defineRenderReference(py::module_& m)
   const VolumeView v;
   const ReferenceParams r;
   m.def("render_reference", &renderReferenceArg, py::arg("volume"), py::kw_only(),
-    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin),
+    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin), py::arg("direction") = py::none(),
     py::arg("opacity") = py::none(), py::arg("color") = py::none(),
     py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
     py::arg("width") = d.width, py::arg("height") = d.height, py::arg("azimuth") = 0.0,
@@ -1657,9 +1726,12 @@ PYBIND11_MODULE(core, m)
     .def_static("from_values", &fieldFromValues, py::arg("values"), py::arg("spacing"),
       py::arg("origin"), py::arg("precision") = "float32",
       py::arg("lights") = limits::NumberOfLightsDefault, py::arg("opacity_hash") = 0,
+      py::arg("direction") = py::none(),
       "Make a Field from values [z, y, x] on a grid with the given cell spacing and min-corner "
       "origin (e.g. one read back from a .vti: origin = first cell centre - spacing / 2). "
-      "opacity_hash: Field.opacity_hash of the field it copies (0: unknown, not checked).")
+      "opacity_hash: Field.opacity_hash of the field it copies (0: unknown, not checked). "
+      "direction: the direction matrix of the volume it was computed for (compute_field's; "
+      "None: unknown, not checked).")
     .def("dilated", [](const FieldHandle& h) {
         FieldHandle d = h;
         d.field = shadowless::dilateField(h.field);
@@ -1826,10 +1898,11 @@ PYBIND11_MODULE(core, m)
     "Whether render() with this mode and dim1 reads the ambient field: the mode uses the "
     "ambient term (fusion, ambient) and dim1 > 0 (shadowless::shadingReadsField).");
   m.def("resolve_sample_distance", &resolveSampleDistanceArg, py::arg("dims"), py::arg("spacing"),
-    py::arg("sample_distance") = limits::SampleDistanceDefault,
-    "The ray-casting step render() and the mapper use for a volume of dims (x, y, z) points "
-    "and spacing: sample_distance when > 0, else automatic (half the smallest in-plane "
-    "spacing, at most the thinnest extent / limits' SamplesAcrossThinnestExtent).");
+    py::arg("sample_distance") = limits::SampleDistanceDefault, py::arg("direction") = py::none(),
+    "The ray-casting step render() and the mapper use for a volume of dims (x, y, z) points, "
+    "spacing and direction (as compute_field's): sample_distance when > 0, else automatic "
+    "(half the smaller spacing of the index axes nearest world x and y, at most the thinnest "
+    "extent / limits' SamplesAcrossThinnestExtent).");
   m.def("check_spacing",
     [](py::object spacing) { checkSpacing(vec3Arg("check_spacing", "spacing", spacing)); },
     py::arg("spacing"),
@@ -1882,12 +1955,13 @@ PYBIND11_MODULE(core, m)
     },
     "The allowed field_scale values (1, 0.5, 0.25), from the divisor limits.");
   m.def("check_field_memory", &checkFieldMemory, py::arg("shape"), py::kw_only(),
-    py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0), py::arg("dtype") = "float32",
+    py::arg("spacing") = py::make_tuple(1.0, 1.0, 1.0), py::arg("direction") = py::none(), py::arg("dtype") = "float32",
     py::arg("lights") = limits::NumberOfLightsDefault,
     py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault,
     py::arg("f0") = limits::F0Default, py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault,
     R"doc(The memory check compute_field makes first, for a volume of this shape (z, y, x),
-spacing and dtype that need not exist. Returns {'need_bytes', 'limit_bytes'} when it fits;
+spacing, direction (as compute_field's) and dtype that need not exist. Returns
+{'need_bytes', 'limit_bytes'} when it fits;
 raises ValueError with compute_field's message (the need, the limit, how to fit) when not.
 memory_limit_gib 0 is the automatic limit (see automatic_memory_limit_gib()).)doc");
   m.def("automatic_memory_limit_gib",

@@ -3,6 +3,7 @@
 
 #include "shadowless/Volume.h"
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include <cmath>
@@ -44,6 +45,17 @@ inline int dominantAxis(const glm::dvec3& v)
 /// Unit vectors omega_j from the centre towards each light, deterministic.
 std::vector<glm::dvec3> sphereDirections(int n, LightSet set);
 
+/**
+ * Directions given in the world (the physical frame, VolumeView::direction) taken into
+ * the dataset frame the sweep works in: D^-1 w, normalised. The light rig and the
+ * reference's gather directions are generated in the world and brought in here, so that
+ * the ambient field belongs to the anatomy and not to the order a file stores its axes
+ * in: a flipped, permuted or oblique file gets the same lights in the world as the axial
+ * one (a mirroring D gives the mirrored set in the dataset frame). The identity returns
+ * `world` unchanged, to the bit.
+ */
+std::vector<glm::dvec3> worldToDataset(const std::vector<glm::dvec3>& world, const glm::dmat3& direction);
+
 struct DiscLight
 {
   glm::dvec3 omega;     ///< unit vector from the centre to the light
@@ -60,8 +72,11 @@ struct DiscLight
 class LightRig
 {
 public:
-  LightRig(int count, LightSet set, double discRadiusScale, const Box& box);
-  /// Lights along given unit directions omega (the key lights' shadow sweeps, KeyLights.h).
+  /// The set's `count` directions fixed to the world: worldToDataset(sphereDirections(count,
+  /// set), direction), with `direction` the volume's (VolumeView::direction).
+  LightRig(int count, LightSet set, double discRadiusScale, const Box& box, const glm::dmat3& direction);
+  /// Lights along given unit directions omega in the dataset frame (the key lights' shadow
+  /// sweeps, KeyLights.h: the host gives their directions in that frame).
   LightRig(const std::vector<glm::dvec3>& omegas, double discRadiusScale, const Box& box);
 
   int count() const { return static_cast<int>(this->Lights.size()); }

@@ -74,7 +74,9 @@ struct ReferenceStats
 
 /// The M gather directions: the spherical Fibonacci set z_i = 1 - (2i + 1)/M,
 /// phi_i = i pi (3 - sqrt 5) (sphereDirections(M, LightSet::Fibonacci)), fixed,
-/// deterministic and independent of the field's light rig. Throws for M out of range.
+/// deterministic and independent of the field's light rig, in the world: the gather takes
+/// them into the dataset frame by worldToDataset (LightRig.h), as the rig. Throws for M
+/// out of range.
 std::vector<glm::dvec3> referenceDirections(int directions);
 
 /// The shadow-ray step: `requested` when above 0 (it must not exceed

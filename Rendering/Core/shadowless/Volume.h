@@ -1,6 +1,7 @@
 // Shadowless: a non-owning view of a scalar volume (point data on a regular grid).
 #pragma once
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include <array>
@@ -47,6 +48,14 @@ struct VolumeView
   std::array<int, 3> dims{ 0, 0, 0 };
   glm::dvec3 spacing{ 1.0 };
   glm::dvec3 origin{ 0.0 };
+  /// The image's direction matrix: column a is index axis a in the world, the physical
+  /// frame (vtkImageData's DirectionMatrix, ITK's Direction; LPS for a medical file).
+  /// Everything in the core works in the dataset frame, origin + spacing * index, without
+  /// it; only what must not depend on the order a file stores its axes in reads it: the
+  /// directions of the light rig and of the reference's gather (worldToDataset,
+  /// LightRig.h) and the in-plane spacing (inPlaneSpacing). The identity by default;
+  /// validateGrid() asks it to be finite and invertible.
+  glm::dmat3 direction{ 1.0 };
 
   std::size_t pointCount() const
   {
@@ -65,6 +74,15 @@ struct VolumeView
   Box pointBox() const;
   /// The box of the voxels as cells centred on the points (Eq 7's domain, the field's).
   Box cellBox() const;
+  /// For each index axis, the world axis nearest to it (the largest component of its
+  /// direction column, the lower axis on a tie); the index axes themselves (0, 1, 2)
+  /// where that is no permutation (an axis at 45 degrees between two world axes).
+  std::array<int, 3> nearestWorldAxes() const;
+  /// The in-plane pixel spacing Ps of Eq 7 and of the automatic sample distance: the
+  /// smaller spacing of the index axes nearest to world x and y, so that a file stored on
+  /// permuted axes (a sagittal series) gets the Ps of the same volume stored axially. With
+  /// the identity direction, min(spacing.x, spacing.y).
+  double inPlaneSpacing() const;
 };
 
 /**

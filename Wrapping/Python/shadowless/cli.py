@@ -821,22 +821,14 @@ class _Interrupts:
 
 
 def _sample_distance(core, args, image):
-    """--sample-distance, or for 0 (automatic) the core's rule applied to the volume's axes
-    in the world (each index axis taken as the world axis nearest to it): the core takes
-    the x and y spacing for the in-plane one, so a file stored on permuted axes (a sagittal
-    series, say) gets the step of the same volume stored axially."""
+    """--sample-distance, or for 0 (automatic) the core's rule for the volume and its
+    direction: half the in-plane spacing of the index axes nearest world x and y
+    (VolumeView::inPlaneSpacing), so a file stored on permuted axes (a sagittal series,
+    say) gets the step of the same volume stored axially."""
     if args.sample_distance > 0:
         return args.sample_distance
-    import numpy as np
-
-    nearest = np.argmax(np.abs(image.direction_matrix()), axis=0)  # index axis -> world axis
-    if sorted(nearest) != [0, 1, 2]:
-        nearest = np.arange(3)  # no clear nearest axes (45 degrees): the index axes
-    dims, spacing = [0] * 3, [0.0] * 3
-    for a, w in enumerate(nearest):
-        dims[w] = int(image.volume.shape[2 - a])
-        spacing[w] = float(image.spacing[a])
-    return core.resolve_sample_distance(dims, tuple(spacing), 0.0)
+    dims = [int(n) for n in image.volume.shape[::-1]]
+    return core.resolve_sample_distance(dims, tuple(image.spacing), 0.0, direction=image.direction)
 
 
 def _cpu_camera(args, image, size):
@@ -1165,6 +1157,7 @@ def run(args, core, sio):
     tf = dict(
         spacing=spacing,
         origin=origin,
+        direction=image.direction,  # the lights are fixed to the world (docs/io.md)
         opacity=opacity,
         color=color,
         unit_distance=unit_distance,

@@ -704,8 +704,11 @@ def read_field_vti(path, image=None):
         except (ValueError, TypeError):
             pass
     grid_origin = tuple(o - 0.5 * s for o, s in zip(origin, spacing))
+    # A placed field's lights were fixed to the world by that direction (compute_field's).
+    direction = None if read.axis_aligned else volume_image.direction
     return core.Field.from_values(
-        volume, spacing, grid_origin, precision=precision, lights=lights, opacity_hash=opacity_hash
+        volume, spacing, grid_origin, precision=precision, lights=lights, opacity_hash=opacity_hash,
+        direction=direction,
     )
 
 
