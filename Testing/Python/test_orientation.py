@@ -459,3 +459,74 @@ def test_field_of_an_oriented_volume_is_placed_in_its_world(tmp_path):
     other = write_nrrd(tmp_path / "id.nrrd", v, SPACING, ORIGIN, np.eye(3))
     assert_bad_input(run_cli("render", other, "-o", tmp_path / "x.png", "--field", field,
                              "--backend", "cpu"), "field.vti", "is not the volume's")
+
+
+# ---- a mirrored direction: ours against VTK 9.2's vtkGPUVolumeRayCastMapper ---------------
+
+
+def test_a_mirrored_direction_renders_the_anatomy_and_vtk_9_2_does_not():
+    """One mirrored axis (determinant -1): the anatomical truth is the axial file rendered
+    from the same world camera. Ours renders it (DVR and fusion, within 1/255);
+    vtkGPUVolumeRayCastMapper (VTK 9.2) does not: it orients its proxy box's triangles by
+    the determinant of the vtkVolume's matrix only (vtkOpenGLGPUVolumeRayCastMapper.cxx,
+    RenderVolumeGeometry, "preservesOrientation", Kitware/VTK d309ca87d0 of 2016), while the
+    box's corners go through the image's direction matrix (vtkVolumeTexture::ComputeBounds,
+    TransformContinuousIndexToPhysicalPoint); a mirroring direction reverses the winding,
+    back-face culling then keeps the far faces and the rays start where they should end.
+    Unchanged on VTK's master as of 2026-08. A rotation by 180 degrees (determinant +1)
+    is drawn right by both. If this test fails on VTK's side, VTK fixed it: update
+    docs/io.md."""
+    import shadowless
+    from shadowless import scene
+    import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
+    from vtkmodules.vtkRenderingVolume import vtkGPUVolumeRayCastMapper
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    size = (80, 72)
+    axial = sampled_image(np.eye(3))
+
+    def stored(direction):
+        f, s, o = reoriented(axial.volume, axial.spacing, axial.origin, direction)
+        return sio.VolumeImage(volume=f, spacing=s, origin=o,
+                               direction=tuple(np.asarray(direction, dtype=float).ravel()))
+
+    def draw(image, ours, mode="dvr"):
+        window, renderer = scene.offscreen_window(*size)
+        if ours:
+            m = shadowless.vtkAmbientFieldVolumeMapper()
+            m.SetNumberOfLights(8)
+            m.SetShadingMode(m.PLAIN_DVR if mode == "dvr" else m.FUSION)
+        else:
+            m = vtkGPUVolumeRayCastMapper()
+            m.AutoAdjustSampleDistancesOff()
+            m.SetUseJittering(False)
+        m.SetSampleDistance(0.25)
+        m.SetInputData(scene.image_data(image.volume, image.spacing, image.origin, direction=image.direction))
+        vol = vtkVolume()
+        vol.SetMapper(m)
+        vol.SetProperty(scene.volume_property(SOFT_OPACITY, SOFT_COLOR))
+        renderer.AddVolume(vol)
+        cam, bounds = world_camera(size)
+        renderer.SetActiveCamera(cam)
+        renderer.ResetCameraClippingRange(bounds)
+        window.Render()
+        rgba = scene.read_rgba(window)
+        window.Finalize()
+        return np.rint(np.clip(rgba[..., :3], 0, 1) * 255).astype(int)
+
+    truth = draw(axial, ours=False)
+    assert truth.max() > 150 and np.abs(draw(axial, ours=True) - truth).max() <= 1, "ours = VTK's, axial"
+    fusion_truth = draw(axial, ours=True, mode="fusion")
+    for name, direction, det in (("mirrored x", FLIP_X, -1), ("mirrored z", np.diag([1.0, 1.0, -1.0]), -1),
+                                 ("turned 180 about z", np.diag([-1.0, -1.0, 1.0]), 1)):
+        image = stored(direction)
+        ours = np.abs(draw(image, ours=True) - truth)
+        fusion = np.abs(draw(image, ours=True, mode="fusion") - fusion_truth)
+        vtk = np.abs(draw(image, ours=False) - truth)
+        print(f"{name} (det {det:+d}) against the axial truth: ours dvr max {ours.max()}, fusion max "
+              f"{fusion.max()}; VTK 9.2 dvr mean {vtk.mean():.2f} max {vtk.max()} (/255)")
+        assert ours.max() <= 1 and fusion.max() <= 1, (name, ours.max(), fusion.max())
+        if det > 0:
+            assert vtk.max() <= 1, (name, "VTK draws a rotation right")
+        else:
+            assert vtk.mean() > 5.0, (name, "VTK 9.2 draws a mirrored direction wrong; fixed? see the docstring")
