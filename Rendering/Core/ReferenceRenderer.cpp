@@ -174,7 +174,8 @@ public:
     , FactorSampler(detail::makeSampler(volume, this->Factors.data()))
   {
     this->step = resolveShadowStep(volume, params.shadowStep);
-    this->directions = referenceDirections(params.directions);
+    // Generated in the world, as the field's light rig: the reference belongs to the anatomy too.
+    this->directions = worldToDataset(referenceDirections(params.directions), volume.direction);
     if (this->Skip)
     {
       this->Empty = EmptySpace(volume, table);
