@@ -8,6 +8,8 @@
     t     TRANSMITTED_ONLY              d   PLAIN_DVR
     m     next ShadingMode              i   next ambient interpolation
     b     RenderBackend GPU <-> CPU (the core's reference ray caster)
+    p     ProgressiveRefinement on <-> off: after a preset change, a coarse field first
+          (in a fraction of the precompute's time), then the requested one (on by default)
     + / - Dim1 up / down (the ambient weight; never recomputes)
     r     reset the camera              h   print this help
     q, e  quit                          mouse: VTK's trackball camera
@@ -97,7 +99,8 @@ class Viewer:
         m = self.mapper
         return (f"{self.preset} | {MODES[m.GetShadingMode()]} | "
                 f"{INTERPOLATION_NAMES[m.GetAmbientInterpolation()]} | "
-                f"{'CPU' if m.GetRenderBackend() else 'GPU'} | Dim1 {m.GetDim1():.2f}")
+                f"{'CPU' if m.GetRenderBackend() else 'GPU'} | Dim1 {m.GetDim1():.2f} | "
+                f"progressive {'on' if m.GetProgressiveRefinement() else 'off'}")
 
     def render(self):
         m = self.mapper
@@ -140,6 +143,9 @@ class Viewer:
         elif key in ("minus", "-", "KP_Subtract"):
             m.SetDim1(max(0.0, m.GetDim1() - 0.1))
             self.render()
+        elif key == "p":
+            m.SetProgressiveRefinement(0 if m.GetProgressiveRefinement() else 1)
+            self.render()
         elif key == "r":
             self.reset_camera()
             self.render()
@@ -174,13 +180,40 @@ class Viewer:
         # Interactive: preset changes recompute the field on a worker thread; the view
         # keeps turning (with the previous field) and updates itself when it is ready.
         # The off-screen test has no running event loop, so it stays synchronous.
+        # With ProgressiveRefinement (on by default) a coarse field comes first: the
+        # terminal says when each stage arrives.
         self.mapper.AsynchronousPrecomputeOn()
+        self._watch_stages()
         interactor.Initialize()
         self.render()
         print(self.status, flush=True)
         print("keys: 1-5 presets, f/a/t/d/m shading, i interpolation, b backend, +/- Dim1, "
-              "r reset, h help, q quit", flush=True)
+              "p progressive, r reset, h help, q quit", flush=True)
         return interactor
+
+    def _watch_stages(self):
+        """Print each field stage the asynchronous precompute brings (the coarse, then the
+        requested one), with its time since the edit that asked for it."""
+        m = self.mapper
+        seen = {"coarse": m.GetCoarseStageCount(), "field": m.GetPrecomputeCount()}
+        started = [time.perf_counter()]
+
+        def on_start(_obj, _event):
+            started[0] = time.perf_counter()
+
+        def on_render(_obj, _event):
+            dt = time.perf_counter() - started[0]
+            if m.GetCoarseStageCount() != seen["coarse"]:
+                seen["coarse"] = m.GetCoarseStageCount()
+                print(f"coarse field after {dt:.2f} s (its precompute {m.GetLastCoarseStageSeconds():.2f} s)",
+                      flush=True)
+            if m.GetPrecomputeCount() != seen["field"]:
+                seen["field"] = m.GetPrecomputeCount()
+                print(f"requested field after {dt:.2f} s (its precompute {m.GetLastPrecomputeSeconds():.2f} s)",
+                      flush=True)
+
+        m.AddObserver("StartEvent", on_start)
+        self.window.AddObserver("EndEvent", on_render)
 
     def snapshot(self):
         from shadowless import scene
@@ -196,7 +229,7 @@ def offscreen_test(viewer, save):
     for key in ("1", "2"):
         viewer.handle_key(key)
         images.append(viewer.snapshot())
-    for key in ("a", "t", "d", "m", "i", "+", "-", "b", "b"):  # every other handler
+    for key in ("a", "t", "d", "m", "i", "+", "-", "b", "b", "p", "p"):  # every other handler
         viewer.handle_key(key)
     viewer.handle_key("f")
     m = viewer.mapper

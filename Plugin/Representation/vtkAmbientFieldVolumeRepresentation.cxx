@@ -732,6 +732,17 @@ int vtkAmbientFieldVolumeRepresentation::GetAsynchronousPrecompute()
   return this->Mapper->GetAsynchronousPrecompute();
 }
 
+//----------------------------------------------------------------------------
+void vtkAmbientFieldVolumeRepresentation::SetProgressiveRefinement(int value)
+{
+  this->Mapper->SetProgressiveRefinement(value);
+}
+
+int vtkAmbientFieldVolumeRepresentation::GetProgressiveRefinement()
+{
+  return this->Mapper->GetProgressiveRefinement();
+}
+
 void vtkAmbientFieldVolumeRepresentation::SetNumberOfThreads(int value)
 {
   this->Mapper->SetNumberOfThreads(value);

@@ -138,6 +138,16 @@ public:
 
   ///@{
   /**
+   * With AsynchronousPrecompute: a coarse field first after a change that needs a new
+   * one, then the requested field (vtkAmbientFieldVolumeMapper::SetProgressiveRefinement;
+   * on by default).
+   */
+  void SetProgressiveRefinement(int value);
+  int GetProgressiveRefinement();
+  ///@}
+
+  ///@{
+  /**
    * Read-only, from the mapper: how many precomputes it has run, the wall time of the
    * last one in seconds, and the bytes of the stored field.
    */

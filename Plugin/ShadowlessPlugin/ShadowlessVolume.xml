@@ -223,6 +223,13 @@
         <BooleanDomain name="bool" />
         <Documentation>Compute the ambient field on a worker thread in the GUI, so it stays usable during a precompute: the view redraws with the previous field until the new one arrives. pvpython, pvbatch and servers always compute before drawing. On by default here; off by default on vtkAmbientFieldVolumeMapper.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="ProgressiveRefinement"
+                            command="SetProgressiveRefinement"
+                            number_of_elements="1"
+                            default_values="1" panel_visibility="advanced">
+        <BooleanDomain name="bool" />
+        <Documentation>With Asynchronous Precompute: after an opacity edit, a cut or new data, the view first shows a coarse field (fewer lights, a coarser grid, computed in a fraction of the time), then the requested field replaces it. A newer edit cancels both. The final image is the one without it. Does not recompute the field.</Documentation>
+      </IntVectorProperty>
 
       <IntVectorProperty name="PrecomputeCount"
                          command="GetPrecomputeCount"
@@ -288,6 +295,7 @@
           <Property name="MemoryLimitGiB" />
           <Property name="LightCutFaces" />
           <Property name="AsynchronousPrecompute" />
+          <Property name="ProgressiveRefinement" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
                                        mode="visibility"

@@ -77,6 +77,13 @@ void AmbientFieldParams::validate() const
         << "; it must be 1, 2 or 4 (FieldResolutionScale 1, 0.5, 0.25)";
     throw std::invalid_argument(msg.str());
   }
+  if (this->subsamples < 0 || this->subsamples > limits::FieldResolutionDivisorMax)
+  {
+    std::ostringstream msg;
+    msg << "classification sub-samples per cell edge is " << this->subsamples << "; it must be in [0, "
+        << limits::FieldResolutionDivisorMax << "] (0: the resolution divisor)";
+    throw std::invalid_argument(msg.str());
+  }
   if (!(this->memoryLimitBytes > 0.0))
   {
     std::ostringstream msg;
@@ -355,7 +362,8 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   const double need = checkPrecomputeMemory(volume, params);
   const int threads = detail::resolveThreads(params.threads);
   const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
-  ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads, &params.cut);
+  const int subsamples = params.subsamples > 0 ? params.subsamples : params.resolutionDivisor;
+  ClassifiedMedium medium = classifyMedium(volume, table, grid, subsamples, threads, &params.cut);
   const auto classified = std::chrono::steady_clock::now();
   const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
 

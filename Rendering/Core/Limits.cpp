@@ -1,5 +1,6 @@
 #include "shadowless/Limits.h"
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -84,6 +85,16 @@ const QualityPresetValues& qualityPreset(int preset)
   const auto& all = qualityPresets();
   checkRange("quality preset", preset, 0, static_cast<double>(all.size()) - 1);
   return all[static_cast<std::size_t>(preset)];
+}
+
+CoarseStage coarseStage(int numberOfLights, int resolutionDivisor)
+{
+  CoarseStage c;
+  c.numberOfLights = std::min(numberOfLights, limits::ProgressiveLights);
+  c.resolutionDivisor = std::min(limits::FieldResolutionDivisorMax, limits::ProgressiveGridFactor * resolutionDivisor);
+  c.subsamples = std::min(limits::ProgressiveSubsamples, resolutionDivisor);
+  c.reflections = false;
+  return c;
 }
 
 const ParameterSpec& parameterSpec(const std::string& name)

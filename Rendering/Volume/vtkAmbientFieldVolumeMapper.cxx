@@ -232,11 +232,39 @@ struct vtkAmbientFieldVolumeMapper::FieldKey
   const void* wholeArray = nullptr;         // later of their MTimes
   vtkMTimeType wholeTime = 0;
   std::vector<double> cut; // what LightCutFaces makes empty to the light (CutRegion::values())
+  // 0: the field these inputs ask for; 1: the coarse stage of it (ProgressiveRefinement,
+  // shadowless::coarseStage()), so that a coarse field never passes for the requested one.
+  int stage = 0;
 
   bool operator==(const FieldKey& o) const
   {
-    return std::tie(image, array, dataTime, opacityHash, parameters, whole, wholeArray, wholeTime, cut) ==
-      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters, o.whole, o.wholeArray, o.wholeTime, o.cut);
+    return std::tie(image, array, dataTime, opacityHash, parameters, whole, wholeArray, wholeTime, cut, stage) ==
+      std::tie(o.image, o.array, o.dataTime, o.opacityHash, o.parameters, o.whole, o.wholeArray, o.wholeTime, o.cut,
+        o.stage);
+  }
+  /// The key of the coarse stage of the field this key asks for.
+  FieldKey coarse() const
+  {
+    FieldKey k = *this;
+    k.stage = 1;
+    return k;
+  }
+  /// The key as one line of text (GetRenderedFieldKey()).
+  std::string text() const
+  {
+    std::ostringstream os;
+    os << "stage=" << (stage ? "coarse" : "requested") << " opacity=" << std::hex << opacityHash << std::dec
+       << " data=" << image << "/" << array << "@" << dataTime;
+    for (const auto& p : parameters)
+    {
+      os << " " << p.first << "=" << p.second;
+    }
+    os << " cut=" << cut.size();
+    for (double c : cut)
+    {
+      os << "," << c;
+    }
+    return os.str();
   }
   /// Whether a field made for `o` lies on the grid of this key over the same data (the
   /// grid follows from the data and FieldResolutionScale alone).
@@ -277,6 +305,14 @@ struct vtkAmbientFieldVolumeMapper::Internals
   shadowless::VolumeView wholeView;
   /// The volume the field is computed on: the whole volume when there is one.
   const shadowless::VolumeView& fieldVolume() const { return whole ? wholeView : view; }
+  /// With a whole volume, keeps the cells of its field that interpolation reads inside the input.
+  void keepInputCells(shadowless::AmbientField& f) const
+  {
+    if (whole)
+    {
+      f = shadowless::extractCells(f, shadowless::cellsCovering(f.grid(), view.cellBox(), 1));
+    }
+  }
 
   // Transfer-function tables.
   shadowless::TransferTable table;
@@ -305,6 +341,15 @@ struct vtkAmbientFieldVolumeMapper::Internals
   bool hasField = false;
   FieldKey key;
   unsigned long fieldVersion = 0;
+  unsigned long fieldCounter = 0; // the versions of both slots are drawn from it
+  // The coarse stage of an asynchronous precompute (ProgressiveRefinement): shown only for
+  // the state it was computed for, dropped when a requested field is stored.
+  shadowless::AmbientField coarseField;
+  std::vector<float> coarseValues;
+  bool hasCoarse = false;
+  FieldKey coarseKey;
+  unsigned long coarseVersion = 0;
+  std::string renderedKey, requestedKey; // the last prepared frame's (GetRenderedFieldKey)
 
   std::string lastError;
   double requestedSampleDistance = 0.0; // RequestedSampleDistance() of the current input
@@ -321,6 +366,11 @@ struct vtkAmbientFieldVolumeMapper::Internals
     std::atomic<double> progress{ 0.0 };
     std::atomic<bool> cancel{ false };
     std::future<shadowless::AmbientField> result;
+    // ProgressiveRefinement: the coarse stage, computed first by the same worker.
+    bool progressive = false;
+    bool coarseTaken = false;
+    std::promise<shadowless::AmbientField> coarsePromise;
+    std::future<shadowless::AmbientField> coarse;
   };
   std::unique_ptr<Job> job;
   FieldKey storeKey; // the key of the field StoreComputedField() takes
@@ -390,6 +440,10 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , RenderBackend(GPU)
   , NumberOfThreads(0)
   , AsynchronousPrecompute(0)
+  , ProgressiveRefinement(lim::ProgressiveRefinementDefault)
+  , RenderedFieldStage(NO_FIELD)
+  , CoarseStageCount(0)
+  , LastCoarseStageSeconds(0.0)
   , ClampColorToOpacity(0)
   , KeyLights(lim::KeyLightsDefault ? 1 : 0)
   , TransmittedReading(HEADLIGHT)
@@ -452,6 +506,26 @@ shadowless::AmbientFieldParams fieldParams(vtkAmbientFieldVolumeMapper* m)
   p.threads = m->GetNumberOfThreads();
   p.memoryLimitBytes = shadowless::memoryLimitBytes(m->GetMemoryLimitGiB()); // 0: automatic, now
   return p;
+}
+
+// The coarse stage of a requested field (ProgressiveRefinement): the core's rule.
+shadowless::AmbientFieldParams coarseStageParams(const shadowless::AmbientFieldParams& requested)
+{
+  const shadowless::CoarseStage c = shadowless::coarseStage(requested.numberOfLights, requested.resolutionDivisor);
+  shadowless::AmbientFieldParams p = requested;
+  p.numberOfLights = c.numberOfLights;
+  p.resolutionDivisor = c.resolutionDivisor;
+  p.subsamples = c.subsamples;
+  p.f0 = c.reflections ? requested.f0 : 0.0;
+  return p;
+}
+
+// A precompute's cost relative to others of the same volume, for progress only: per
+// cell of the Eq 7 grid, the classification's sub-samples and the lights' sweeps.
+double relativeCost(const shadowless::AmbientFieldParams& p)
+{
+  const double d = p.resolutionDivisor, k = p.subsamples > 0 ? p.subsamples : d;
+  return (k * k * k + p.numberOfLights) / (d * d * d);
 }
 
 int tableWidth(vtkPiecewiseFunction* op, vtkColorTransferFunction* ctf, double r0, double r1)
@@ -901,12 +975,12 @@ void vtkAmbientFieldVolumeMapper::DescribeView(vtkVolume* vol, bool usesField, P
   out.Color = in.table.colorTable().data();
   out.TableVersion = in.tableVersion * 1000003ul + static_cast<unsigned long>(sd * 1e6);
   out.LinearInterpolation = vol->GetProperty()->GetInterpolationType() == VTK_LINEAR_INTERPOLATION;
-  // While an asynchronous precompute runs: the previous field if it belongs to the same
-  // data and grid (stale light, same geometry), else no ambient term yet.
-  out.UsesField = usesField && in.hasField && in.key.sameDataAndGrid(this->CurrentFieldKey());
-  out.Field = out.UsesField ? in.fieldValues.data() : nullptr;
-  out.FieldVersion = in.fieldVersion;
-  const shadowless::FieldGrid& g = in.field.grid();
+  this->RenderedFieldStage = this->ChooseFrameField(usesField);
+  const bool coarse = this->RenderedFieldStage == COARSE_FIELD;
+  out.UsesField = this->RenderedFieldStage != NO_FIELD;
+  out.Field = out.UsesField ? (coarse ? in.coarseValues.data() : in.fieldValues.data()) : nullptr;
+  out.FieldVersion = coarse ? in.coarseVersion : in.fieldVersion;
+  const shadowless::FieldGrid& g = coarse ? in.coarseField.grid() : in.field.grid();
   for (int a = 0; a < 3; ++a)
   {
     out.FieldDims[a] = out.UsesField ? g.dims[a] : 1;
@@ -914,6 +988,42 @@ void vtkAmbientFieldVolumeMapper::DescribeView(vtkVolume* vol, bool usesField, P
     out.FieldSpacing[a] = g.spacing[a];
   }
   out.SampleDistance = sd;
+}
+
+//------------------------------------------------------------------------------
+int vtkAmbientFieldVolumeMapper::ChooseFrameField(bool usesField)
+{
+  Internals& in = *this->Internal;
+  const FieldKey current = this->CurrentFieldKey();
+  in.requestedKey = current.text();
+  int stage = NO_FIELD;
+  if (usesField && in.hasField && in.key == current)
+  {
+    stage = REQUESTED_FIELD;
+  }
+  else if (usesField && in.hasCoarse && in.coarseKey == current.coarse())
+  {
+    stage = COARSE_FIELD; // this very state's coarse stage (ProgressiveRefinement)
+  }
+  else if (usesField && in.hasField && in.key.sameDataAndGrid(current))
+  {
+    // While an asynchronous precompute runs: the previous requested field if it belongs
+    // to the same data and grid (stale light, same geometry), else no ambient term yet.
+    // A coarse stage is never such a fallback: it is shown only for its own state.
+    stage = PREVIOUS_FIELD;
+  }
+  in.renderedKey = stage == NO_FIELD ? std::string() : (stage == COARSE_FIELD ? in.coarseKey : in.key).text();
+  return stage;
+}
+
+const char* vtkAmbientFieldVolumeMapper::GetRenderedFieldKey()
+{
+  return this->Internal->renderedKey.c_str();
+}
+
+const char* vtkAmbientFieldVolumeMapper::GetRequestedFieldKey()
+{
+  return this->Internal->requestedKey.c_str();
 }
 
 //------------------------------------------------------------------------------
@@ -1278,13 +1388,37 @@ void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
     const unsigned hw = std::thread::hardware_concurrency();
     p.threads = hw > 1 ? static_cast<int>(hw) - 1 : 1;
   }
-  p.progress = [j](double f)
+  // ProgressiveRefinement: a coarse stage first, unless this state's is already there.
+  j->progressive = this->ProgressiveRefinement && !(in.hasCoarse && in.coarseKey == key.coarse());
+  shadowless::AmbientFieldParams pc = coarseStageParams(p);
+  const double w = j->progressive ? relativeCost(pc) / (relativeCost(pc) + relativeCost(p)) : 0.0;
+  pc.progress = [j, w](double f)
   {
-    j->progress = f;
+    j->progress = w * f;
     return !j->cancel.load();
   };
-  job->result =
-    std::async(std::launch::async, [j, p]() { return shadowless::computeAmbientField(j->view, j->table, p); });
+  p.progress = [j, w](double f)
+  {
+    j->progress = w + (1.0 - w) * f;
+    return !j->cancel.load();
+  };
+  j->coarse = j->coarsePromise.get_future();
+  job->result = std::async(std::launch::async,
+    [j, p, pc]()
+    {
+      if (j->progressive)
+      {
+        try
+        {
+          j->coarsePromise.set_value(shadowless::computeAmbientField(j->view, j->table, pc));
+        }
+        catch (...)
+        {
+          j->coarsePromise.set_exception(std::current_exception()); // the requested field reports
+        }
+      }
+      return shadowless::computeAmbientField(j->view, j->table, p);
+    });
   in.job = std::move(job);
   this->InvokeEvent(vtkCommand::StartEvent, nullptr);
   if (!in.timerInteractor)
@@ -1343,11 +1477,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
 void vtkAmbientFieldVolumeMapper::StoreComputedField()
 {
   Internals& in = *this->Internal;
-  if (in.whole)
-  {
-    // The whole volume's field: keep the cells interpolation reads inside the input.
-    in.field = shadowless::extractCells(in.field, shadowless::cellsCovering(in.field.grid(), in.view.cellBox(), 1));
-  }
+  in.keepInputCells(in.field);
   in.fieldValues = in.field.toFloat32();
   for (int a = 0; a < 3; ++a)
   {
@@ -1357,7 +1487,10 @@ void vtkAmbientFieldVolumeMapper::StoreComputedField()
   }
   in.hasField = true;
   in.key = in.storeKey;
-  ++in.fieldVersion;
+  in.fieldVersion = ++in.fieldCounter;
+  in.hasCoarse = false; // the requested field replaces any coarse stage
+  in.coarseField = shadowless::AmbientField();
+  in.coarseValues = std::vector<float>();
   ++this->PrecomputeCount;
   this->LastPrecomputeSeconds = in.field.seconds;
   this->FieldMemoryBytes = static_cast<vtkIdType>(in.field.bytes());
@@ -1398,12 +1531,44 @@ double vtkAmbientFieldVolumeMapper::GetPrecomputeProgress()
 bool vtkAmbientFieldVolumeMapper::PollPrecompute()
 {
   Internals& in = *this->Internal;
-  if (!in.job ||
-    in.job->result.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+  if (!in.job)
   {
     return false;
   }
-  return this->WaitForPrecompute();
+  if (in.job->result.wait_for(std::chrono::seconds(0)) == std::future_status::ready)
+  {
+    return this->WaitForPrecompute(); // the requested field (a coarse stage not yet shown is skipped)
+  }
+  return this->TakeCoarseStage();
+}
+
+//------------------------------------------------------------------------------
+bool vtkAmbientFieldVolumeMapper::TakeCoarseStage()
+{
+  Internals& in = *this->Internal;
+  Internals::Job& job = *in.job;
+  if (!job.progressive || job.coarseTaken ||
+    job.coarse.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+  {
+    return false;
+  }
+  job.coarseTaken = true;
+  try
+  {
+    in.coarseField = job.coarse.get();
+  }
+  catch (const std::exception&)
+  {
+    return false; // cancelled or failed: the requested field's own precompute reports it
+  }
+  in.keepInputCells(in.coarseField);
+  in.coarseValues = in.coarseField.toFloat32();
+  in.coarseKey = job.key.coarse();
+  in.hasCoarse = true;
+  in.coarseVersion = ++in.fieldCounter;
+  ++this->CoarseStageCount;
+  this->LastCoarseStageSeconds = in.coarseField.seconds;
+  return true;
 }
 
 //------------------------------------------------------------------------------
@@ -1486,7 +1651,10 @@ void vtkAmbientFieldVolumeMapper::OnPrecomputeTimer(vtkObject*, unsigned long, v
   if (this->PollPrecompute() || !in.job)
   {
     vtkRenderWindowInteractor* iren = in.timerInteractor;
-    this->StopPrecomputeTimer();
+    if (!in.job) // else a coarse stage came: keep polling for the requested field
+    {
+      this->StopPrecomputeTimer();
+    }
     if (iren)
     {
       iren->Render(); // RenderEvent too: ParaView renders its view through it
@@ -1774,6 +1942,10 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ShadingMode: " << this->ShadingMode << "\n";
   os << indent << "AsynchronousPrecompute: " << this->AsynchronousPrecompute
      << (this->Internal->job ? " (a precompute is pending)" : "") << "\n";
+  os << indent << "ProgressiveRefinement: " << this->ProgressiveRefinement << "\n";
+  os << indent << "RenderedFieldStage: " << this->RenderedFieldStage << "\n";
+  os << indent << "CoarseStageCount: " << this->CoarseStageCount << "\n";
+  os << indent << "LastCoarseStageSeconds: " << this->LastCoarseStageSeconds << "\n";
   os << indent << "RenderBackend: " << (this->RenderBackend == GPU ? "GPU" : "CPU") << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")

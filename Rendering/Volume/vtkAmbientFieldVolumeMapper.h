@@ -121,6 +121,14 @@ public:
     LAMBERT = 2    ///< (1 - A)|n.v|: a Lambert headlight on the scalar gradient
   };
 
+  enum FieldStages
+  {
+    NO_FIELD = 0,       ///< the frame read no field (none yet, or the shading needs none)
+    PREVIOUS_FIELD = 1, ///< the previous field of the same data and grid, while a new one is computed
+    COARSE_FIELD = 2,   ///< the coarse stage of the field for this state (ProgressiveRefinement)
+    REQUESTED_FIELD = 3 ///< the field for this state, as the synchronous path computes it
+  };
+
   enum QualityPresets
   {
     INTERACTIVE = 0, ///< a cheap field (fewest lights, coarsest grid) for fast precomputes
@@ -470,6 +478,48 @@ public:
 
   ///@{
   /**
+   * Progressive refinement of an asynchronous precompute (default on,
+   * shadowless::limits::ProgressiveRefinementDefault; effective only while the
+   * precompute is asynchronous, see SetAsynchronousPrecompute()): after a change that
+   * needs a new field (an opacity edit, a cut, new data) the worker first computes a
+   * coarse stage (at most limits::ProgressiveLights lights, a grid twice as coarse, an
+   * eighth of the classification's sub-samples, no reflection pass:
+   * shadowless::coarseStage(), Limits.h)
+   * and renders show it as soon as the timer takes it; the requested field, computed
+   * next on the same worker, replaces it. A newer change cancels both stages. The
+   * coarse stage is shown only for the state it was computed for (never as the previous
+   * field of a later edit), and the final image equals the synchronous one. Off: one
+   * stage, as before. Does not invalidate the field.
+   */
+  vtkSetMacro(ProgressiveRefinement, vtkTypeBool);
+  vtkGetMacro(ProgressiveRefinement, vtkTypeBool);
+  vtkBooleanMacro(ProgressiveRefinement, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * Read-only, for tests and hosts: which field the last prepared frame read (a
+   * FieldStages value), the key of that field as text ("" when none: its stage, the
+   * opacity table's hash, the data's MTime, the field parameters and the cut) and the
+   * key of the field that frame's state asks for (stage "requested"). A frame of
+   * stage PREVIOUS_FIELD reads a field of another key: that is the documented fallback.
+   */
+  vtkGetMacro(RenderedFieldStage, int);
+  const char* GetRenderedFieldKey();
+  const char* GetRequestedFieldKey();
+  ///@}
+
+  ///@{
+  /**
+   * Read-only: coarse stages taken so far (PrecomputeCount counts the requested fields
+   * only) and the wall time of the last one's precompute.
+   */
+  vtkGetMacro(CoarseStageCount, int);
+  vtkGetMacro(LastCoarseStageSeconds, double);
+  ///@}
+
+  ///@{
+  /**
    * Clamp each pixel's colour to its opacity, so the image is valid premultiplied RGBA
    * (default off). The ambient term reaches 2 (V / AmbientNormalisation), so a bright,
    * partly transparent pixel can be brighter than its opacity; one window clamps it at 1,
@@ -700,6 +750,10 @@ protected:
   int RenderBackend;
   int NumberOfThreads;
   vtkTypeBool AsynchronousPrecompute;
+  vtkTypeBool ProgressiveRefinement;
+  int RenderedFieldStage;
+  int CoarseStageCount;
+  double LastCoarseStageSeconds;
   vtkTypeBool ClampColorToOpacity;
   vtkTypeBool KeyLights;
   int TransmittedReading;
@@ -773,6 +827,11 @@ private:
   void StopPrecomputeTimer();
   /// Takes the field now in the internals' `field` as the current one (both paths).
   void StoreComputedField();
+  /// PollPrecompute()'s first step with ProgressiveRefinement: takes the job's coarse
+  /// stage once it is ready; true when it did.
+  bool TakeCoarseStage();
+  /// DescribeView()'s choice of the field a frame reads (a FieldStages value).
+  int ChooseFrameField(bool usesField);
 };
 
 #endif

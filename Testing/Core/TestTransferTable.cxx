@@ -10,6 +10,7 @@
 #include "shadowless/Limits.h"
 #include "shadowless/TransferFunction.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -268,6 +269,38 @@ void qualityPresetTable()
   expectInvalid([] { qualityPreset(3); }, "quality preset is 3; it must be in [0, 2]", "an unknown preset is refused");
 }
 
+// Progressive refinement's coarse stage (coarseStage(), limits::Progressive*): fewer lights
+// (never more than asked), a grid at least as coarse, an eighth of the classification's
+// sub-samples whatever the requested grid, no reflection pass; the sub-sample count is an
+// AmbientFieldParams input of its own whose default (0) is the divisor, exactly.
+void coarseStageRule()
+{
+  bool ok = true;
+  for (int lights : { 1, 12, 72, 4096 })
+    for (int divisor : { 1, 2, 4 })
+    {
+      const CoarseStage c = coarseStage(lights, divisor);
+      const double samples = std::pow(static_cast<double>(c.subsamples) / c.resolutionDivisor, 3.0);
+      ok = ok && c.numberOfLights == std::min(lights, limits::ProgressiveLights) &&
+        c.resolutionDivisor >= divisor && c.resolutionDivisor <= limits::FieldResolutionDivisorMax &&
+        c.subsamples >= 1 && std::abs(samples - 0.125) < 1e-12 && !c.reflections;
+    }
+  check(ok, "the coarse stage: min(lights, ProgressiveLights), a coarser grid, 1/8 of the sub-samples");
+
+  Phantom ball = ballPhantom(24, 7.0);
+  const TransferTable t = rampTable(0.6);
+  AmbientFieldParams p = fieldParams(12, 2);
+  const std::vector<float> byDefault = computeAmbientField(ball.view, t, p).toFloat32();
+  p.subsamples = 2;
+  check(computeAmbientField(ball.view, t, p).toFloat32() == byDefault, "subsamples 0 is the divisor's");
+  p.subsamples = 1;
+  const AmbientField coarse = computeAmbientField(ball.view, t, p);
+  check(coarse.grid().dims == FieldGrid::forVolume(ball.view, 2).dims && coarse.toFloat32() != byDefault,
+    "fewer sub-samples: the same grid, another classification");
+  p.subsamples = limits::FieldResolutionDivisorMax + 1;
+  expectInvalid([&] { p.validate(); }, "sub-samples per cell edge is 5", "too many sub-samples are refused");
+}
+
 int main()
 {
   return runTests("TestTransferTable",
@@ -276,5 +309,6 @@ int main()
       { "step correction (A9)", stepCorrection }, { "cache hashes", hashes },
       { "parsing and presets", parsingAndPresets }, { "constant and extreme ranges", constantAndDegenerateRanges },
       { "Eq 7 field grid", eq7Grid }, { "parameter table", parameterTable },
-      { "enum tables", enumTables }, { "quality presets", qualityPresetTable } });
+      { "enum tables", enumTables }, { "quality presets", qualityPresetTable },
+      { "progressive coarse stage", coarseStageRule } });
 }

@@ -270,6 +270,31 @@ REQUIRED_STATS = ("precompute_seconds", "field_dims", "field_bytes", "lights",
                   "input_dims", "input_spacing", "load_seconds")
 
 
+@needs_display
+def test_render_progressive_reports_both_stages(inputs, tmp_path):
+    """--progressive: the field through the mapper's asynchronous worker, a coarse stage's
+    frame first; the stats say when the first lit frame and the requested field's came, and
+    the image written is the one without --progressive, to the pixel."""
+    common = ("--size", "40x30", "--azimuth", "30", "--lights", "64", "--field-scale", "1",
+              "--no-progress")
+    stats = tmp_path / "stats.json"
+    _ok(run_cli("render", inputs["vti"], "-o", tmp_path / "p.png", "--stats", stats,
+                "--progressive", *common))
+    _ok(run_cli("render", inputs["vti"], "-o", tmp_path / "s.png", *common))
+    s = json.loads(stats.read_text())
+    for key in ("first_lit_seconds", "precompute_seconds", "first_lit_stage", "progressive_frames",
+                "coarse_precompute_seconds", "field_precompute_seconds"):
+        assert key in s, key
+    frames = [f["stage"] for f in s["progressive_frames"]]
+    assert frames in (["coarse", "requested"], ["requested"]), frames
+    assert s["first_lit_stage"] == frames[0]
+    assert 0 < s["first_lit_seconds"] <= s["precompute_seconds"]  # an ordering, not a timing
+    assert s["precompute_count"] == 1 and s["lights"] == 64
+    np.testing.assert_array_equal(_read_png(tmp_path / "p.png"), _read_png(tmp_path / "s.png"))
+    _bad(run_cli("render", inputs["vti"], "-o", tmp_path / "c.png", "--progressive", "--backend", "cpu"),
+         "--progressive", "gpu")
+
+
 @pytest.mark.parametrize("backend", ["cpu", "gpu"])
 def test_render_command(inputs, tmp_path, backend):
     if backend == "gpu":

@@ -160,3 +160,143 @@ def test_wait_cancel_and_delete_while_running():
     s.win.Render()
     assert m.IsPrecomputePending()
     del s, m  # the destructor cancels and joins the worker: no crash, no leak report
+
+
+# ---- progressive refinement (ProgressiveRefinement, on by default) ---------------------
+
+
+class Frames:
+    """Every frame the window draws: the field stage the mapper read, that field's key and
+    the key of the field the frame's state asks for (the mapper's own bookkeeping)."""
+
+    def __init__(self, mapper, scene):
+        self.m, self.list = mapper, []
+        scene.win.AddObserver("EndEvent", self._record)
+
+    def _record(self, _obj, _event):
+        self.list.append((self.m.GetRenderedFieldStage(), self.m.GetRenderedFieldKey(),
+                          self.m.GetRequestedFieldKey()))
+
+    def stages(self):
+        return [stage for stage, _, _ in self.list]
+
+
+def token(key, name):
+    return next(t for t in key.split() if t.startswith(name + "="))
+
+
+def check_no_frame_reads_another_tf(mapper, frames):
+    """A frame reads the field of its own state (its requested field or that field's coarse
+    stage), or, as the documented fallback, a requested field of an earlier state."""
+    finished = set()
+    for stage, rendered, requested in frames.list:
+        if stage == mapper.REQUESTED_FIELD:
+            assert rendered == requested
+            finished.add(rendered)
+        elif stage == mapper.COARSE_FIELD:
+            assert rendered == requested.replace("stage=requested", "stage=coarse", 1)
+            assert token(rendered, "opacity") == token(requested, "opacity")
+        elif stage == mapper.PREVIOUS_FIELD:
+            assert rendered in finished, "a fallback frame read a field no frame had finished"
+            assert rendered.startswith("stage=requested"), "a coarse stage served as a fallback"
+        else:
+            assert stage == mapper.NO_FIELD and rendered == ""
+
+
+def poll_tightly(mapper, scene, timeout=120.0):
+    """PollPrecompute() without pauses (as the timer would, only faster), a render after
+    each stage it takes: the coarse stage is then seen unless the requested field is done
+    before the next poll."""
+    t0 = time.perf_counter()
+    while mapper.IsPrecomputePending():
+        assert time.perf_counter() - t0 < timeout, "the precompute never finished"
+        if mapper.PollPrecompute():
+            scene.win.Render()
+
+
+SLOW = dict(NumberOfLights=256, FieldResolutionScale=1.0)  # the requested field: ~150x the coarse
+
+
+def test_progressive_stages_arrive_in_order_and_the_final_image_is_the_synchronous_one():
+    m, s = async_scene(**SLOW)
+    assert m.GetProgressiveRefinement() == 1
+    Loop(s)
+    frames = Frames(m, s)
+    s.win.Render()
+    poll_tightly(m, s)
+    assert frames.stages() == [m.NO_FIELD, m.COARSE_FIELD, m.REQUESTED_FIELD]
+    assert m.GetCoarseStageCount() == 1 and m.GetPrecomputeCount() == 1
+    assert 0 < m.GetLastCoarseStageSeconds() < m.GetLastPrecomputeSeconds()
+    check_no_frame_reads_another_tf(m, frames)
+    assert np.array_equal(grab(s.win), reference(**SLOW)), "the final image is not the synchronous one"
+
+
+def test_the_coarse_frame_is_lit_and_coarser():
+    m, s = async_scene(**SLOW)
+    Loop(s)
+    s.win.Render()
+    unlit = grab(s.win)
+    while not m.GetCoarseStageCount():
+        assert m.IsPrecomputePending()
+        m.PollPrecompute()
+    s.win.Render()
+    coarse = grab(s.win)
+    m.WaitForPrecompute()
+    s.win.Render()
+    final = grab(s.win)
+    assert np.abs(coarse.astype(int) - unlit).mean() > 1.0, "the coarse stage added no light"
+    assert not np.array_equal(coarse, final), "the coarse stage drew the requested field's image"
+
+
+def test_a_rapid_sequence_of_edits_ends_on_the_last_edits_field():
+    m, s = async_scene(**SLOW)
+    loop = Loop(s)
+    frames = Frames(m, s)
+    s.win.Render()
+    poll_tightly(m, s)
+    for peak in (0.2, 0.8, 0.3, 0.4):
+        set_opacity(s.prop, ((0, 0.0), (250, 0.0), (500, peak), (1000, 0.9)))
+        s.win.Render()  # cancels what runs for the previous edit, coarse or requested
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < 0.05:  # the coarse stage of some edits arrives
+            if m.PollPrecompute():
+                s.win.Render()
+    loop.run(m)
+    assert frames.stages()[-1] == m.REQUESTED_FIELD
+    last = frames.list[-1]
+    assert last[1] == last[2], "the last frame read another state's field"
+    assert m.GetPrecomputeCount() == 2, "a superseded edit's requested field was stored"
+    check_no_frame_reads_another_tf(m, frames)
+    final = ((0, 0.0), (250, 0.0), (500, 0.4), (1000, 0.9))
+    assert np.array_equal(grab(s.win), reference(final, **SLOW))
+
+
+def test_progressive_off_computes_one_stage():
+    m, s = async_scene(**SLOW)
+    m.ProgressiveRefinementOff()
+    Loop(s)
+    frames = Frames(m, s)
+    s.win.Render()
+    poll_tightly(m, s)
+    assert frames.stages() == [m.NO_FIELD, m.REQUESTED_FIELD] and m.GetCoarseStageCount() == 0
+
+
+def test_a_cutting_plane_change_goes_through_the_coarse_stage():
+    from vtkmodules.vtkCommonDataModel import vtkPlane
+
+    m, s = async_scene(**SLOW)
+    Loop(s)
+    s.win.Render()
+    m.WaitForPrecompute()
+    frames = Frames(m, s)
+    s.win.Render()
+    plane = vtkPlane()
+    plane.SetOrigin(20.0, 20.0, 20.0)
+    plane.SetNormal(1.0, 0.0, 0.0)
+    m.AddClippingPlane(plane)  # LightCutFaces on: the cut enters the field key
+    s.win.Render()
+    assert m.IsPrecomputePending()
+    poll_tightly(m, s)
+    assert frames.stages() == [m.REQUESTED_FIELD, m.PREVIOUS_FIELD, m.COARSE_FIELD, m.REQUESTED_FIELD]
+    assert token(frames.list[-1][1], "cut") != "cut=0", "the plane is not in the field key"
+    check_no_frame_reads_another_tf(m, frames)

@@ -119,6 +119,10 @@ struct AmbientFieldParams
   int resolutionDivisor = limits::FieldResolutionDivisorDefault;
   FieldPrecision precision = FieldPrecision::Float32;
   FieldSampling sampling = FieldSampling::SlabEntry; ///< what a cell records (FieldSampling)
+  /// Classification sub-samples per cell edge (1 to FieldResolutionDivisorMax); 0 (the
+  /// default) takes resolutionDivisor, i.e. the Eq 7 grid's samples averaged per cell.
+  /// Fewer is the coarse stage of progressive refinement (coarseStage(), Limits.h).
+  int subsamples = 0;
   int threads = 0; ///< 0: all hardware threads
   bool energyAudit = false;
   /// The region clipping planes and cropping remove, in the volume's dataset

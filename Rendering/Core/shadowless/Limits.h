@@ -156,6 +156,23 @@ constexpr int TransferTableWidthMax = 16384;
 constexpr double GridSpacingMin = 1e-20;
 constexpr double GridSpacingMax = 1e20;
 
+// Progressive refinement (the VTK mapper's ProgressiveRefinement, docs/mapper.md): after
+// a change that needs a new field, the asynchronous worker first computes a coarse stage
+// and the render shows it until the requested field replaces it. The coarse stage keeps
+// at most ProgressiveLights lights, a grid ProgressiveGridFactor times coarser per axis
+// (at most FieldResolutionDivisorMax), at most ProgressiveSubsamples (and at most the
+// requested divisor) classification sub-samples per cell edge, so an eighth of the
+// requested field's sub-samples (which takes divisor^3 per cell, whatever its grid: on the
+// CT's default field the classification is a third of the precompute, and on a coarser
+// grid all of it) and no reflection pass. Two sub-samples rather than one at the default
+// grid: a cell's mask is "some sub-sample is opaque", and one sample per cell of 4 voxels
+// can miss tissue thinner than the cell, which then reads as an unlit hole. Measured on the chest CT by
+// bench/bench_progressive.py (docs/mapper.md, "Progressive refinement").
+constexpr int ProgressiveRefinementDefault = 1;
+constexpr int ProgressiveLights = 12;
+constexpr int ProgressiveGridFactor = 2;
+constexpr int ProgressiveSubsamples = 2;
+
 } // namespace limits
 
 /// Bytes this process can still allocate: the smaller of /proc/meminfo's MemAvailable
@@ -217,6 +234,22 @@ const std::vector<QualityPresetValues>& qualityPresets();
 
 /// A preset's values; throws std::invalid_argument naming the value and the known range.
 const QualityPresetValues& qualityPreset(int preset);
+
+/// The settings of the coarse stage of progressive refinement (limits::Progressive*).
+struct CoarseStage
+{
+  int numberOfLights;    ///< min(requested, ProgressiveLights)
+  int resolutionDivisor; ///< min(FieldResolutionDivisorMax, ProgressiveGridFactor x requested)
+  int subsamples;        ///< classification sub-samples per cell edge: min(ProgressiveSubsamples, requested divisor)
+  bool reflections;      ///< whether the reflection pass runs (never in the coarse stage)
+};
+
+/**
+ * The coarse stage for a requested field of numberOfLights lights on the grid of
+ * resolutionDivisor. It always costs less than the requested field, whose classification
+ * takes resolutionDivisor^3 sub-samples per cell against the stage's subsamples^3.
+ */
+CoarseStage coarseStage(int numberOfLights, int resolutionDivisor);
 
 /// The table of all parameters, built from the constants above (one source of truth).
 const std::vector<ParameterSpec>& parameterSpecs();

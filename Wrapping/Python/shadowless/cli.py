@@ -494,6 +494,14 @@ def build_parser(core):
     )
     rnd.add_argument("--exr", metavar="IMAGE.exr", help="also write float32 RGBA OpenEXR")
     rnd.add_argument(
+        "--progressive", action="store_true",
+        help="--backend gpu: compute the field as an interactive session does after an edit, "
+        "on the mapper's asynchronous worker with ProgressiveRefinement: a frame with the "
+        "coarse stage's field first, then one with the requested field (the image written); "
+        "--stats gives first_lit_seconds and precompute_seconds, from the render that asks "
+        "for the field to the end of the first lit frame and of the requested field's frame",
+    )
+    rnd.add_argument(
         "--field",
         metavar="FIELD.vti",
         help="use a field written by 'shadowless field' (same volume and opacity) "
@@ -953,7 +961,12 @@ def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
     stats = dict(precompute_seconds=None)
     with _Interrupts() as interrupts, sio._VTKMessages(m, window, renderer) as messages:
         uses_field = core.shading_reads_field(args.mode, args.dim1)
-        if uses_field:
+        if uses_field and args.progressive:
+            stats.update(_progressive_precompute(m, window))
+            interrupts.check()
+            if m.GetLastErrorText() or messages.first_error():
+                raise failed("the precompute failed")
+        elif uses_field:
             bar = ProgressBar("precompute", enabled=not args.no_progress)
             observer = m.AddObserver("ProgressEvent", lambda obj, _e: bar(obj.GetProgress()))
             try:
@@ -1024,6 +1037,52 @@ def _render_gpu(args, core, sio, image, tf, size, gradient_opacity=None):
         d = stats["field_dims"]
         stats["voxel_light_updates"] = d[0] * d[1] * d[2] * args.lights
     return rgba, stats
+
+
+PROGRESSIVE_POLL_SECONDS = 0.005
+
+
+def _progressive_precompute(mapper, window):
+    """The field through the mapper's asynchronous worker with ProgressiveRefinement, polled
+    by hand (the CLI runs no event loop): the render that asks for the field starts the
+    worker, each stage it brings is drawn at once. Returns the --stats entries."""
+    from vtkmodules.vtkRenderingUI import vtkGenericRenderWindowInteractor
+
+    m = mapper
+    iren = vtkGenericRenderWindowInteractor()  # never started: PollPrecompute() is called here
+    iren.SetRenderWindow(window)
+    m.SetPrecomputeInteractor(iren)
+    m.AsynchronousPrecomputeOn()
+    m.ProgressiveRefinementOn()
+    names = {m.NO_FIELD: "none", m.PREVIOUS_FIELD: "previous", m.COARSE_FIELD: "coarse",
+             m.REQUESTED_FIELD: "requested"}
+    t0 = time.perf_counter()
+    window.Render()  # the "edit": this render asks for the field and starts the worker
+    frames, first_lit = [], None
+    while m.IsPrecomputePending():
+        if not m.PollPrecompute():
+            time.sleep(PROGRESSIVE_POLL_SECONDS)
+            continue
+        window.Render()
+        window.WaitForCompletion()
+        t = time.perf_counter() - t0
+        frames.append(dict(stage=names[m.GetRenderedFieldStage()], seconds=t))
+        if first_lit is None and m.GetRenderedFieldStage() in (m.COARSE_FIELD, m.REQUESTED_FIELD):
+            first_lit = t
+    final = frames[-1] if frames else None
+    m.SetPrecomputeInteractor(None)  # the timed renders that follow draw, nothing pending
+    return dict(
+        progressive=True,
+        first_lit_seconds=first_lit,
+        precompute_seconds=final["seconds"] if final and final["stage"] == "requested" else None,
+        first_lit_stage=frames[0]["stage"] if frames else None,
+        progressive_frames=frames,
+        coarse_precompute_seconds=m.GetLastCoarseStageSeconds() if m.GetCoarseStageCount() else None,
+        field_precompute_seconds=m.GetLastPrecomputeSeconds(),
+        seconds_method="from the Render() that asks for the field to the end of the frame drawn "
+        "with it (Render + WaitForCompletion), the worker polled every "
+        f"{1000 * PROGRESSIVE_POLL_SECONDS:.0f} ms",
+    )
 
 
 def _check_reference_options(args, core):
@@ -1129,6 +1188,9 @@ def run(args, core, sio):
         if args.audit:
             raise CLIError("--audit needs --backend cpu (the mapper does not compute the "
                            "energy audit)")
+    if command == "render" and args.progressive and backend != "gpu":
+        raise CLIError(f"--progressive needs --backend gpu (the mapper's asynchronous worker), "
+                       f"not {backend}")
 
     t0 = time.perf_counter()
     image = sio.read_image(args.input, series=args.series)
@@ -1342,6 +1404,10 @@ def run(args, core, sio):
             for key in ("first_render_ms", "render_ms_method", "gl_renderer", "vtk_window",
                         "precompute_count"):
                 stats[key] = gpu_stats.get(key)
+            if args.progressive:
+                for key in ("progressive", "first_lit_seconds", "first_lit_stage", "progressive_frames",
+                            "coarse_precompute_seconds", "field_precompute_seconds", "seconds_method"):
+                    stats[key] = gpu_stats.get(key)
             if exr is not None:
                 stats["exr_note"] = ("read back from a float32 RGBA framebuffer "
                                      "(vtkFramebufferPass); the PNG is it rounded to 8 bits")
