@@ -92,7 +92,7 @@ CoarseStage coarseStage(int numberOfLights, int resolutionDivisor)
   CoarseStage c;
   c.numberOfLights = std::min(numberOfLights, limits::ProgressiveLights);
   c.resolutionDivisor = std::min(limits::FieldResolutionDivisorMax, limits::ProgressiveGridFactor * resolutionDivisor);
-  c.subsamples = std::min(limits::ProgressiveSubsamples, resolutionDivisor);
+  c.subsamples = limits::ProgressiveSubsamples;
   c.reflections = false;
   return c;
 }

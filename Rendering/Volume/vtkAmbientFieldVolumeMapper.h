@@ -482,9 +482,9 @@ public:
    * shadowless::limits::ProgressiveRefinementDefault; effective only while the
    * precompute is asynchronous, see SetAsynchronousPrecompute()): after a change that
    * needs a new field (an opacity edit, a cut, new data) the worker first computes a
-   * coarse stage (at most limits::ProgressiveLights lights, a grid twice as coarse, an
-   * eighth of the classification's sub-samples, no reflection pass:
-   * shadowless::coarseStage(), Limits.h)
+   * coarse stage (at most limits::ProgressiveLights lights, a grid twice as coarse, one
+   * classification sub-sample per cell, no reflection pass: shadowless::coarseStage(),
+   * Limits.h)
    * and renders show it as soon as the timer takes it; the requested field, computed
    * next on the same worker, replaces it. A newer change cancels both stages. The
    * coarse stage is shown only for the state it was computed for (never as the previous

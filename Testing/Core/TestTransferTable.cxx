@@ -270,8 +270,8 @@ void qualityPresetTable()
 }
 
 // Progressive refinement's coarse stage (coarseStage(), limits::Progressive*): fewer lights
-// (never more than asked), a grid at least as coarse, an eighth of the classification's
-// sub-samples whatever the requested grid, no reflection pass; the sub-sample count is an
+// (never more than asked), a grid at least as coarse, at most an eighth of the
+// classification's sub-samples whatever the requested grid, no reflection pass; the sub-sample count is an
 // AmbientFieldParams input of its own whose default (0) is the divisor, exactly.
 void coarseStageRule()
 {
@@ -280,12 +280,13 @@ void coarseStageRule()
     for (int divisor : { 1, 2, 4 })
     {
       const CoarseStage c = coarseStage(lights, divisor);
+      // Classification sub-samples per cell of the Eq 7 grid: the requested field's 1.
       const double samples = std::pow(static_cast<double>(c.subsamples) / c.resolutionDivisor, 3.0);
       ok = ok && c.numberOfLights == std::min(lights, limits::ProgressiveLights) &&
-        c.resolutionDivisor >= divisor && c.resolutionDivisor <= limits::FieldResolutionDivisorMax &&
-        c.subsamples >= 1 && std::abs(samples - 0.125) < 1e-12 && !c.reflections;
+        c.resolutionDivisor == std::min(limits::FieldResolutionDivisorMax, limits::ProgressiveGridFactor * divisor) &&
+        c.subsamples == limits::ProgressiveSubsamples && samples <= 0.125 && !c.reflections;
     }
-  check(ok, "the coarse stage: min(lights, ProgressiveLights), a coarser grid, 1/8 of the sub-samples");
+  check(ok, "the coarse stage: min(lights, ProgressiveLights), a coarser grid, at most 1/8 of the sub-samples");
 
   Phantom ball = ballPhantom(24, 7.0);
   const TransferTable t = rampTable(0.6);

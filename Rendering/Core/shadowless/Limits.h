@@ -160,18 +160,20 @@ constexpr double GridSpacingMax = 1e20;
 // a change that needs a new field, the asynchronous worker first computes a coarse stage
 // and the render shows it until the requested field replaces it. The coarse stage keeps
 // at most ProgressiveLights lights, a grid ProgressiveGridFactor times coarser per axis
-// (at most FieldResolutionDivisorMax), at most ProgressiveSubsamples (and at most the
-// requested divisor) classification sub-samples per cell edge, so an eighth of the
-// requested field's sub-samples (which takes divisor^3 per cell, whatever its grid: on the
-// CT's default field the classification is a third of the precompute, and on a coarser
-// grid all of it) and no reflection pass. Two sub-samples rather than one at the default
-// grid: a cell's mask is "some sub-sample is opaque", and one sample per cell of 4 voxels
-// can miss tissue thinner than the cell, which then reads as an unlit hole. Measured on the chest CT by
-// bench/bench_progressive.py (docs/mapper.md, "Progressive refinement").
+// (at most FieldResolutionDivisorMax), ProgressiveSubsamples classification sub-samples
+// per cell edge (the requested field takes divisor^3 per cell, whatever its grid: the
+// classification samples the Eq 7 grid, a third of the CT's default precompute and most
+// of a coarser one's) and no reflection pass. On the chest CT's default field, with two
+// sub-samples the coarse stage took 11% to 16% of the requested field's precompute (the
+// classification still most of it), with one 5% to 6% (docs/mapper.md, "Progressive
+// refinement", bench/bench_progressive.py). One sub-sample per cell of 4
+// voxels can miss tissue thinner than the cell (a cell's mask is "some sub-sample is
+// opaque"), which then reads as an unlit hole in the coarse image until the requested
+// field replaces it.
 constexpr int ProgressiveRefinementDefault = 1;
 constexpr int ProgressiveLights = 12;
 constexpr int ProgressiveGridFactor = 2;
-constexpr int ProgressiveSubsamples = 2;
+constexpr int ProgressiveSubsamples = 1;
 
 } // namespace limits
 
@@ -240,14 +242,15 @@ struct CoarseStage
 {
   int numberOfLights;    ///< min(requested, ProgressiveLights)
   int resolutionDivisor; ///< min(FieldResolutionDivisorMax, ProgressiveGridFactor x requested)
-  int subsamples;        ///< classification sub-samples per cell edge: min(ProgressiveSubsamples, requested divisor)
+  int subsamples;        ///< classification sub-samples per cell edge: ProgressiveSubsamples
   bool reflections;      ///< whether the reflection pass runs (never in the coarse stage)
 };
 
 /**
  * The coarse stage for a requested field of numberOfLights lights on the grid of
- * resolutionDivisor. It always costs less than the requested field, whose classification
- * takes resolutionDivisor^3 sub-samples per cell against the stage's subsamples^3.
+ * resolutionDivisor. It always costs less than the requested field: fewer or as many
+ * lights, a coarser grid (or the coarsest), at most a 64th of its classification's
+ * sub-samples at the default grid (an eighth at FieldResolutionScale 1), no reflections.
  */
 CoarseStage coarseStage(int numberOfLights, int resolutionDivisor);
 
