@@ -156,6 +156,25 @@ constexpr int TransferTableWidthMax = 16384;
 constexpr double GridSpacingMin = 1e-20;
 constexpr double GridSpacingMax = 1e20;
 
+// Progressive refinement (the VTK mapper's ProgressiveRefinement, docs/mapper.md): after
+// a change that needs a new field, the asynchronous worker first computes a coarse stage
+// and the render shows it until the requested field replaces it. The coarse stage keeps
+// at most ProgressiveLights lights, a grid ProgressiveGridFactor times coarser per axis
+// (at most FieldResolutionDivisorMax), ProgressiveSubsamples classification sub-samples
+// per cell edge (the requested field takes divisor^3 per cell, whatever its grid: the
+// classification samples the Eq 7 grid, a third of the CT's default precompute and most
+// of a coarser one's) and no reflection pass. On the chest CT's default field, with two
+// sub-samples the coarse stage took 11% to 16% of the requested field's precompute (the
+// classification still most of it), with one 5% to 6% (docs/mapper.md, "Progressive
+// refinement", bench/bench_progressive.py). One sub-sample per cell of 4
+// voxels can miss tissue thinner than the cell (a cell's mask is "some sub-sample is
+// opaque"), which then reads as an unlit hole in the coarse image until the requested
+// field replaces it.
+constexpr int ProgressiveRefinementDefault = 1;
+constexpr int ProgressiveLights = 12;
+constexpr int ProgressiveGridFactor = 2;
+constexpr int ProgressiveSubsamples = 1;
+
 } // namespace limits
 
 /// Bytes this process can still allocate: the smaller of /proc/meminfo's MemAvailable
@@ -217,6 +236,23 @@ const std::vector<QualityPresetValues>& qualityPresets();
 
 /// A preset's values; throws std::invalid_argument naming the value and the known range.
 const QualityPresetValues& qualityPreset(int preset);
+
+/// The settings of the coarse stage of progressive refinement (limits::Progressive*).
+struct CoarseStage
+{
+  int numberOfLights;    ///< min(requested, ProgressiveLights)
+  int resolutionDivisor; ///< min(FieldResolutionDivisorMax, ProgressiveGridFactor x requested)
+  int subsamples;        ///< classification sub-samples per cell edge: ProgressiveSubsamples
+  bool reflections;      ///< whether the reflection pass runs (never in the coarse stage)
+};
+
+/**
+ * The coarse stage for a requested field of numberOfLights lights on the grid of
+ * resolutionDivisor. It always costs less than the requested field: fewer or as many
+ * lights, a coarser grid (or the coarsest), at most a 64th of its classification's
+ * sub-samples at the default grid (an eighth at FieldResolutionScale 1), no reflections.
+ */
+CoarseStage coarseStage(int numberOfLights, int resolutionDivisor);
 
 /// The table of all parameters, built from the constants above (one source of truth).
 const std::vector<ParameterSpec>& parameterSpecs();
