@@ -1325,7 +1325,10 @@ def run(args, core, sio):
     total_seconds = time.perf_counter() - t_start
     precompute_seconds = finfo["precompute_seconds"]
     vlu = finfo["voxel_light_updates"]
-    vlu_rate = vlu / precompute_seconds if vlu and precompute_seconds else None
+    # --progressive: precompute_seconds runs from the edit to the final frame; the rate is
+    # the requested field's own precompute's.
+    rate_seconds = gpu_stats.get("field_precompute_seconds") or precompute_seconds
+    vlu_rate = vlu / rate_seconds if vlu and rate_seconds else None
     render_ms = 1000.0 * render_stats["seconds"] if render_stats is not None else None
 
     if stats_path is not None:
