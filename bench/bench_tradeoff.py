@@ -12,49 +12,47 @@ renders a reference and, for each configuration, records:
   median of 3 draws after a first one);
 - the field's error at visible surface points (where a camera ray's accumulated opacity
   reaches 0.5) and at interior points (random voxels of non-zero opacity): the mean
-  |V - V_ref| / mean V_ref, V read trilinearly from the cell centres;
+  |V - V_ref| / mean V_ref, V read trilinearly from the cell centres, V_ref the reference's
+  own gather at the points (core.reference_transmittance, the same M); and the bias
+  mean V / mean V_ref - 1 at the surface points (+: too bright);
 - the image's RMSE, PSNR and SSIM over the object's pixels against the reference image
   (shadowless.compare.compare_images, as `shadowless compare`), at each angle (tables give
   the mean over the angles).
 
 Configurations: one knob at a time around the base setting (the defaults, read from
-shadowless.core: 72 lights, field scale 1, float32, masked trilinear, sample distance h/2,
-F0 0) over light count
-{6, 12, 24, 72, 162, 512}, field scale {1, 1/2, 1/4}, precision {float32, float16},
-interpolation {idw (Eq 13), masked trilinear, trilinear}, sample distance {h/4, h/2, h,
-2h}, F0 {0, 0.04}; plus a joint grid of the two knobs that decide the field's cost and
-error, light count {24, 72, 162} x field scale {1/4, 1/2, 1}; plus the quality presets
-(core.quality_presets()). h is the smallest in-plane spacing.
+shadowless.core) over light count {6, 12, 24, 72, 162, 512}, field scale {1, 1/2, 1/4},
+precision {float32, float16}, field sampling {slab-entry, entry-exit-mean}, interpolation
+{idw (Eq 13), masked trilinear, trilinear}, sample distance {h/4, h/2, h, 2h}, F0 {0,
+0.04}; plus a joint grid of the knobs that decide the field's cost and error, light count
+{12, 24, 72, 162} x field scale {1/4, 1/2, 1} x sampling (the data bench/error_model.py
+fits); plus the quality presets (core.quality_presets()). h is the smallest in-plane
+spacing.
 
-The reference (REFERENCE below, the one switch): "standin" (the default) renders the
-converged field (2048 lights, field scale 1, float32, F0 0) through the CPU fusion caster
-at step h/4; "reference" is the core's reference renderer (core.render_reference: the
-fusion caster with the ambient term gathered from --reference-directions shadow-ray
-directions at every sample, no field) at camera-ray step h/4. The reference renderer costs
-about 140 s for a 64x64 image of the phantom with 64 directions on the loaded 2-core
-machine, hours at this study's size, so the sweep uses the stand-in and --validate
-measures the stand-in and the presets against the reference renderer at a small size
-(writes OUT/tradeoff-validation.json, which the report includes). The field errors are always
-measured against the converged field (the reference renderer gives no per-point values). Reference images are cached
-under --cache (keyed by scene, angle, size and switch).
+The ground truth (REFERENCE below, the one switch) is "reference": the core's reference
+renderer (core.render_reference: the fusion caster with the ambient term gathered from
+--reference-directions shadow-ray directions at every sample, no field) at camera-ray
+step h/4. Its own error is measured first (the convergence check: M against
+--convergence-directions on the first scene). "standin" is the former stand-in, the
+converged field (2048 lights, field scale 1) through the CPU fusion caster at step h/4.
+Reference images are cached under --cache (keyed by scene, angle, size and M), so a rerun
+costs only the sweep.
 
-Volumes, sized so that the converged fields (2048 lights on the full Eq 7 grid) take
-minutes, not hours, on 2 cores: the CT (512x512x48, 0.57 x 0.57 x 5 mm) cut in-plane to
-the box of its voxels above -500 HU and averaged 3x3 in-plane (1.71 x 1.71 x 5 mm, so
-the Eq 7 cells are 1.71 mm and the default scale-1/2 cells 3.4 mm); the MR (256x256x25,
-0.78 x 0.78 x 6.5 mm, read with SimpleITK, y flipped to undo its reflected direction
-matrix) averaged 2x2 (1.56 mm); the phantom 80^3 (1 mm). --quick: 6x6, 4x4, 48^3.
+Volumes, sized so that the reference images take minutes on 2 cores: the CT (512x512x48,
+0.57 x 0.57 x 5 mm) cut in-plane to the box of its voxels above -500 HU and averaged 4x4
+in-plane (2.28 x 2.28 x 5 mm); the MR (256x256x25, 0.78 x 0.78 x 6.5 mm, read with
+SimpleITK, y flipped to undo its reflected direction matrix) averaged 4x4 (3.1 mm); the
+phantom 64^3 (1 mm). --quick: 6x6, 4x4, 48^3.
 
 Brightness: the mean object brightness (pixels of alpha > 0.5, luminance, over black) per
 shading mode and scene against plain DVR, and the exposure that equalises them; the
 share of clipped pixels at that exposure (over-exposure in transparent media).
-Artefacts: the "ripple" of the ambient term (RMS of the high-pass difference to the
-reference, object pixels) per field scale and interpolation on ct-skin.
+Artefacts: the "ripple" of the fused image (RMS of the high-pass difference to the
+reference, object pixels) per field scale, sampling and interpolation on ct-skin.
 
-Usage:  .venv/bin/python bench/bench_tradeoff.py [--quick] [--size 160] [--out docs]
+Usage:  .venv/bin/python bench/bench_tradeoff.py [--quick] [--size 96] [--out docs]
             [--base lights=72,field_scale=0.5] [--field-arg KEY=VALUE ...]
             [--render-arg KEY=VALUE ...] [--scenes ct-bone,ct-skin,mr,phantom]
---quick: 96x96 images, one angle, smaller volumes, a reduced sweep (about 3 minutes);
+--quick: 64x64 images, one angle, smaller volumes, a reduced sweep;
 writes OUT/tradeoff-quick.md instead of OUT/tradeoff.md. --base changes the setting the
 sweep varies around; --field-arg/--render-arg pass any further compute_field()/render()
 keyword (e.g. a setting another branch adds) to every configuration. --report JSON
@@ -79,22 +77,25 @@ MR = ROOT / ".cache" / "data" / "brain1_image.nrrd"
 
 #: The ground truth: "standin" (the converged field through the fusion caster) or
 #: "reference" (the core's reference renderer). The one line to change.
-REFERENCE = "standin"
-STANDIN = dict(lights=2048, field_scale=1.0, precision="float32", f0=0.0)
+REFERENCE = "reference"
+STANDIN = dict(lights=2048, field_scale=1.0, precision="float32", f0=0.0, sampling="slab-entry")
 STANDIN_SD_FACTOR = 0.25
 REFERENCE_SD_FACTOR = 0.25  # the ground truth's camera-ray step over h (finer than any configuration's default)
 
 #: The defaults (filled from shadowless.core by set_defaults(): the parameter table's and
 #: render()'s); sd is the sample distance over h (the automatic one is h/2).
-DEFAULT = dict(lights=None, field_scale=None, precision=None, f0=None, interpolation=None, sd=0.5)
-FIELD_KEYS = ("lights", "field_scale", "precision", "f0")
+DEFAULT = dict(lights=None, field_scale=None, precision=None, f0=None, sampling=None, interpolation=None, sd=0.5)
+FIELD_KEYS = ("lights", "field_scale", "precision", "f0", "sampling")
+CFG_KEYS = FIELD_KEYS + ("interpolation", "sd")
 SWEEP = dict(lights=[6, 12, 24, 72, 162, 512], field_scale=[1.0, 0.5, 0.25],
              precision=["float32", "float16"], interpolation=["idw", "masked-trilinear", "trilinear"],
-             sd=[0.25, 0.5, 1.0, 2.0], f0=[0.0, 0.04])
-JOINT = dict(lights=[24, 72, 162], field_scale=[0.25, 0.5, 1.0])
+             sd=[0.25, 0.5, 1.0, 2.0], f0=[0.0, 0.04], sampling=["slab-entry", "entry-exit-mean"])
+#: The joint grid of the knobs the error model (bench/error_model.py) is fitted on.
+JOINT = dict(lights=[12, 24, 72, 162], field_scale=[0.25, 0.5, 1.0], sampling=["slab-entry", "entry-exit-mean"])
 QUICK_SWEEP = dict(lights=[12, 72, 162], field_scale=[1.0, 0.5, 0.25], precision=["float32", "float16"],
-                   interpolation=["idw", "masked-trilinear"], sd=[0.5, 1.0], f0=[0.0])
-QUICK_JOINT = dict(lights=[24, 162], field_scale=[0.25, 1.0])
+                   interpolation=["idw", "masked-trilinear"], sd=[0.5, 1.0], f0=[0.0],
+                   sampling=["slab-entry", "entry-exit-mean"])
+QUICK_JOINT = dict(lights=[24, 162], field_scale=[0.25, 1.0], sampling=["slab-entry", "entry-exit-mean"])
 MODES = ["fusion", "ambient", "transmitted", "dvr"]
 CLIP_MAX = 0.10  # the share of an object's pixels the default exposure may clip
 
@@ -156,18 +157,18 @@ def load_scenes(names, quick):
             if ct is None:
                 raw, spacing, origin = io.read_volume(CT)
                 raw, origin = crop_to_body(raw, spacing, origin)
-                v, sp = downsample_xy(raw, spacing, 6 if quick else 3)
+                v, sp = downsample_xy(raw, spacing, 6 if quick else 4)
                 ct = (v, sp, origin)
             v, sp, origin = ct
             op, col = core.preset(name, float(v.min()), float(v.max()))
             angles = [(0.0, -90.0), (40.0, -60.0)]
         elif name == "mr":
             raw, spacing, origin = read_mr(MR)
-            v, sp = downsample_xy(raw, spacing, 4 if quick else 2)
+            v, sp = downsample_xy(raw, spacing, 4)
             op, col = core.preset("mr-default", float(v.min()), float(v.max()))
             angles = [(0.0, 0.0), (30.0, -70.0)]
         elif name == "phantom":
-            v, sp, origin = phantom(48 if quick else 80)
+            v, sp, origin = phantom(48 if quick else 64)
             op, col = core.preset("ct-soft-tissue", float(v.min()), float(v.max()))
             angles = [(0.0, -90.0), (35.0, -50.0)]
         else:
@@ -187,9 +188,9 @@ def tf_kwargs(s):
 
 
 def compute_field(core, s, fkey, field_args):
-    lights, scale, precision, f0 = fkey
+    lights, scale, precision, f0, sampling = fkey
     return core.compute_field(s["volume"], lights=lights, field_scale=scale, precision=precision, f0=f0,
-                              **tf_kwargs(s), **field_args)
+                              sampling=sampling, **tf_kwargs(s), **field_args)
 
 
 def render(core, s, field, angle, size, cfg, render_args, backend="cpu", mode="fusion", exposure=None):
@@ -204,9 +205,11 @@ def render(core, s, field, angle, size, cfg, render_args, backend="cpu", mode="f
     return img, st
 
 
-def reference_image(core, s, angle, size, args, cache):
-    """The ground truth for one scene and angle (REFERENCE), cached on disk."""
-    which = REFERENCE if REFERENCE == "standin" else f"{REFERENCE}-{args.reference_directions}"
+def reference_image(core, s, angle, size, args, cache, directions=None):
+    """The ground truth for one scene and angle (REFERENCE), cached on disk under the
+    scene, angle, size and M."""
+    directions = directions or args.reference_directions
+    which = REFERENCE if REFERENCE == "standin" else f"{REFERENCE}-{directions}"
     path = cache / f"{s['name']}-{angle[0]:g}-{angle[1]:g}-{size}-{which}.npz"
     if path.exists():
         d = np.load(path)
@@ -214,7 +217,7 @@ def reference_image(core, s, angle, size, args, cache):
     t0 = time.perf_counter()
     if REFERENCE == "reference":
         img, _ = core.render_reference(s["volume"], width=size, height=size, azimuth=angle[0], elevation=angle[1],
-                                       directions=args.reference_directions, exposure=1.0,
+                                       directions=directions, exposure=1.0,
                                        sample_distance=REFERENCE_SD_FACTOR * s["h"], **tf_kwargs(s))
     else:
         field = standin_field(core, s)
@@ -225,6 +228,20 @@ def reference_image(core, s, angle, size, args, cache):
     cache.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(path, image=img, seconds=seconds)
     return img, seconds
+
+
+def convergence(core, s, args, cache, log):
+    """The ground truth's own error: the reference at the study's M against M =
+    --convergence-directions, first angle, at --convergence-size (the error per pixel does
+    not depend on the image size)."""
+    angle, size = s["angles"][0], args.convergence_size
+    img, t_m = reference_image(core, s, angle, size, args, cache)
+    ref, t_ref = reference_image(core, s, angle, size, args, cache, directions=args.convergence_directions)
+    c = compare(img, ref)
+    log(f"  {s['name']}: reference M = {args.reference_directions} against M = {args.convergence_directions} at "
+        f"{size}x{size}: RMSE {c['rmse']:.2e}, PSNR {c['psnr']:.1f} dB, SSIM {c['ssim']:.4f} ({t_m:.0f} s, {t_ref:.0f} s)")
+    return dict(scene=s["name"], angle=list(angle), size=size, directions=args.reference_directions,
+                against=args.convergence_directions, seconds=t_m, seconds_against=t_ref, **c)
 
 
 def standin_field(core, s):
@@ -310,19 +327,57 @@ def sample_points(core, s, angle, n_rays=28, n_interior=500, seed=1):
     return surface, interior
 
 
-def field_at(field, pts):
-    from scipy.ndimage import map_coordinates
-
-    vals = np.asarray(field.values)
-    idx = (pts - np.array(field.origin)) / np.array(field.spacing) - 0.5
-    return map_coordinates(vals, idx[:, ::-1].T, order=1, mode="nearest")
+def field_at(field, pts, interpolation):
+    """V at the points, interpolated as the CPU caster does (Field.at)."""
+    return field.at(np.asarray(pts, float), interpolation)
 
 
-def field_error(field, ref_field, pts):
+def reference_values(core, s, pts, directions):
+    """V_ref at the points: the reference's own gather (core.reference_transmittance)."""
+    if len(pts) == 0:
+        return np.zeros(0)
+    return core.reference_transmittance(s["volume"], np.asarray(pts, float), directions=directions,
+                                        **{k: v for k, v in tf_kwargs(s).items() if k != "color"})
+
+
+def field_error(field, ref_values, pts, interpolation):
+    """Mean |V - V_ref| / mean V_ref over the points."""
     if len(pts) == 0:
         return float("nan")
-    a, b = field_at(field, pts), field_at(ref_field, pts)
-    return float(np.mean(np.abs(a - b)) / max(np.mean(b), 1e-12))
+    a = field_at(field, pts, interpolation)
+    return float(np.mean(np.abs(a - ref_values)) / max(np.mean(ref_values), 1e-12))
+
+
+def field_bias(field, ref_values, pts, interpolation):
+    """mean V / mean V_ref - 1 over the points: + is too bright."""
+    if len(pts) == 0:
+        return float("nan")
+    return float(np.mean(field_at(field, pts, interpolation)) / max(np.mean(ref_values), 1e-12) - 1.0)
+
+
+def optical_depth(core, s, field_scale):
+    """The TF's optical depth per field cell at a field scale (core.optical_depth_per_cell)."""
+    kw = {k: v for k, v in tf_kwargs(s).items() if k != "color"}
+    return core.optical_depth_per_cell(s["volume"], field_scale=field_scale, **kw)
+
+
+def scene_points(core, s, args, cache, log):
+    """The visible surface and interior points of a scene and V_ref there, cached."""
+    path = cache / f"{s['name']}-points-{args.reference_directions}.npz"
+    if path.exists():
+        d = np.load(path)
+        return d["surface"], d["interior"], d["ref_surface"], d["ref_interior"]
+    points = [sample_points(core, s, a) for a in s["angles"]]
+    surface = np.concatenate([p[0] for p in points])
+    interior = points[0][1]
+    t0 = time.perf_counter()
+    ref_surface = reference_values(core, s, surface, args.reference_directions)
+    ref_interior = reference_values(core, s, interior, args.reference_directions)
+    log(f"  {s['name']}: V_ref at {len(surface)} surface and {len(interior)} interior points in "
+        f"{time.perf_counter() - t0:.1f} s")
+    cache.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, surface=surface, interior=interior, ref_surface=ref_surface, ref_interior=ref_interior)
+    return surface, interior, ref_surface, ref_interior
 
 
 # ---- the sweep ----------------------------------------------------------------------------------
@@ -334,7 +389,8 @@ def set_defaults(core):
     specs = {x["name"]: x["default"] for x in core.parameter_specs()}
     precision = re.search(r"precision: str = '(\w+)'", core.compute_field.__doc__).group(1)
     DEFAULT.update(lights=int(specs["NumberOfLights"]), field_scale=specs["FieldResolutionScale"], precision=precision,
-                   f0=specs["F0"], interpolation=core.render_defaults()["interpolation"])
+                   f0=specs["F0"], sampling=core.field_defaults()["sampling"],
+                   interpolation=core.render_defaults()["interpolation"])
 
 
 def configurations(base, quick, presets):
@@ -343,7 +399,7 @@ def configurations(base, quick, presets):
 
     def add(label, knob, **over):
         c = dict(base, **over)
-        key = tuple(c[k] for k in ("lights", "field_scale", "precision", "f0", "interpolation", "sd"))
+        key = tuple(c[k] for k in CFG_KEYS)
         if key not in cfgs:
             cfgs[key] = dict(c, label=label, knob=knob)
 
@@ -353,10 +409,12 @@ def configurations(base, quick, presets):
             add(f"{knob}={value:g}" if not isinstance(value, str) else f"{knob}={value}", knob, **{knob: value})
     for lights in joint["lights"]:
         for scale in joint["field_scale"]:
-            add(f"lights={lights},scale={scale:g}", "joint", lights=lights, field_scale=scale)
+            for sampling in joint["sampling"]:
+                add(f"lights={lights},scale={scale:g},{sampling}", "joint", lights=lights, field_scale=scale,
+                    sampling=sampling)
     for q in presets:
         add(f"preset {q['name']}", "preset", lights=q["lights"], field_scale=q["field_scale"],
-            precision=q["precision"], interpolation=q["interpolation"],
+            precision=q["precision"], interpolation=q["interpolation"], sampling=q.get("sampling", base["sampling"]),
             sd=(q["sample_distance"] / 1.0 if q["sample_distance"] > 0 else 0.5))
     # Field-sharing configurations next to each other: each field is computed once.
     return sorted(cfgs.values(), key=lambda c: tuple(str(c[k]) for k in FIELD_KEYS))
@@ -366,21 +424,20 @@ def run_scene(core, s, cfgs, args, cache, rows, log):
     size = args.size
     refs = [reference_image(core, s, a, size, args, cache) for a in s["angles"]]
     log(f"  {s['name']}: reference ({REFERENCE}) {sum(r[1] for r in refs):.1f} s for {len(refs)} angles")
-    ref_field = standin_field(core, s)
-    points = [sample_points(core, s, a) for a in s["angles"]]
-    surface = np.concatenate([p[0] for p in points])
-    interior = points[0][1]
+    surface, interior, ref_surface, ref_interior = scene_points(core, s, args, cache, log)
     current_key, field = None, None
     for cfg in cfgs:
         fkey = tuple(cfg[k] for k in FIELD_KEYS)
         if fkey != current_key:
             field = compute_field(core, s, fkey, args.field_args)
             current_key = fkey
-        row = dict(scene=s["name"], label=cfg["label"], knob=cfg["knob"],
-                   **{k: cfg[k] for k in ("lights", "field_scale", "precision", "f0", "interpolation", "sd")},
+        row = dict(scene=s["name"], label=cfg["label"], knob=cfg["knob"], **{k: cfg[k] for k in CFG_KEYS},
                    precompute_s=field.seconds, field_bytes=int(field.bytes), field_dims=list(field.dims),
-                   err_surface=field_error(field, ref_field, surface),
-                   err_interior=field_error(field, ref_field, interior))
+                   field_spacing=list(field.spacing),
+                   err_surface=field_error(field, ref_surface, surface, cfg["interpolation"]),
+                   err_interior=field_error(field, ref_interior, interior, cfg["interpolation"]),
+                   bias_surface=field_bias(field, ref_surface, surface, cfg["interpolation"]),
+                   optical_depth=optical_depth(core, s, cfg["field_scale"]))
         metrics, cpu_ms = [], []
         for angle, (ref, _) in zip(s["angles"], refs):
             img, st = render(core, s, field, angle, size, cfg, args.render_args)
@@ -398,14 +455,9 @@ def run_scene(core, s, cfgs, args, cache, rows, log):
         log(f"    {cfg['label']:<28} pre {row['precompute_s']:6.2f} s  cpu {row['cpu_ms']:7.1f} ms  "
             f"gpu {row['gpu_ms'] or float('nan'):7.1f} ms  PSNR {row['psnr']:5.2f}  SSIM {row['ssim']:.4f}  "
             f"field err surf {row['err_surface']:.3f} int {row['err_interior']:.3f}")
-    row = dict(scene=s["name"], label="reference", knob="reference", reference_seconds=sum(r[1] for r in refs))
-    row.update(precompute_s=ref_field.seconds, field_bytes=int(ref_field.bytes))
-    if REFERENCE == "reference":  # how far the converged field itself is from the reference
-        conv = []
-        for angle, (ref, _) in zip(s["angles"], refs):
-            img, _ = render(core, s, ref_field, angle, size, dict(DEFAULT, sd=REFERENCE_SD_FACTOR), args.render_args)
-            conv.append(compare(img, ref))
-        row.update({f"converged_{k}": float(np.mean([c[k] for c in conv])) for k in ("rmse", "psnr", "ssim")})
+    row = dict(scene=s["name"], label="reference", knob="reference", reference_seconds=sum(r[1] for r in refs),
+               precompute_s=float("nan"), field_bytes=0, surface_points=len(surface), interior_points=len(interior),
+               mean_vref_surface=float(np.mean(ref_surface)) if len(surface) else float("nan"))
     rows.append(row)
 
 
@@ -453,22 +505,24 @@ def exposure_check(core, s, field, exposure, args):
 
 
 def artefacts(core, s, args, cache):
-    """Ripple of the ambient-only image per field scale and interpolation (ct-skin)."""
+    """Ripple of the fused image against the reference image (cached by run_scene), per
+    field scale, sampling rule and interpolation (ct-skin, first angle, 72 lights). The
+    transmitted term is the same in both renderers, so the ripple is the ambient term's."""
     angle = s["angles"][0]
-    ref_field = standin_field(core, s)
-    refimg, _ = core.render(s["volume"], field=ref_field, width=args.size, height=args.size, azimuth=angle[0],
-                            elevation=angle[1], mode="ambient", sample_distance=0.5 * s["h"], exposure=1.0,
-                            **tf_kwargs(s))
+    refimg, _ = reference_image(core, s, angle, args.size, args, cache)
     out = []
     imgs = {"reference": refimg}
     for scale in (1.0, 0.5, 0.25):
-        field = compute_field(core, s, (72, scale, "float32", 0.0), args.field_args)
-        for interp in ("idw", "masked-trilinear", "trilinear"):
-            cfg = dict(DEFAULT, interpolation=interp)
-            img, _ = render(core, s, field, angle, args.size, cfg, args.render_args, mode="ambient")
-            out.append(dict(scene=s["name"], field_scale=scale, interpolation=interp, ripple=ripple(img, refimg),
-                            ripple_dvr=None, precompute_s=field.seconds))
-            imgs[(scale, interp)] = img
+        for sampling in ("slab-entry", "entry-exit-mean"):
+            field = compute_field(core, s, (72, scale, "float32", 0.0, sampling), args.field_args)
+            for interp in ("idw", "masked-trilinear", "trilinear"):
+                if sampling != "slab-entry" and interp != "masked-trilinear":
+                    continue
+                cfg = dict(DEFAULT, interpolation=interp)
+                img, _ = render(core, s, field, angle, args.size, cfg, args.render_args)
+                out.append(dict(scene=s["name"], field_scale=scale, sampling=sampling, interpolation=interp,
+                                ripple=ripple(img, refimg), precompute_s=field.seconds))
+                imgs[(scale, interp) if sampling == "slab-entry" else (scale, interp, sampling)] = img
     return out, imgs
 
 
@@ -495,11 +549,10 @@ def validate(core, scenes, presets, args, out, cache, log):
             cache.mkdir(parents=True, exist_ok=True)
             np.savez_compressed(path, image=ref, seconds=seconds)
         log(f"  {s['name']}: reference renderer {size}x{size}, M = {m}: {seconds:.0f} s")
-        cands = [("converged field (2048 lights, scale 1), step h/4", (2048, 1.0, "float32", 0.0), "masked-trilinear",
-                  REFERENCE_SD_FACTOR)]
-        cands += [(f"preset {q['name']}", (q["lights"], q["field_scale"], q["precision"], 0.0), q["interpolation"], 0.5)
-                  for q in presets]
-        cands += [("former default (72 lights, scale 0.5)", (72, 0.5, "float32", 0.0), "masked-trilinear", 0.5)]
+        cands = [("converged field (2048 lights, scale 1), step h/4", (2048, 1.0, "float32", 0.0, "slab-entry"),
+                  "masked-trilinear", REFERENCE_SD_FACTOR)]
+        cands += [(f"preset {q['name']}", (q["lights"], q["field_scale"], q["precision"], 0.0, DEFAULT["sampling"]),
+                   q["interpolation"], 0.5) for q in presets]
         for label, fkey, interp, sd in cands:
             field = standin_field(core, s) if fkey[0] == 2048 else compute_field(core, s, fkey, args.field_args)
             img, _ = render(core, s, field, angle, size, dict(interpolation=interp, sd=sd), args.render_args)
@@ -585,7 +638,7 @@ def plot(rows, out_png):
     plt.close(fig)
 
 
-def montage(cache, rows, scenes, presets, out_png, artefact_imgs):
+def montage(cache, rows, scenes, presets, out_png, artefact_imgs, args):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -597,7 +650,7 @@ def montage(cache, rows, scenes, presets, out_png, artefact_imgs):
                              squeeze=False)
     for i, s in enumerate(scenes):
         a = s["angles"][0]
-        ref = np.load(next(cache.glob(f"{s['name']}-{a[0]:g}-{a[1]:g}-*-{REFERENCE}*.npz")))["image"]
+        ref, _ = reference_image(None, s, a, args.size, args, cache)  # cached by run_scene
         axes[i][0].imshow(np.clip(ref[..., :3], 0, 1))
         axes[i][0].set_title(f"{s['name']}: reference", fontsize=7)
         for k, n in enumerate(names):
@@ -618,11 +671,11 @@ def montage(cache, rows, scenes, presets, out_png, artefact_imgs):
     if artefact_imgs:
         r = len(scenes)
         keys = ["reference", (1.0, "masked-trilinear"), (0.5, "masked-trilinear"), (0.25, "masked-trilinear"),
-                (0.5, "idw"), (0.5, "trilinear"), (1.0, "idw")]
+                (0.5, "idw"), (0.5, "trilinear"), (0.5, "masked-trilinear", "entry-exit-mean")]
         for k, key in enumerate(keys[:cols]):
             img = artefact_imgs[key]
             axes[r][k].imshow(np.clip(img[..., :3], 0, 1))
-            axes[r][k].set_title("ct-skin ambient: " + (key if isinstance(key, str) else f"scale {key[0]:g} {key[1]}"),
+            axes[r][k].set_title("ct-skin: " + (key if isinstance(key, str) else f"scale {key[0]:g} " + " ".join(key[1:])),
                                  fontsize=6)
     for ax in axes.flat:
         ax.set_xticks([])
@@ -635,6 +688,7 @@ def montage(cache, rows, scenes, presets, out_png, artefact_imgs):
 def matches(row, q):
     return (row["lights"] == q["lights"] and row["field_scale"] == q["field_scale"] and row["precision"] == q["precision"]
             and row["interpolation"] == q["interpolation"] and row["f0"] == 0.0
+            and row.get("sampling", DEFAULT["sampling"]) == q.get("sampling", DEFAULT["sampling"])
             and abs(row["sd"] - (0.5 if q["sample_distance"] == 0 else row["sd"])) < 1e-9)
 
 
@@ -658,16 +712,21 @@ def write_report(result, out_md):
              f"{info['field_args'] or 'none'}, render arguments {info['render_args'] or 'none'}.",
              "- Error: PSNR and SSIM (scikit-image) over the object's pixels against the ground truth, mean over "
              "the camera angles; field error: mean |V - V_ref| / mean V_ref at visible surface points (accumulated "
-             "opacity 0.5 along camera rays) and at random interior voxels of non-zero opacity, V_ref being the "
-             "converged field (2048 lights, scale 1). Frame ms: CPU fusion caster (all threads), and the shader "
+             "opacity 0.5 along camera rays) and at random interior voxels of non-zero opacity, V_ref the "
+             "reference's own gather at those points (core.reference_transmittance, the same M), V the field "
+             "interpolated as the renderer does (Field.at); bias: mean V / mean V_ref - 1. Frame ms: CPU fusion caster (all threads), and the shader "
              "through the headless GL host on EGL (median of 3 draws). Field memory: Field.bytes.", ""]
     notes = ROOT / "bench" / "tradeoff_notes.md"
     if notes.exists():  # the conclusions drawn from the run, kept by hand (re-runs keep them)
         lines += [notes.read_text().rstrip(), ""]
+    lines += convergence_section(result)
     lines += knob_section(rows, info["scenes"])
     for scene in info["scenes"]:
         lines += scene_table(rows, scene)
     lines += validation_section(pathlib.Path(out_md).parent)
+    model = pathlib.Path(out_md).parent / "tradeoff-error-model.md"
+    if model.exists():  # bench/error_model.py's fit and budget check on this run's JSON
+        lines += [model.read_text().rstrip(), ""]
     lines += brightness_section(result)
     lines += artefact_section(result)
     lines += presets_section(result)
@@ -682,22 +741,32 @@ def scene_table(rows, scene):
     f_pre, f_cpu = set(pareto(pts_pre)), set(pareto(pts_cpu))
     out = [f"## {scene}", "",
            f"Ground truth: {ref.get('reference_seconds', float('nan')):.1f} s for its images (cached runs count the "
-           "first run's time); the converged field (2048 lights, scale 1) took "
-           f"{ref.get('precompute_s', float('nan')):.1f} s and {ref.get('field_bytes', 0) / 2**20:.1f} MiB"
-           + (f", and rendered at step h/4 it is {ref['converged_psnr']:.2f} dB PSNR, SSIM {ref['converged_ssim']:.4f} "
-              "from the reference." if "converged_psnr" in ref else "."), "",
-           "| configuration | lights | scale | precision | interp. | sd/h | F0 | precompute s | field MiB | CPU ms | "
-           "GPU ms | field err surface | field err interior | RMSE | PSNR dB | SSIM | front |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           f"first run's time); field errors at {ref.get('surface_points', 0)} visible surface points (mean V_ref "
+           f"{ref.get('mean_vref_surface', float('nan')):.3f}) and {ref.get('interior_points', 0)} interior points.", "",
+           "| configuration | lights | scale | precision | sampling | interp. | sd/h | F0 | precompute s | field MiB | "
+           "CPU ms | GPU ms | field err surface | bias surface | field err interior | RMSE | PSNR dB | SSIM | front |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for i, r in enumerate(rs):
         front = ("P" if i in f_pre else "") + ("F" if i in f_cpu else "")
-        out.append(f"| {r['label']} | {r['lights']} | {r['field_scale']:g} | {r['precision']} | {r['interpolation']} | "
-                   f"{r['sd']:g} | {r['f0']:g} | {fmt(r['precompute_s'], '.2f')} | {r['field_bytes'] / 2**20:.1f} | "
-                   f"{fmt(r['cpu_ms'], '.0f')} | {fmt(r['gpu_ms'], '.0f')} | {fmt(r['err_surface'], '.3f')} | "
+        out.append(f"| {r['label']} | {r['lights']} | {r['field_scale']:g} | {r['precision']} | {r['sampling']} | "
+                   f"{r['interpolation']} | {r['sd']:g} | {r['f0']:g} | {fmt(r['precompute_s'], '.2f')} | "
+                   f"{r['field_bytes'] / 2**20:.2f} | {fmt(r['cpu_ms'], '.0f')} | {fmt(r['gpu_ms'], '.0f')} | "
+                   f"{fmt(r['err_surface'], '.3f')} | {fmt(r.get('bias_surface'), '+.3f')} | "
                    f"{fmt(r['err_interior'], '.3f')} | {r['rmse']:.4f} | {r['psnr']:.2f} | {r['ssim']:.4f} | {front} |")
     out += ["", "front: P on the Pareto front of error (1 - SSIM) against precompute time, F against CPU frame "
             "time.", ""]
     return out
+
+
+def convergence_section(result):
+    c = result.get("convergence")
+    if not c:
+        return []
+    return ["## The ground truth's own error", "",
+            f"The reference at the study's M = {c['directions']} against M = {c['against']} ({c['scene']}, first "
+            f"angle, {c['size']}x{c['size']}, object pixels): RMSE {c['rmse']:.2e}, PSNR {c['psnr']:.1f} dB, "
+            f"SSIM {c['ssim']:.4f} ({c['seconds']:.0f} s and {c['seconds_against']:.0f} s). Differences from "
+            "the ground truth smaller than this are not resolved by the study.", ""]
 
 
 def knob_section(rows, scenes):
@@ -757,12 +826,14 @@ def artefact_section(result):
     if not a:
         return []
     out = ["## Artefacts: ripple of the ambient term", "",
-           "RMS of the high-pass difference (image minus its Gaussian blur, 2 px) between the ambient-only image "
-           "and the converged field's, over the object's pixels, on the scene's first angle (72 lights). The "
+           "RMS of the high-pass difference (image minus its Gaussian blur, 2 px) between the fused image "
+           "and the reference image, over the object's pixels, on the scene's first angle (72 lights; the "
+           "transmitted term is the same in both, so the ripple is the ambient term's). The "
            "wood-grain contours show up as ripple; the montage's last row shows the images.", "",
-           "| scene | field scale | interpolation | ripple | precompute s |", "|---|---|---|---|---|"]
+           "| scene | field scale | sampling | interpolation | ripple | precompute s |", "|---|---|---|---|---|---|"]
     for r in a:
-        out.append(f"| {r['scene']} | {r['field_scale']:g} | {r['interpolation']} | {r['ripple']:.4f} | "
+        out.append(f"| {r['scene']} | {r['field_scale']:g} | {r.get('sampling', '-')} | {r['interpolation']} | "
+                   f"{r['ripple']:.4f} | "
                    f"{r['precompute_s']:.2f} |")
     return out + [""]
 
@@ -798,15 +869,19 @@ def parse_kv(items):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--size", type=int, default=None, help="image side (default 160, --quick 96)")
+    ap.add_argument("--size", type=int, default=None, help="image side (default 96, --quick 64)")
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--cache", default=str(ROOT / "out" / "bench-tradeoff"))
     ap.add_argument("--scenes", default="ct-bone,ct-skin,mr,phantom")
     ap.add_argument("--base", action="append", help="KEY=VALUE,...: the setting to vary around")
     ap.add_argument("--field-arg", dest="field_args", action="append", help="KEY=VALUE for compute_field()")
     ap.add_argument("--render-arg", dest="render_args", action="append", help="KEY=VALUE for render()")
-    ap.add_argument("--reference-directions", type=int, default=256,
-                    help="M of the reference renderer (default 256; the core's default is 512)")
+    ap.add_argument("--reference-directions", type=int, default=64,
+                    help="M of the reference renderer (default 64, its error measured by the convergence check "
+                    "against --convergence-directions; the core's default is 512)")
+    ap.add_argument("--convergence-directions", type=int, default=512)
+    ap.add_argument("--convergence-size", type=int, default=48)
+    ap.add_argument("--no-convergence", action="store_true")
     ap.add_argument("--exposure", type=float, default=None, help="the default exposure to check (default: measured)")
     ap.add_argument("--no-gpu", action="store_true")
     ap.add_argument("--keep-images", action="store_true", help="keep every angle's images (default: the first)")
@@ -822,16 +897,18 @@ def main():
         result = json.loads(pathlib.Path(args.report).read_text())
         write_report(result, out / f"{stem}.md")
         return 0
-    args.size = args.size or (96 if args.quick else 160)
+    args.size = args.size or (64 if args.quick else 96)
     args.field_args, args.render_args = parse_kv(args.field_args), parse_kv(args.render_args)
     from shadowless import core
 
     t0 = time.time()
     info = dict(command="bench/bench_tradeoff.py " + " ".join(sys.argv[1:]), machine=machine_info(), quick=args.quick,
                 size=args.size, reference=REFERENCE, field_args=args.field_args, render_args=args.render_args,
+                reference_directions=args.reference_directions,
                 reference_text="the converged field, 2048 lights, field scale 1, float32, F0 0, through the CPU "
                 "fusion caster at sample distance h/4" if REFERENCE == "standin" else
-                f"core.render_reference, {args.reference_directions} gather directions, camera-ray step h/4")
+                f"core.render_reference, M = {args.reference_directions} gather directions, camera-ray step h/4, "
+                "no field")
     set_defaults(core)
     base = dict(DEFAULT, **parse_kv(args.base))
     info["base"] = base
@@ -849,6 +926,8 @@ def main():
         f"load {info['machine']['load_before'][0]:.1f}")
     rows = []
     result = dict(info=info, rows=rows)
+    if REFERENCE == "reference" and not args.no_convergence:
+        result["convergence"] = convergence(core, scenes[0], args, cache, log)
     b, checks, fields = {}, {}, {}
     for s in scenes:
         log(f"{s['name']}: {s['volume'].shape[::-1]} points, spacing {s['spacing']}")
@@ -880,7 +959,7 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{stem}.json").write_text(json.dumps(result, indent=1, default=float) + "\n")
     plot(rows, out / f"{stem}.png")
-    montage(cache, rows, scenes, presets, out / f"{stem}-montage.png", artefact_imgs)
+    montage(cache, rows, scenes, presets, out / f"{stem}-montage.png", artefact_imgs, args)
     write_report(result, out / f"{stem}.md")
     log(f"wrote {out / (stem + '.md')}, .json, .png, -montage.png in {info['seconds'] / 60:.1f} min")
     return 0
