@@ -752,6 +752,16 @@ double vtkAmbientFieldVolumeRepresentation::GetMemoryLimitGiB()
   return this->Mapper->GetMemoryLimitGiB();
 }
 
+void vtkAmbientFieldVolumeRepresentation::SetMaxFieldError(double value)
+{
+  this->Mapper->SetMaxFieldError(value);
+}
+
+double vtkAmbientFieldVolumeRepresentation::GetMaxFieldError()
+{
+  return this->Mapper->GetMaxFieldError();
+}
+
 //----------------------------------------------------------------------------
 void vtkAmbientFieldVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {

@@ -118,6 +118,8 @@ public:
   int GetNumberOfThreads();
   void SetMemoryLimitGiB(double value);
   double GetMemoryLimitGiB();
+  void SetMaxFieldError(double value);
+  double GetMaxFieldError();
   void SetKeyLights(int value);
   int GetKeyLights();
   void SetTransmittedReading(int value);

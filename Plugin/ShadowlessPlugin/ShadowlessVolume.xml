@@ -202,6 +202,13 @@
         <IntRangeDomain name="range" min="0" max="256" />
         <Documentation>Threads for the precompute and the CPU backend; 0 uses every core.</Documentation>
       </IntVectorProperty>
+      <DoubleVectorProperty name="MaxFieldError"
+                            command="SetMaxFieldError"
+                            number_of_elements="1"
+                            default_values="0">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Error budget: the largest relative error of the ambient field at the visible points to accept (0.01 = 1%). Above 0 it picks the cheapest Number Of Lights, Field Resolution Scale and Field Precision that the trade study's error model predicts to meet it for this volume and transfer function, in place of those properties and the quality preset (which keep their values and apply again at 0); with a warning when none is predicted to meet it (then the most accurate is used). 0 (default) turns it off. Recomputes the field.</Documentation>
+      </DoubleVectorProperty>
       <DoubleVectorProperty name="MemoryLimitGiB"
                             command="SetMemoryLimitGiB"
                             number_of_elements="1"
@@ -285,6 +292,7 @@
           <Property name="TransmittedReading" />
           <Property name="RenderBackend" />
           <Property name="NumberOfThreads" />
+          <Property name="MaxFieldError" />
           <Property name="MemoryLimitGiB" />
           <Property name="LightCutFaces" />
           <Property name="AsynchronousPrecompute" />

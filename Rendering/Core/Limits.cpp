@@ -54,6 +54,11 @@ const std::vector<ParameterSpec>& parameterSpecs()
       "1: the region clipping planes and cropping remove is empty to the light too, so a cut "
       "face is lit as if the data were removed (a plane change then recomputes the field); "
       "0: only the rays are cut." },
+    // Sets the field's lights, scale and precision (ErrorBudget.h) when above 0.
+    { "MaxFieldError", MaxFieldErrorMin, MaxFieldErrorMax, MaxFieldErrorDefault, false, true,
+      "Error budget: the largest relative field error at the visible points to accept (0.01 = 1%); "
+      "above 0 it picks the cheapest NumberOfLights, FieldResolutionScale and FieldPrecision the "
+      "error model predicts to meet it, over the quality preset and those properties; 0 turns it off." },
     // Not a field input: it decides whether a precompute may run, not what it computes.
     { "MemoryLimitGiB", MemoryLimitGiBMin, MemoryLimitGiBMax, MemoryLimitGiBDefault, false, false,
       memoryLimitDoc() },
@@ -69,12 +74,13 @@ const std::vector<QualityPresetValues>& qualityPresets()
   // defaults (TestQualityPresets checks it); docs/tradeoff.md gives each row's measured
   // error and cost.
   static const std::vector<QualityPresetValues> presets = {
-    // Interactive: the cheapest point of the front before the quarter grid's 5 dB drop;
-    // float16 halves the memory at no measured error.
+    // Interactive: 24 lights on the half grid, on the front against the reference renderer
+    // (within 0.1 dB of 72 lights there); float16 halves the memory at no measured error.
     { 0, 24, 0.5, 1, 1, SampleDistanceDefault },
     { 1, NumberOfLightsDefault, 1.0 / FieldResolutionDivisorDefault, 0, 1, SampleDistanceDefault },
-    // High: the front's most accurate measured point; more lights buy nothing measurable.
-    { 2, 162, 1.0, 0, 1, SampleDistanceDefault },
+    // High: the full grid, the front's most accurate measured point against the reference
+    // renderer; 162 lights measured within 0.06 dB of 72 there for 2 to 4 times the precompute.
+    { 2, NumberOfLightsDefault, 1.0, 0, 1, SampleDistanceDefault },
   };
   return presets;
 }

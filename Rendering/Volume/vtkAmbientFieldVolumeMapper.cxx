@@ -27,6 +27,7 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/CutRegion.h"
 #include "shadowless/Enums.h"
+#include "shadowless/ErrorBudget.h"
 #include "shadowless/FusionPass.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/KeyLights.h"
@@ -93,6 +94,7 @@ SHADOWLESS_CLAMPED_SETTER(Exposure, double)
 SHADOWLESS_CLAMPED_SETTER(SampleDistance, double)
 SHADOWLESS_CLAMPED_SETTER(EarlyTerminationThreshold, double)
 SHADOWLESS_CLAMPED_SETTER(LightCutFaces, vtkTypeBool)
+SHADOWLESS_CLAMPED_SETTER(MaxFieldError, double)
 
 #undef SHADOWLESS_CLAMPED_SETTER
 
@@ -183,7 +185,7 @@ double parameterValue(vtkAmbientFieldVolumeMapper* m, const std::string& name)
     SHADOWLESS_GETTER(LightSet), SHADOWLESS_GETTER(DiscRadiusScale), SHADOWLESS_GETTER(F0),
     SHADOWLESS_GETTER(Epsilon), SHADOWLESS_GETTER(SpawnEpsilon),
     SHADOWLESS_GETTER(ReflectionGenerations), SHADOWLESS_GETTER(FieldResolutionScale),
-    SHADOWLESS_GETTER(FieldPrecision), SHADOWLESS_GETTER(FieldSampling) };
+    SHADOWLESS_GETTER(FieldPrecision), SHADOWLESS_GETTER(FieldSampling), SHADOWLESS_GETTER(MaxFieldError) };
 #undef SHADOWLESS_GETTER
   const auto it = getters.find(name);
   if (it == getters.end())
@@ -396,6 +398,11 @@ vtkAmbientFieldVolumeMapper::vtkAmbientFieldVolumeMapper()
   , ShadowComputeCount(0)
   , LastShadowSeconds(0.0)
   , MemoryLimitGiB(lim::MemoryLimitGiBDefault)
+  , MaxFieldError(lim::MaxFieldErrorDefault)
+  , LastPredictedFieldError(-1.0)
+  , LastBudgetNumberOfLights(0)
+  , LastBudgetFieldResolutionScale(0.0)
+  , LastBudgetFieldPrecision(-1)
   , LightCutFaces(lim::LightCutFacesDefault)
   , AutoAdjustSampleDistances(0)
   , LockSampleDistanceToInputSpacing(0)
@@ -1272,6 +1279,7 @@ void vtkAmbientFieldVolumeMapper::StartPrecomputeJob(const FieldKey& key)
   Internals::Job* j = job.get();
   shadowless::AmbientFieldParams p = fieldParams(this);
   p.cut = in.lightingCut;
+  this->ApplyErrorBudget(p, job->view, job->table);
   if (this->NumberOfThreads == 0)
   {
     // Leave one core to the thread that keeps drawing (and to a software rasteriser).
@@ -1304,6 +1312,7 @@ bool vtkAmbientFieldVolumeMapper::ComputeFieldNow(const FieldKey& key)
   Internals& in = *this->Internal;
   shadowless::AmbientFieldParams p = fieldParams(this);
   p.cut = in.lightingCut;
+  this->ApplyErrorBudget(p, in.fieldVolume(), in.table);
   this->AbortExecute = 0;
   p.progress = [this](double f)
   {
@@ -1361,6 +1370,34 @@ void vtkAmbientFieldVolumeMapper::StoreComputedField()
   ++this->PrecomputeCount;
   this->LastPrecomputeSeconds = in.field.seconds;
   this->FieldMemoryBytes = static_cast<vtkIdType>(in.field.bytes());
+}
+
+//------------------------------------------------------------------------------
+void vtkAmbientFieldVolumeMapper::ApplyErrorBudget(
+  shadowless::AmbientFieldParams& p, const shadowless::VolumeView& view, const shadowless::TransferTable& table)
+{
+  if (this->MaxFieldError <= 0.0)
+  {
+    this->LastPredictedFieldError = -1.0;
+    this->LastBudgetNumberOfLights = 0;
+    this->LastBudgetFieldResolutionScale = 0.0;
+    this->LastBudgetFieldPrecision = -1;
+    return;
+  }
+  const shadowless::ErrorBudgetChoice c = shadowless::chooseFieldSetting(this->MaxFieldError, view, table, p.sampling);
+  p.numberOfLights = c.setting.lights;
+  p.resolutionDivisor = c.setting.divisor;
+  p.precision = c.setting.precision;
+  this->LastPredictedFieldError = c.predictedError;
+  this->LastBudgetNumberOfLights = c.setting.lights;
+  this->LastBudgetFieldResolutionScale = 1.0 / c.setting.divisor;
+  this->LastBudgetFieldPrecision = static_cast<int>(c.setting.precision);
+  if (!c.met)
+  {
+    vtkWarningMacro("MaxFieldError " << this->MaxFieldError << ": no setting is predicted to meet it; using the "
+                                     << "most accurate (" << c.setting.lights << " lights, field scale "
+                                     << 1.0 / c.setting.divisor << "), predicted " << c.predictedError);
+  }
 }
 
 //------------------------------------------------------------------------------
@@ -1776,6 +1813,8 @@ void vtkAmbientFieldVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
      << (this->Internal->job ? " (a precompute is pending)" : "") << "\n";
   os << indent << "RenderBackend: " << (this->RenderBackend == GPU ? "GPU" : "CPU") << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "MaxFieldError: " << this->MaxFieldError << (this->MaxFieldError > 0 ? "" : " (off)") << "\n";
+  os << indent << "LastPredictedFieldError: " << this->LastPredictedFieldError << "\n";
   os << indent << "MemoryLimitGiB: " << this->MemoryLimitGiB << (this->MemoryLimitGiB > 0 ? "" : " (automatic)")
      << "\n";
   os << indent << "ClampColorToOpacity: " << this->ClampColorToOpacity << "\n";

@@ -60,6 +60,9 @@
 namespace shadowless
 {
 struct KeyLightFrame;
+struct AmbientFieldParams;
+struct VolumeView;
+class TransferTable;
 }
 class vtkRenderWindowInteractor;
 class vtkDataArray;
@@ -144,6 +147,36 @@ public:
   void SetQualityPresetToInteractive() { this->SetQualityPreset(INTERACTIVE); }
   void SetQualityPresetToBalanced() { this->SetQualityPreset(BALANCED); }
   void SetQualityPresetToHigh() { this->SetQualityPreset(HIGH); }
+  ///@}
+
+  ///@{
+  /**
+   * Error budget: the largest relative error of the field at the visible points to accept,
+   * 0 to 1 (0.01 = 1%; default 0, off). Above 0 every precompute uses the cheapest light
+   * count, field scale and precision that the error model fitted on the trade study
+   * predicts to meet it for the current volume and transfer function
+   * (shadowless::chooseFieldSetting, docs/tradeoff.md "The error budget"), in place of
+   * NumberOfLights, FieldResolutionScale and FieldPrecision, whatever set those (the
+   * quality preset or the properties); the properties keep their values and apply again
+   * at 0. When no setting is predicted to meet it the most accurate one is used with a
+   * warning. GetLastPredictedFieldError() and GetLastBudget*() report the choice.
+   * Invalidates the field.
+   */
+  virtual void SetMaxFieldError(double);
+  vtkGetMacro(MaxFieldError, double);
+  static double GetMaxFieldErrorMinValue();
+  static double GetMaxFieldErrorMaxValue();
+  ///@}
+
+  ///@{
+  /**
+   * Read-only, after a precompute with MaxFieldError > 0 (else -1, 0, 0, -1): the error
+   * model's prediction for the setting the budget chose, and that setting.
+   */
+  vtkGetMacro(LastPredictedFieldError, double);
+  vtkGetMacro(LastBudgetNumberOfLights, int);
+  vtkGetMacro(LastBudgetFieldResolutionScale, double);
+  vtkGetMacro(LastBudgetFieldPrecision, int);
   ///@}
 
   ///@{
@@ -706,6 +739,11 @@ protected:
   int ShadowComputeCount;
   double LastShadowSeconds;
   double MemoryLimitGiB;
+  double MaxFieldError;
+  double LastPredictedFieldError;
+  int LastBudgetNumberOfLights;
+  double LastBudgetFieldResolutionScale;
+  int LastBudgetFieldPrecision;
   vtkTypeBool LightCutFaces;
   vtkTypeBool AutoAdjustSampleDistances;
   vtkTypeBool LockSampleDistanceToInputSpacing;
@@ -769,6 +807,9 @@ private:
   /// RefreshField()'s two ways to a new field: on this thread, or on a worker thread.
   bool ComputeFieldNow(const FieldKey& key);
   void StartPrecomputeJob(const FieldKey& key);
+  /// MaxFieldError > 0: the budget's lights, divisor and precision into p (both paths).
+  void ApplyErrorBudget(
+    shadowless::AmbientFieldParams& p, const shadowless::VolumeView& view, const shadowless::TransferTable& table);
   void OnPrecomputeTimer(vtkObject* caller, unsigned long event, void* data);
   void StopPrecomputeTimer();
   /// Takes the field now in the internals' `field` as the current one (both paths).

@@ -18,6 +18,7 @@
 // Python function's name where the module calls the core's checks (prefixed()).
 #include "shadowless/AmbientField.h"
 #include "shadowless/Enums.h"
+#include "shadowless/ErrorBudget.h"
 #include "shadowless/FusionRayCaster.h"
 #include "shadowless/Interpolation.h"
 #include "shadowless/KeyLights.h"
@@ -1232,6 +1233,93 @@ py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object o
   return py::make_tuple(imageArray(fn, image, width, height), s);
 }
 
+/// V_ref(p) of the reference's gather at caller-given points (n, 3), dataset coordinates:
+/// the exact mean transmittance the field approximates (the trade study's field error).
+py::array_t<double> referenceTransmittanceArg(py::object volume, py::object points, py::object spacing,
+  py::object origin, py::object opacity, py::object color, double unitDistance, py::object scalarRange,
+  int directions, double shadowStep, double shadowCutoff)
+{
+  const std::string fn = "reference_transmittance";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+  auto pts = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(points);
+  if (!pts || pts.ndim() != 2 || pts.shape(1) != 3)
+  {
+    throw py::value_error(fn + ": points must be an array of shape (n, 3)");
+  }
+  ReferenceParams ref;
+  ref.directions = directions;
+  ref.shadowStep = shadowStep;
+  ref.shadowCutoff = shadowCutoff;
+  const py::ssize_t n = pts.shape(0);
+  py::array_t<double> out(n);
+  const double* in = pts.data();
+  double* o = out.mutable_data();
+  prefixed(fn, [&] {
+    py::gil_scoped_release release;
+    const TransferTable table(tf, range[0], range[1]);
+    const ReferenceAmbient gather(vol.view, table, ref);
+    for (py::ssize_t i = 0; i < n; ++i)
+    {
+      o[i] = gather.meanTransmittance(glm::dvec3(in[3 * i], in[3 * i + 1], in[3 * i + 2]));
+    }
+  });
+  return out;
+}
+
+// ---- the error budget (ErrorBudget.h) --------------------------------------------------
+
+py::dict settingDict(const FieldSetting& s)
+{
+  py::dict d;
+  d["lights"] = s.lights;
+  d["field_scale"] = 1.0 / s.divisor;
+  d["precision"] = precisionName(s.precision);
+  return d;
+}
+
+double opticalDepthArg(py::object volume, double cellSize, double fieldScale, py::object spacing, py::object origin,
+  py::object opacity, double unitDistance, py::object scalarRange)
+{
+  const std::string fn = "optical_depth_per_cell";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, py::none(), unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+  const double cell = cellSize > 0.0 ? cellSize
+                                     : std::min(vol.view.spacing.x, vol.view.spacing.y) * divisorArg(fn, fieldScale);
+  double tau = 0.0;
+  prefixed(fn, [&] {
+    py::gil_scoped_release release;
+    tau = opticalDepthPerCell(vol.view, TransferTable(tf, range[0], range[1]), cell);
+  });
+  return tau;
+}
+
+py::dict chooseFieldSettingArg(py::object volume, double maxError, const std::string& sampling, py::object spacing,
+  py::object origin, py::object opacity, double unitDistance, py::object scalarRange)
+{
+  const std::string fn = "choose_field_setting";
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
+  const TransferFunction tf = tfArg(fn, opacity, py::none(), unitDistance);
+  const auto range = rangeArg(fn, scalarRange, vol.view);
+  const FieldSampling rule = choiceArg(fn, "sampling", sampling, Samplings);
+  ErrorBudgetChoice c;
+  prefixed(fn, [&] {
+    py::gil_scoped_release release;
+    c = chooseFieldSetting(maxError, vol.view, TransferTable(tf, range[0], range[1]), rule);
+  });
+  py::dict d = settingDict(c.setting);
+  d["predicted_field_error"] = c.predictedError;
+  d["optical_depth_per_cell"] = c.opticalDepth;
+  d["cost"] = c.cost;
+  d["bytes"] = c.bytes;
+  d["met"] = c.met;
+  d["max_field_error"] = maxError;
+  d["sampling"] = sampling;
+  return d;
+}
+
 // ---- EXR output ---------------------------------------------------------------------------
 
 void writeExr(py::object path, py::object rgba)
@@ -1573,6 +1661,62 @@ void defineRenderReference(py::module_& m)
     py::arg("threads") = d.threads, py::arg("camera") = py::none(),
     py::arg("directions") = r.directions, py::arg("shadow_step") = r.shadowStep,
     py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("progress") = py::none(), RenderReferenceDoc);
+  m.def("reference_transmittance", &referenceTransmittanceArg, py::arg("volume"), py::arg("points"), py::kw_only(),
+    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin),
+    py::arg("opacity") = py::none(), py::arg("color") = py::none(),
+    py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
+    py::arg("directions") = r.directions, py::arg("shadow_step") = r.shadowStep,
+    py::arg("shadow_cutoff") = r.shadowCutoff,
+    "V_ref at points (n, 3) in dataset coordinates: the reference's mean transmittance over its M directions "
+    "(docs/reference.md), comparable with Field.values read at the same points.");
+  m.def("optical_depth_per_cell", &opticalDepthArg, py::arg("volume"), py::kw_only(), py::arg("cell_size") = 0.0,
+    py::arg("field_scale") = 1.0 / limits::FieldResolutionDivisorDefault, py::arg("spacing") = tuple3(v.spacing),
+    py::arg("origin") = tuple3(v.origin), py::arg("opacity") = py::none(),
+    py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
+    "The TF's optical depth per field cell as the volume sees it (ErrorBudget.h): the opacity-weighted mean "
+    "of -ln(1 - a) over the volume's points, a the opacity of one cell-length step; the cell is cell_size, "
+    "or the smallest in-plane spacing / field_scale when cell_size is 0.");
+  m.def("predict_field_error",
+    [](int lights, double fieldScale, const std::string& precision, const std::string& sampling, double tau) {
+      const std::string fn = "predict_field_error";
+      checkParameterArg(fn, "lights", "NumberOfLights", lights);
+      const FieldSetting s{ lights, divisorArg(fn, fieldScale), choiceArg(fn, "precision", precision, Precisions) };
+      if (!(tau >= 0.0 && std::isfinite(tau)))
+      {
+        valueError(fn + ": optical_depth must be a finite number >= 0, got " + num(tau));
+      }
+      return predictFieldError(s, choiceArg(fn, "sampling", sampling, Samplings), tau);
+    },
+    py::arg("lights"), py::arg("field_scale"), py::arg("precision"), py::arg("sampling"), py::arg("optical_depth"),
+    "The error model's prediction (ErrorBudget.h) of the field's relative error at the visible points for a "
+    "setting and the optical depth per cell at its cell size (optical_depth_per_cell).");
+  m.def("choose_field_setting", &chooseFieldSettingArg, py::arg("volume"), py::arg("max_error"), py::kw_only(),
+    py::arg("sampling") = fieldSamplingSpec().nameOf(static_cast<int>(AmbientFieldParams{}.sampling)),
+    py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin), py::arg("opacity") = py::none(),
+    py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
+    "The error budget: the cheapest field setting predicted to keep the field's error at the visible points "
+    "under max_error (a fraction, 0.01 = 1%); a dict of lights, field_scale, precision, predicted_field_error, "
+    "optical_depth_per_cell, cost (lights x cells), bytes, met (False: none meets it, the most accurate "
+    "setting is returned).");
+  m.def("error_model",
+    []() {
+      const FieldErrorModel& e = errorModel();
+      py::dict d;
+      d["slab_entry_a"] = e.slabEntryA;
+      d["entry_exit_mean_a"] = e.entryExitMeanA;
+      d["p"] = e.p;
+      d["b"] = e.b;
+      d["q"] = e.q;
+      d["float16"] = e.float16;
+      py::list c;
+      for (const FieldSetting& s : errorBudgetCandidates())
+      {
+        c.append(settingDict(s));
+      }
+      d["candidates"] = c;
+      return d;
+    },
+    "The error model's coefficients and the budget's candidate settings (ErrorBudget.h).");
   m.def("reference_defaults",
     []()
     {
@@ -1633,6 +1777,27 @@ PYBIND11_MODULE(core, m)
       "Part of seconds spent tracing reflected rays (f0 > 0).")
     .def_property_readonly("voxel_light_updates",
       [](const FieldHandle& h) { return h.field.voxelLightUpdates; }, "Cells x lights swept.")
+    .def("at",
+      [](const FieldHandle& h, py::object points, const std::string& interpolation) {
+        const std::string fn = "Field.at";
+        auto pts = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(points);
+        if (!pts || pts.ndim() != 2 || pts.shape(1) != 3)
+        {
+          throw py::value_error(fn + ": points must be an array of shape (n, 3)");
+        }
+        const AmbientInterpolation mode = choiceArg(fn, "interpolation", interpolation, Interpolations);
+        py::array_t<double> out(pts.shape(0));
+        const double* in = pts.data();
+        double* o = out.mutable_data();
+        for (py::ssize_t i = 0; i < pts.shape(0); ++i)
+        {
+          o[i] = interpolateField(h.field, glm::dvec3(in[3 * i], in[3 * i + 1], in[3 * i + 2]), mode);
+        }
+        return out;
+      },
+      py::arg("points"), py::arg("interpolation") = std::string(interpolationName(RenderParams{}.interpolation)),
+      "V at points (n, 3) in dataset coordinates, interpolated as the CPU caster does (interpolation: "
+      "'idw', 'masked-trilinear' or 'trilinear').")
     .def_property_readonly("bytes", [](const FieldHandle& h) { return h.field.bytes(); },
       "Bytes of field storage.")
     .def_property_readonly("peak_working_bytes",

@@ -29,8 +29,8 @@ for i in range(display.SMProxy.GetNumberOfPropertyGroups()):
     g = display.SMProxy.GetPropertyGroup(i)
     groups[g.GetXMLLabel()] = [g.GetPropertyName(j) for j in range(g.GetNumberOfProperties())]
 panel = groups.get("Shadowless (ambient field)")
-if not panel or len(panel) != 25 or "NumberOfLights" not in panel or "KeyLights" not in panel:
-    pc.fail(f"no panel group 'Shadowless (ambient field)' with the 25 properties: {sorted(groups)}")
+if not panel or len(panel) != 26 or "NumberOfLights" not in panel or "KeyLights" not in panel:
+    pc.fail(f"no panel group 'Shadowless (ambient field)' with the 26 properties: {sorted(groups)}")
 advanced = [n for n in panel if display.GetProperty(n).SMProperty.GetPanelVisibility() == "advanced"]
 if "NumberOfLights" in advanced or "DiscRadiusScale" not in advanced:
     pc.fail(f"advanced properties: {advanced}")

@@ -120,6 +120,13 @@ constexpr double ReferenceShadowCutoffMax = 0.01;
 constexpr double ReferenceShadowCutoffDefault = 1e-4;
 constexpr double ReferenceShadowStepFractionMax = 0.5;
 
+// The error budget (ErrorBudget.h, docs/tradeoff.md "The error budget"): the largest field
+// error at the visible points the user accepts, as a fraction (0.01 = 1%); 0 (the
+// default) turns it off. When on it picks the light count, field scale and precision.
+constexpr double MaxFieldErrorMin = 0.0;
+constexpr double MaxFieldErrorMax = 1.0;
+constexpr double MaxFieldErrorDefault = 0.0;
+
 // Upper bound on the memory one precompute may take (estimatePrecomputeBytes), in GiB.
 // 0 (the default) means automatic: min(MemoryLimitGiBAutomaticMax, MemoryLimitAvailableFraction
 // x the memory available when the precompute starts), automaticMemoryLimitBytes(). Half

@@ -88,7 +88,8 @@ QUALITY_OPTIONS = {
 REFERENCE_BACKEND = "reference"
 # Options of the field, which the reference backend does not compute (dest names).
 FIELD_OPTIONS = ("lights", "light_set", "radius_scale", "field_scale", "precision", "f0", "epsilon",
-                 "spawn_epsilon", "generations", "audit", "memory_limit_gib", "interpolation", "field")
+                 "spawn_epsilon", "generations", "audit", "memory_limit_gib", "interpolation", "field",
+                 "max_field_error")
 GPU_TIMED_RENDERS = 3  # render_ms: the median of these, after a first (upload, compile) render
 
 
@@ -146,6 +147,51 @@ def apply_quality(args, core):
         if hasattr(args, dest) and dest not in given:
             setattr(args, dest, preset[key])
     return args
+
+
+def _fraction(core):
+    """--max-field-error: '1%' or '0.01', in MaxFieldError's range (parameter_specs())."""
+    spec = next(s for s in core.parameter_specs() if s["name"] == "MaxFieldError")
+
+    def parse(text):
+        t = text.strip()
+        try:
+            value = float(t[:-1]) / 100.0 if t.endswith("%") else float(t)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a fraction (0.01) or a percentage (1%)") from None
+        if not spec["min"] <= value <= spec["max"]:
+            raise argparse.ArgumentTypeError(f"{text} is {value:g}; it must be in [{spec['min']:g}, {spec['max']:g}]")
+        return value
+
+    return parse
+
+
+BUDGET_OPTIONS = ("lights", "field_scale", "precision")  # what --max-field-error chooses (dest names)
+
+
+def apply_error_budget(args, core, volume, tf):
+    """--max-field-error: set --lights, --field-scale and --precision to the cheapest setting
+    core.choose_field_setting predicts to meet it; returns its dict for the stats (None when
+    off). Refuses those options given with it; warns when no setting is predicted to meet it
+    (the most accurate one is used)."""
+    budget = getattr(args, "max_field_error", 0.0)
+    if not budget:
+        return None
+    given = sorted(set(getattr(args, "explicit", ())) & set(BUDGET_OPTIONS))
+    if given:
+        flags = ", ".join("--" + g.replace("_", "-") for g in given)
+        raise CLIError(f"--max-field-error chooses the lights, field scale and precision; drop {flags}")
+    kw = {k: tf[k] for k in ("spacing", "origin", "opacity", "unit_distance", "scalar_range")}
+    choice = core.choose_field_setting(volume, budget, sampling=args.field_sampling, **kw)
+    for key in BUDGET_OPTIONS:
+        setattr(args, key, choice[key])
+    if not choice["met"]:
+        import warnings
+
+        warnings.warn(f"--max-field-error {budget:g}: no setting is predicted to meet it; using the most "
+                      f"accurate ({choice['lights']} lights, field scale {choice['field_scale']:g}, "
+                      f"{choice['precision']}), predicted {choice['predicted_field_error']:.3g}")
+    return choice
 
 
 def _ranged(core, spec):
@@ -433,6 +479,15 @@ def build_parser(core):
                     "what a field cell records of each light's path through it (default %(default)s; "
                     "docs/core.md, \"The surface bias\")",
                     default=core.field_defaults()["sampling"])
+        fld.add_argument(
+            "--max-field-error",
+            type=_fraction(core),
+            default=0.0,
+            metavar="E",
+            help="error budget: the largest field error at the visible points to accept, as a fraction or a "
+            "percentage (0.01 or 1%%); picks the cheapest --lights, --field-scale and --precision the error "
+            "model predicts to meet it (docs/tradeoff.md, \"The error budget\"); 0 (default) turns it off",
+        )
         spec_option(fld, "--f0")
         spec_option(fld, "--epsilon")
         spec_option(fld, "--spawn-epsilon")
@@ -1171,6 +1226,7 @@ def run(args, core, sio):
         scalar_range=scalar_range,
     )
 
+    budget = apply_error_budget(args, core, volume, tf) if backend != REFERENCE_BACKEND else None
     field = None
     field_source = None
     needs_field = command == "field" or (
@@ -1279,6 +1335,7 @@ def run(args, core, sio):
             preset_lighting_not_applied=preset_tf.lighting,
             **_field_kwargs(args),
         )
+        params["max_field_error"] = getattr(args, "max_field_error", 0.0)
         if command == "render":
             params.update(
                 mode=args.mode,
@@ -1329,6 +1386,9 @@ def run(args, core, sio):
             voxel_light_updates=vlu,
             voxel_light_updates_per_second=vlu_rate,
             audit=finfo["audit"],
+            # --max-field-error: the error model's prediction for the chosen setting (None when off).
+            predicted_field_error=budget["predicted_field_error"] if budget else None,
+            error_budget=budget,
             render_ms=render_ms,
             render_samples=render_stats["samples"] if render_stats else None,
             sample_distance=render_stats["sample_distance"] if render_stats else None,
