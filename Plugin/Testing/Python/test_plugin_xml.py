@@ -133,8 +133,8 @@ enum_props = {n for n, p in settable.items() if p.find("EnumerationDomain") is n
 check(enum_props == set(enums), f"enumerated properties {sorted(enum_props)} != {sorted(enums)}")
 
 # Expert knobs are advanced; the ones a user tunes first are not.
-basic = {"QualityPreset", "NumberOfLights", "F0", "FieldResolutionScale", "Dim1", "Dim2", "Exposure",
-         "ShadingMode", "KeyLights"}
+basic = {"QualityPreset", "MaxFieldError", "NumberOfLights", "F0", "FieldResolutionScale", "Dim1", "Dim2",
+         "Exposure", "ShadingMode", "KeyLights"}
 for name, p in settable.items():
     advanced = p.get("panel_visibility") == "advanced"
     check(advanced == (name not in basic), f"{name}: panel_visibility {p.get('panel_visibility')}")
