@@ -25,6 +25,7 @@ set(shadowless_core_tests
   TestReferenceRenderer
   TestKeyLights
   TestGradientOpacity
+  TestErrorBudget
 )
 # The fusion pass's description is checked against the shader's own text.
 set(TestFusionPass_ARGS "${PROJECT_SOURCE_DIR}/Rendering/VolumeOpenGL2/glsl/shadowlessFusionFS.glsl")
