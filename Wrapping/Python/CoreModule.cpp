@@ -1301,11 +1301,11 @@ py::tuple renderReferenceArg(py::object volume, py::object spacing, py::object o
 /// the exact mean transmittance the field approximates (the trade study's field error).
 py::array_t<double> referenceTransmittanceArg(py::object volume, py::object points, py::object spacing,
   py::object origin, py::object opacity, py::object color, double unitDistance, py::object scalarRange,
-  int directions, double shadowStep, double shadowCutoff)
+  int directions, double shadowStep, double shadowCutoff, py::object direction, py::object gradientOpacity)
 {
   const std::string fn = "reference_transmittance";
-  VolumeArg vol = volumeArg(fn, volume, spacing, origin);
-  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance);
+  VolumeArg vol = volumeArg(fn, volume, spacing, origin, direction);
+  const TransferFunction tf = tfArg(fn, opacity, color, unitDistance, gradientOpacity);
   const auto range = rangeArg(fn, scalarRange, vol.view);
   auto pts = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(points);
   if (!pts || pts.ndim() != 2 || pts.shape(1) != 3)
@@ -1740,13 +1740,13 @@ void defineRenderReference(py::module_& m)
     py::arg("directions") = r.directions, py::arg("shadow_step") = r.shadowStep,
     py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("progress") = py::none(),
     py::arg("gradient_opacity") = py::none(), RenderReferenceDoc);
-    py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("progress") = py::none(), RenderReferenceDoc);
   m.def("reference_transmittance", &referenceTransmittanceArg, py::arg("volume"), py::arg("points"), py::kw_only(),
     py::arg("spacing") = tuple3(v.spacing), py::arg("origin") = tuple3(v.origin),
     py::arg("opacity") = py::none(), py::arg("color") = py::none(),
     py::arg("unit_distance") = TransferFunction{}.unitDistance, py::arg("scalar_range") = py::none(),
     py::arg("directions") = r.directions, py::arg("shadow_step") = r.shadowStep,
-    py::arg("shadow_cutoff") = r.shadowCutoff,
+    py::arg("shadow_cutoff") = r.shadowCutoff, py::arg("direction") = py::none(),
+    py::arg("gradient_opacity") = py::none(),
     "V_ref at points (n, 3) in dataset coordinates: the reference's mean transmittance over its M directions "
     "(docs/reference.md), comparable with Field.values read at the same points.");
   m.def("optical_depth_per_cell", &opticalDepthArg, py::arg("volume"), py::kw_only(), py::arg("cell_size") = 0.0,
