@@ -420,6 +420,37 @@ def test_mapper_fusion_of_an_oblique_image_is_the_identity_image_turned():
     assert cpu.max() <= 3 and cpu.mean() < 0.2, (cpu.max(), cpu.mean())
 
 
+def test_reference_gather_directions_follow_the_world():
+    """The reference renderer's Fibonacci gather directions are fixed to the world as the
+    field's lights are: the permuted file's reference image equals the axial one's (max
+    0/255 measured, 16 directions); told no direction (the set on the index axes) it
+    differs (max 12/255, mean 0.2/255)."""
+    from shadowless import scene
+
+    size = (40, 36)
+    axial = sampled_image(np.eye(3))
+    f, s, o = reoriented(axial.volume, axial.spacing, axial.origin, PERMUTED)
+    permuted = sio.VolumeImage(volume=f, spacing=s, origin=o,
+                               direction=tuple(np.asarray(PERMUTED, dtype=float).ravel()))
+    cam, _ = world_camera(size)
+
+    def reference(image, direction):
+        kw = dict(spacing=image.spacing, origin=image.origin, direction=direction, opacity=SOFT_OPACITY,
+                  color=SOFT_COLOR, scalar_range=(-1000.0, 1200.0))
+        rgba, _ = core.render_reference(
+            image.volume, width=size[0], height=size[1], directions=16,
+            camera=dict(world_to_ndc=scene.world_to_ndc(cam, *size, image.data_to_world())), **kw)
+        return np.rint(np.clip(rgba[..., :3], 0, 1) * 255).astype(int)
+
+    base = reference(axial, axial.direction)
+    world = np.abs(reference(permuted, permuted.direction) - base)
+    index = np.abs(reference(permuted, None) - base)
+    print(f"reference, permuted vs axial: world max {world.max()}, index axes max {index.max()} "
+          f"mean {index.mean():.3f} (/255)")
+    assert base.max() > 150 and world.max() <= 1
+    assert index.max() > 4, "the test sees the gather set's orientation"
+
+
 def test_a_field_of_another_direction_is_refused():
     image = sampled_image(OBLIQUE)
     kw = dict(spacing=image.spacing, origin=image.origin, opacity=SOFT_OPACITY, scalar_range=(-1000.0, 1200.0))
