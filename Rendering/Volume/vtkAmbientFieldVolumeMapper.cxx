@@ -584,6 +584,13 @@ bool vtkAmbientFieldVolumeMapper::ConvertWholeVolume(const ScalarInput& piece, S
   {
     return false;
   }
+  if (whole.direction != piece.direction)
+  {
+    // The field's lights are fixed to the world through the direction (LightRig.h).
+    this->SetLastError("vtkAmbientFieldVolumeMapper: the whole volume's direction matrix is not the input's; "
+                       "a piece must share its whole volume's orientation");
+    return false;
+  }
   // The piece's values must be the whole's at an integer offset, on the same spacing.
   for (int a = 0; a < 3; ++a)
   {

@@ -550,7 +550,8 @@ public:
    * the input plus one cell (all that interpolation reads there); the transfer-function
    * tables span the whole volume's scalar range, as in one process. Changing it (another
    * image, or its array's MTime) recomputes the field. nullptr (default): the field of
-   * the input itself. A whole volume the input is not a piece of is an error.
+   * the input itself. A whole volume the input is not a piece of, or of another
+   * direction matrix, is an error.
    */
   void SetWholeVolume(vtkImageData* whole);
   vtkImageData* GetWholeVolume();

@@ -561,3 +561,25 @@ def test_a_mirrored_direction_renders_the_anatomy_and_vtk_9_2_does_not():
             assert vtk.max() <= 1, (name, "VTK draws a rotation right")
         else:
             assert vtk.mean() > 5.0, (name, "VTK 9.2 draws a mirrored direction wrong; fixed? see the docstring")
+
+
+def test_a_whole_volume_of_another_direction_is_refused():
+    """A piece's field is its whole volume's (SetWholeVolume), its lights fixed to the world
+    by the direction matrix: a whole volume of another direction is an error, not a field
+    lit from elsewhere."""
+    import shadowless
+    from shadowless import scene
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    image = sampled_image(OBLIQUE)
+    m = shadowless.vtkAmbientFieldVolumeMapper()
+    m.SetNumberOfLights(4)
+    m.SetInputData(scene.image_data(image.volume, image.spacing, image.origin, direction=image.direction))
+    m.SetWholeVolume(scene.image_data(image.volume, image.spacing, image.origin))
+    vol = vtkVolume()
+    vol.SetMapper(m)
+    vol.SetProperty(scene.volume_property(SOFT_OPACITY, SOFT_COLOR))
+    assert not m.UpdateField(vol)
+    assert "the whole volume's direction matrix is not the input's" in m.GetLastErrorText()
+    m.SetWholeVolume(scene.image_data(image.volume, image.spacing, image.origin, direction=image.direction))
+    assert m.UpdateField(vol), m.GetLastErrorText()
