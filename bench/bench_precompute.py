@@ -263,7 +263,13 @@ def write_report(rows, bw, out, args):
         lines += ["", f"![precompute time and throughput against the light count]({plot.name})"]
     except ImportError:
         lines += ["", "(matplotlib not installed: no plot)"]
-    (out / "bench-precompute.md").write_text("\n".join(lines) + "\n")
+    doc = out / "bench-precompute.md"
+    # Keep the section bench/bench_crop.py writes between its markers.
+    begin, end = "<!-- field-crop: bench/bench_crop.py -->", "<!-- /field-crop -->"
+    old = doc.read_text() if doc.exists() else ""
+    if begin in old and end in old:
+        lines += ["", old[old.index(begin):old.index(end) + len(end)]]
+    doc.write_text("\n".join(lines) + "\n")
     print(f"wrote {out / 'bench-precompute.md'}")
 
 

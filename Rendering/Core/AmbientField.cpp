@@ -1,5 +1,6 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/Enums.h"
+#include "shadowless/FieldCrop.h"
 
 #include "Parallel.h"
 #include "SweepInternal.h"
@@ -309,15 +310,56 @@ double fieldWorkingBytes(const FieldGrid& g, const AmbientFieldParams& params)
 }
 } // namespace detail
 
-double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+namespace
 {
-  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+/// The precompute's bytes on grid `g`, its ray budget sized by `budgetCells` (0: g's).
+double gridPrecomputeBytes(const FieldGrid& g, const AmbientFieldParams& params, std::size_t budgetCells)
+{
   double bytes = detail::fieldWorkingBytes(g, params);
   if (params.f0 > 0.0)
   {
-    bytes += detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
+    bytes += detail::reflectedRayBytes(
+      detail::reflectedRayBudget(g, params, budgetCells), params.reflectionGenerations);
   }
   return bytes;
+}
+
+/// The medium the sweep runs on: classified on the whole grid, or with `crop` on the
+/// cells possiblyOpaqueCells bounds and then cut to fieldCrop of its mask. `need` gets
+/// the estimate of that precompute (the larger of the two grids).
+ClassifiedMedium classifyDomain(const VolumeView& volume, const TransferTable& table,
+  const AmbientFieldParams& params, const FieldGrid& whole, bool crop, int threads, double& need)
+{
+  const int d = params.resolutionDivisor;
+  if (!crop)
+  {
+    need = gridPrecomputeBytes(whole, params, 0);
+    return classifyMedium(volume, table, whole, d, threads, &params.cut);
+  }
+  const CellRange bound = possiblyOpaqueCells(volume, table, whole, threads);
+  ClassifiedMedium bounded;
+  CellRange mask;
+  if (!bound.empty())
+  {
+    bounded = classifyMedium(volume, table, subGrid(whole, bound), d, threads, &params.cut);
+    mask = maskBounds(bounded.mask, bounded.grid.dims);
+    for (int a = 0; mask.hi[0] > mask.lo[0] && a < 3; ++a)
+    {
+      mask.lo[a] += bound.lo[a];
+      mask.hi[a] += bound.lo[a];
+    }
+  }
+  ClassifiedMedium out = cropMedium(bounded, bound, whole, fieldCrop(mask, whole, params.f0 > 0.0));
+  out.budgetCells = whole.cellCount();
+  const FieldGrid& larger = bounded.grid.cellCount() > out.grid.cellCount() ? bounded.grid : out.grid;
+  need = gridPrecomputeBytes(larger, params, out.budgetCells);
+  return out;
+}
+} // namespace
+
+double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+{
+  return gridPrecomputeBytes(FieldGrid::forVolume(volume, params.resolutionDivisor), params, 0);
 }
 
 
@@ -352,12 +394,16 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   {
     throw std::invalid_argument("transfer table is empty");
   }
-  const double need = checkPrecomputeMemory(volume, params);
+  checkPrecomputeMemory(volume, params); // the whole grid's need: a bound for any crop
   const int threads = detail::resolveThreads(params.threads);
-  const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
-  ClassifiedMedium medium = classifyMedium(volume, table, grid, params.resolutionDivisor, threads, &params.cut);
+  const FieldGrid whole = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  // The discs sit on the sphere around the whole volume, whatever the crop.
+  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, whole.box());
+  const bool rim = detail::discsHaveRim(rig);
+  double need = 0.0;
+  const ClassifiedMedium medium = classifyDomain(volume, table, params, whole, params.crop && !rim, threads, need);
+  const FieldGrid& grid = medium.grid;
   const auto classified = std::chrono::steady_clock::now();
-  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box());
 
   detail::InterfaceField interfaces;
   std::vector<std::int64_t> fluence;
@@ -394,6 +440,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   field.voxelLightUpdates = static_cast<std::uint64_t>(grid.cellCount()) * rig.count();
   field.audit = audit;
   field.peakWorkingBytes = need;
+  field.wholeGrid = whole;
   field.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   field.classifySeconds = std::chrono::duration<double>(classified - start).count();
   field.sweepSeconds = std::chrono::duration<double>(swept - sweepStart).count();

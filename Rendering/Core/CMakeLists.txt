@@ -16,6 +16,7 @@ add_library(shadowless_core SHARED
   Occupancy.cpp
   FusionPass.cpp
   SubField.cpp
+  FieldCrop.cpp
 )
 add_library(Shadowless::Core ALIAS shadowless_core)
 target_include_directories(shadowless_core PUBLIC

@@ -180,12 +180,12 @@ double reflectedRayBytes(std::size_t budget, int generations)
   return std::max(gathering, tracing) * sizeof(ReflectedRay);
 }
 
-std::size_t reflectedRayBudget(const FieldGrid& grid, const AmbientFieldParams& params)
+std::size_t reflectedRayBudget(const FieldGrid& grid, const AmbientFieldParams& params, std::size_t cells)
 {
   const std::size_t least = std::size_t(1) << 16;
   const double room = params.memoryLimitBytes - fieldWorkingBytes(grid, params);
   auto fits = [&](std::size_t m) { return reflectedRayBytes(m, params.reflectionGenerations) <= room; };
-  std::size_t lo = least, hi = std::max(least, grid.cellCount());
+  std::size_t lo = least, hi = std::max(least, cells > 0 ? cells : grid.cellCount());
   if (fits(hi) || !fits(lo))
   {
     return fits(hi) ? hi : least;
@@ -283,7 +283,7 @@ struct TraceContext
     this->cellVolume = grid.spacing.x * grid.spacing.y * grid.spacing.z;
     this->box = grid.box();
     this->invSpacing = 1.0 / grid.spacing;
-    this->budget = reflectedRayBudget(grid, p);
+    this->budget = reflectedRayBudget(grid, p, m.budgetCells);
     this->childBudget = this->budget / WaveChunks;
     this->privateGrids = privateFluenceBytes(grid, p) > 0.0;
     for (int a = 0; a < 3; ++a)

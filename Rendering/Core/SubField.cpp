@@ -63,6 +63,7 @@ AmbientField extractCells(const AmbientField& field, const CellRange& r)
   out.reflectSeconds = field.reflectSeconds;
   out.voxelLightUpdates = field.voxelLightUpdates;
   out.peakWorkingBytes = field.peakWorkingBytes;
+  out.wholeGrid = field.wholeGrid;
   out.audit = field.audit;
   out.lights = field.lights;
   return out;

@@ -372,7 +372,7 @@ struct GroupSweep
   {
     if (state.reflect)
     {
-      const std::size_t budget = reflectedRayBudget(state.grid, state.params);
+      const std::size_t budget = reflectedRayBudget(state.grid, state.params, state.medium.budgetCells);
       this->groupSpawns = RayBudget(state.spawnThreshold, budget, static_cast<int>(groupLights.size()));
       this->blockBudget = spawnBlockBudget(budget);
       this->blockSpawns.assign(this->blocks, RayBudget(state.spawnThreshold, this->blockBudget));
@@ -718,7 +718,7 @@ bool sweepLights(const ClassifiedMedium& medium, const LightRig& rig, const Ambi
   const double hMin = std::min({ grid.spacing.x, grid.spacing.y, grid.spacing.z });
   SweepState s{ medium, grid, rig, params, interfaces, fluence, audit, threads,
     /* reflect */ interfaces != nullptr && params.f0 > 0.0,
-    /* rim */ rig.discRadius() < rig.boundingRadius() * (1.0 - 1e-12),
+    /* rim */ discsHaveRim(rig),
     /* doAudit */ params.energyAudit,
     /* rL2 */ rig.discRadius() * rig.discRadius(),
     /* spawnThreshold */ params.spawnEpsilon * hMin * hMin };

@@ -148,6 +148,13 @@ private:
   std::uint64_t Dropped = 0;
 };
 
+/// Whether a rig's discs are narrower than the sphere around the volume (DiscRadiusScale
+/// < 1): cells outside a beam then get none of its light (the sweep's rim path).
+inline bool discsHaveRim(const LightRig& rig)
+{
+  return rig.discRadius() < rig.boundingRadius() * (1.0 - 1e-12);
+}
+
 /// Bytes of the precompute besides the reflected rays (estimatePrecomputeBytes is this
 /// plus the rays at their budget).
 double fieldWorkingBytes(const FieldGrid& grid, const AmbientFieldParams& params);
@@ -159,7 +166,10 @@ double privateFluenceBytes(const FieldGrid& grid, const AmbientFieldParams& para
 /// The most rays one generation of a group's reflections holds (docs/core.md, "Ray
 /// budget"): one per field cell and at least 2^16, lowered to what fits in the memory
 /// limit beside fieldWorkingBytes, but never below 2^16 (the memory check refuses then).
-std::size_t reflectedRayBudget(const FieldGrid& grid, const AmbientFieldParams& params);
+/// `cells` counts the field cells the budget is sized by when not 0: a cropped field's
+/// budget is the whole grid's (ClassifiedMedium::budgetCells), so that the crop keeps
+/// every ray the whole grid would.
+std::size_t reflectedRayBudget(const FieldGrid& grid, const AmbientFieldParams& params, std::size_t cells = 0);
 
 /// Row blocks of a slice whose spawns the sweep keeps apart (whole blocks to a thread).
 constexpr int SpawnBlocks = 64;

@@ -24,6 +24,7 @@ set(shadowless_core_tests
   TestSurfaceBias
   TestReferenceRenderer
   TestKeyLights
+  TestFieldCrop
 )
 # The fusion pass's description is checked against the shader's own text.
 set(TestFusionPass_ARGS "${PROJECT_SOURCE_DIR}/Rendering/VolumeOpenGL2/glsl/shadowlessFusionFS.glsl")

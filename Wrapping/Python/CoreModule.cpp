@@ -581,7 +581,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
   const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
   const std::string& sampling, double f0, double epsilon, double spawnEpsilon, int generations, int threads,
-  bool audit, py::object progress, double memoryLimitGiB)
+  bool audit, py::object progress, double memoryLimitGiB, bool crop)
 {
   const std::string fn = "compute_field";
   VolumeArg vol = volumeArg(fn, volume, spacing, origin);
@@ -614,6 +614,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   params.sampling = choiceArg(fn, "sampling", sampling, Samplings);
   params.threads = threads;
   params.energyAudit = audit;
+  params.crop = crop;
   params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB); // 0: automatic
   prefixed(fn, [&] { params.validate(); });
 
@@ -662,6 +663,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   p["scalar_range"] = py::make_tuple(range[0], range[1]);
   p["threads"] = threads;
   p["audit"] = audit;
+  p["crop"] = crop;
   return h;
 }
 
@@ -1446,7 +1448,11 @@ progress: None or callable(fraction) returning None/True to go on, False to canc
   Cancelled); Ctrl-C cancels too (raises KeyboardInterrupt).
 memory_limit_gib: refuse (ValueError) a precompute that would need more memory; 0 is the
   automatic limit (automatic_memory_limit_gib()). check_field_memory() makes the same check
-  from a shape alone.
+  from a shape alone (the whole grid's need, a bound for any crop).
+crop: cut the field's grid and the sweep to the cells the opacity makes non-transparent,
+  padded by one cell (docs/core.md "The field's crop"); it equals the whole grid's field
+  wherever render() reads it. Field.dims and origin are the crop's, Field.whole_dims the
+  whole grid's. Ignored when radius_scale < 1. False: the whole grid.
 
 A bad value raises ValueError naming the argument, the value and the limit; a wrong type,
 or any argument but the volume given by position, raises TypeError.)doc";
@@ -1467,7 +1473,7 @@ void defineComputeField(py::module_& m)
     py::arg("epsilon") = limits::EpsilonDefault, py::arg("spawn_epsilon") = limits::SpawnEpsilonDefault,
     py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = d.threads,
     py::arg("audit") = d.energyAudit, py::arg("progress") = py::none(),
-    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault, ComputeFieldDoc);
+    py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault, py::arg("crop") = d.crop, ComputeFieldDoc);
 }
 
 const char* const RenderDoc = R"doc(Render a volume (Eqs 13-16); returns (image, stats).
@@ -1611,6 +1617,13 @@ PYBIND11_MODULE(core, m)
         return py::make_tuple(d[0], d[1], d[2]);
       },
       "Cells per axis (x, y, z).")
+    .def_property_readonly("whole_dims",
+      [](const FieldHandle& h) {
+        const auto& d = h.field.wholeGrid.dims;
+        return py::make_tuple(d[0], d[1], d[2]);
+      },
+      "Cells per axis of the whole volume's grid, of which dims is a box (the crop); "
+      "(0, 0, 0) for a field made with from_values.")
     .def_property_readonly("spacing",
       [](const FieldHandle& h) { return tuple3(h.field.grid().spacing); }, "Cell size (x, y, z).")
     .def_property_readonly("origin", [](const FieldHandle& h) { return tuple3(h.field.grid().origin); },

@@ -125,6 +125,13 @@ struct AmbientFieldParams
   /// coordinates: empty to the light (classifyMedium), so a cut face is lit as if the
   /// data beyond it were gone. Empty (the default): the whole volume absorbs.
   CutRegion cut;
+  /// Cut the field's grid and the sweep to the box of cells the transfer function makes
+  /// non-transparent, padded by one cell (FieldCrop.h; docs/core.md, "The field's crop"):
+  /// the field equals the whole grid's wherever the renderer reads it, to float rounding.
+  /// Ignored (the whole grid) when DiscRadiusScale < 1: the discs' rims then shade
+  /// transparent cells too, from where the sweep starts. AmbientField::wholeGrid is the
+  /// grid without the crop.
+  bool crop = true;
   /// The precompute's estimate must fit under it; by default the automatic limit as it
   /// stands when the params are made (Limits.h, memoryLimitBytes()).
   double memoryLimitBytes = shadowless::memoryLimitBytes(limits::MemoryLimitGiBDefault);
@@ -183,6 +190,9 @@ public:
   double reflectSeconds = 0.0;          ///<   tracing reflected rays (F0 > 0)
   std::uint64_t voxelLightUpdates = 0;  ///< cells x lights swept
   double peakWorkingBytes = 0.0;        ///< memory the precompute held at its peak
+  /// The grid of the whole volume (FieldGrid::forVolume); grid() is a box of its cells,
+  /// the crop (AmbientFieldParams::crop), or all of them.
+  FieldGrid wholeGrid;
   EnergyAudit audit;                    ///< filled when params.energyAudit
   int lights = 0;
 
@@ -223,6 +233,9 @@ struct ClassifiedMedium
   FieldGrid grid;
   std::vector<float> logTransmittance;
   std::vector<std::uint8_t> mask;
+  /// The cells the reflected-ray budget is sized by (detail::reflectedRayBudget): the
+  /// whole grid's when `grid` is a crop of it; 0 for grid's own.
+  std::size_t budgetCells = 0;
 };
 /// Log transmittance per unit length of every opacity-table entry a, ln(1 - a) /
 /// unitDistance (<= 0; -1e30 stands in for -inf at a = 1), interpolated like the opacity
