@@ -228,6 +228,19 @@ void addShadowTextures(const FusionPassScene& s, FusionPassInputs& in)
   }
 }
 
+/// The in_field texture: V (nearest, for the shader's texelFetch of 8 corners) for Eq 13
+/// and plain trilinear; (V m, m) (linear: one filtered fetch) for masked trilinear.
+FusionTexture fieldTexture(const FusionPassScene& s)
+{
+  const bool half = s.fieldPrecision == FieldPrecision::Float16;
+  const bool masked = s.interpolation == AmbientInterpolation::MaskedTrilinear;
+  const TexelFormat format = masked ? (half ? TexelFormat::RG16F : TexelFormat::RG32F)
+                                    : (half ? TexelFormat::R16F : TexelFormat::R32F);
+  FusionTexture t{ "in_field", 1, 3, s.fieldGrid.dims, format, masked, s.field, s.fieldVersion };
+  t.maskedPairs = masked;
+  return t;
+}
+
 /// The five textures, on units 0 to 4 in the order the GL host uploads them.
 void addTextures(const FusionPassScene& s, FusionPassInputs& in)
 {
@@ -245,13 +258,12 @@ void addTextures(const FusionPassScene& s, FusionPassInputs& in)
   {
     in.occupancyTexels[i] = s.occupied[i] ? 255 : 0; // R8 reads 255 as 1
   }
-  const TexelFormat fieldFormat = s.fieldPrecision == FieldPrecision::Float16 ? TexelFormat::R16F : TexelFormat::R32F;
   std::vector<FusionTexture>& t = in.textures;
   // sampler, unit, dimensions, size, format, linear, data, version
   t.push_back({ "in_scalars", 0, 3, s.volume.dims, TexelFormat::R32F, s.linear, s.volume.data, s.scalarsVersion });
   if (readsField(s))
   {
-    t.push_back({ "in_field", 1, 3, s.fieldGrid.dims, fieldFormat, false, s.field, s.fieldVersion });
+    t.push_back(fieldTexture(s));
   }
   else
   {
@@ -329,6 +341,43 @@ const FusionTexture* FusionPassInputs::texture(const std::string& sampler) const
     }
   }
   return nullptr;
+}
+
+int texelComponents(TexelFormat f)
+{
+  switch (f)
+  {
+    case TexelFormat::RG32F:
+    case TexelFormat::RG16F:
+      return 2;
+    case TexelFormat::RGBA32F:
+      return 4;
+    default:
+      return 1;
+  }
+}
+
+std::vector<float> maskedFieldTexels(const float* values, std::size_t count, float zeroThreshold)
+{
+  std::vector<float> texels(2 * count);
+  for (std::size_t i = 0; i < count; ++i)
+  {
+    const bool valid = values[i] > zeroThreshold; // as Interpolation.cpp: NaN is not valid
+    texels[2 * i] = valid ? values[i] : 0.0f;
+    texels[2 * i + 1] = valid ? 1.0f : 0.0f;
+  }
+  return texels;
+}
+
+const void* uploadTexels(const FusionTexture& t, std::vector<float>& scratch)
+{
+  if (!t.maskedPairs)
+  {
+    return t.data;
+  }
+  const std::size_t n = static_cast<std::size_t>(t.size[0]) * t.size[1] * t.size[2];
+  scratch = maskedFieldTexels(static_cast<const float*>(t.data), n, DefaultZeroThreshold);
+  return scratch.data();
 }
 
 FusionPassInputs buildFusionPass(const FusionPassScene& scene)

@@ -190,6 +190,10 @@ TexelTransfer texelTransfer(TexelFormat f)
   {
     case TexelFormat::R16F:
       return { GL_R16F, GL_RED, GL_FLOAT };
+    case TexelFormat::RG32F:
+      return { GL_RG32F, GL_RG, GL_FLOAT };
+    case TexelFormat::RG16F:
+      return { GL_RG16F, GL_RG, GL_FLOAT };
     case TexelFormat::RGBA32F:
       return { GL_RGBA32F, GL_RGBA, GL_FLOAT };
     case TexelFormat::R8:
@@ -218,13 +222,15 @@ std::vector<Texture> uploadTextures(const FusionPassInputs& pass)
     glActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(t.unit));
     glBindTexture(target, textures[i].id);
     parameters(target, t.linear);
+    std::vector<float> scratch; // the masked field's (V m, m), for this upload only
+    const void* texels = uploadTexels(t, scratch);
     if (target == GL_TEXTURE_3D)
     {
-      glTexImage3D(target, 0, f.internalFormat, t.size[0], t.size[1], t.size[2], 0, f.format, f.type, t.data);
+      glTexImage3D(target, 0, f.internalFormat, t.size[0], t.size[1], t.size[2], 0, f.format, f.type, texels);
     }
     else
     {
-      glTexImage2D(target, 0, f.internalFormat, t.size[0], t.size[1], 0, f.format, f.type, t.data);
+      glTexImage2D(target, 0, f.internalFormat, t.size[0], t.size[1], 0, f.format, f.type, texels);
     }
   }
   return textures;

@@ -531,8 +531,10 @@ public:
   ///@}
 
   /**
-   * Cells per axis of the current field (the Eq 7 grid times FieldResolutionScale);
-   * 0 0 0 before the first precompute.
+   * Cells per axis of the current field: the box of the Eq 7 grid (times
+   * FieldResolutionScale) that the opacity makes non-transparent, plus one cell (the
+   * field's crop, docs/core.md), or the whole grid when DiscRadiusScale < 1; 0 0 0 before
+   * the first precompute.
    */
   vtkGetVector3Macro(FieldDimensions, int);
   /// Cell size per axis of the current field, dataset units.

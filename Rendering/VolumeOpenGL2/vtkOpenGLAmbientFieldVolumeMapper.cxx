@@ -93,15 +93,18 @@ void upload(vtkTextureObject* t, const shadowless::FusionTexture& d)
 {
   using shadowless::TexelFormat;
   const bool bytes = d.format == TexelFormat::R8;
-  const int components = d.format == TexelFormat::RGBA32F ? 4 : 1;
+  const int components = shadowless::texelComponents(d.format);
   t->SetInternalFormat(d.format == TexelFormat::R16F ? GL_R16F
+      : d.format == TexelFormat::RG32F             ? GL_RG32F
+      : d.format == TexelFormat::RG16F             ? GL_RG16F
       : d.format == TexelFormat::RGBA32F           ? GL_RGBA32F
       : bytes                                      ? GL_R8
                                                    : GL_R32F);
-  t->SetFormat(components == 4 ? GL_RGBA : GL_RED);
+  t->SetFormat(components == 4 ? GL_RGBA : (components == 2 ? GL_RG : GL_RED));
   t->SetDataType(bytes ? GL_UNSIGNED_BYTE : GL_FLOAT);
   const int type = bytes ? VTK_UNSIGNED_CHAR : VTK_FLOAT;
-  void* data = const_cast<void*>(d.data);
+  std::vector<float> scratch; // the masked field's (V m, m), for this upload only
+  void* data = const_cast<void*>(shadowless::uploadTexels(d, scratch));
   if (d.dimensions == 3)
   {
     t->Create3DFromRaw(d.size[0], d.size[1], d.size[2], components, type, data);

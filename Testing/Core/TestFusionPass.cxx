@@ -271,6 +271,26 @@ void builtValues()
   const FusionTexture& field = *pass.texture("in_field");
   check(field.format == TexelFormat::R16F && field.size == d.field.grid().dims && field.data == d.scene.field,
     "the field texture: R16F for a half-float field, its grid, its values");
+  d.scene.interpolation = AmbientInterpolation::MaskedTrilinear;
+  const FusionPassInputs masked = buildFusionPass(d.scene);
+  const FusionTexture& pairs = *masked.texture("in_field");
+  std::vector<float> scratch;
+  const float* up = static_cast<const float*>(uploadTexels(pairs, scratch));
+  bool expanded = pairs.format == TexelFormat::RG16F && pairs.linear && pairs.maskedPairs &&
+    texelComponents(pairs.format) == 2 && pairs.data == d.scene.field && up == scratch.data();
+  int valid = 0, zero = 0;
+  for (std::size_t i = 0; i < d.field.grid().cellCount(); ++i)
+  {
+    const float v = d.scene.field[i];
+    const bool m = v > DefaultZeroThreshold;
+    valid += m ? 1 : 0;
+    zero += m ? 0 : 1;
+    expanded = expanded && up[2 * i] == (m ? v : 0.0f) && up[2 * i + 1] == (m ? 1.0f : 0.0f);
+  }
+  check(expanded && valid > 0 && zero > 0,
+    fmt("masked trilinear: a linear RG16F texture of (V m, m), m = V > eps_z (%d valid, %d zero cells): one fetch",
+      valid, zero));
+  d.scene.interpolation = AmbientInterpolation::InverseDistance;
   const FusionTexture& table = *pass.texture("in_table");
   const int w = d.table.width();
   const float* texels = static_cast<const float*>(table.data);

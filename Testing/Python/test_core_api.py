@@ -131,10 +131,10 @@ def test_bad_arguments_name_themselves(ball100, kw, pattern):
 
 
 def test_field_values_shape_bounds_and_mask(ball100):
-    f = field_of(ball100, f0=0.0)
+    f = field_of(ball100, f0=0.0, crop=False)  # the whole grid (test_field_crop.py: the crop)
     nx, ny, nz = f.dims
     assert f.values.shape == (nz, ny, nx)
-    assert f.dims == (24, 24, 24)  # field_scale 1, isotropic spacing: the volume's grid
+    assert f.dims == f.whole_dims == (24, 24, 24)  # field_scale 1, isotropic spacing: the volume's grid
     v = f.values
     assert np.all(np.isfinite(v))
     assert v.min() >= 0.0 and v.max() <= 1.0
@@ -164,8 +164,8 @@ def test_field_values_shape_bounds_and_mask(ball100):
 def test_field_geometry(core):
     v = ball(12, inside=100.0, shape=(10, 12, 14))
     f = core.compute_field(v, spacing=(0.5, 0.5, 0.5), origin=(1.0, 2.0, 3.0), opacity=OPACITY,
-                           lights=4, field_scale=1)
-    assert f.dims == (14, 12, 10)
+                           lights=4, field_scale=1, crop=False)
+    assert f.dims == f.whole_dims == (14, 12, 10)
     np.testing.assert_allclose(f.spacing, (0.5, 0.5, 0.5))
     # The field grid covers the volume's cell box: points minus half a spacing.
     np.testing.assert_allclose(f.origin, (0.75, 1.75, 2.75))
@@ -184,7 +184,7 @@ def test_float16_halves_bytes(ball100):
 @pytest.mark.parametrize("scale, dims", [(1, 24), (0.5, 12), (0.25, 6)])
 def test_field_scale(ball100, scale, dims):
     f = field_of(ball100, field_scale=scale)
-    assert f.dims == (dims, dims, dims)
+    assert f.whole_dims == (dims, dims, dims) and all(d <= dims for d in f.dims)
     assert f.field_scale == scale
 
 

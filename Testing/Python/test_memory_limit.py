@@ -44,9 +44,12 @@ def test_a_huge_volume_is_refused_without_allocating(core):
 def test_check_field_memory_is_compute_fields_estimate(core):
     vol = ball(24, inside=100.0)
     for kw in (dict(), dict(field_scale=1.0, lights=12), dict(f0=0.3, lights=6)):
-        field = core.compute_field(vol, opacity=OPACITY, **kw)
         check = core.check_field_memory(vol.shape, dtype=vol.dtype, **kw)
-        assert check["need_bytes"] == field.peak_working_bytes, kw
+        whole = core.compute_field(vol, opacity=OPACITY, crop=False, **kw)
+        assert check["need_bytes"] == whole.peak_working_bytes, kw
+        # The crop's need is its own, under the whole grid's (the bound checked first).
+        crop = core.compute_field(vol, opacity=OPACITY, **kw)
+        assert crop.peak_working_bytes < check["need_bytes"], kw
 
 
 def test_compute_field_refuses_over_the_limit(core):
@@ -56,7 +59,7 @@ def test_compute_field_refuses_over_the_limit(core):
         core.compute_field(vol, opacity=OPACITY, memory_limit_gib=1e-6)
     with pytest.raises(ValueError, match=r"memory_limit_gib is -1; it must be in \[0, 16384\]"):
         core.compute_field(vol, opacity=OPACITY, memory_limit_gib=-1)
-    assert core.compute_field(vol, opacity=OPACITY, memory_limit_gib=0.01).dims == (12, 12, 12)  # the default half grid
+    assert core.compute_field(vol, opacity=OPACITY, memory_limit_gib=0.01).whole_dims == (12, 12, 12)  # the default half grid
 
 
 def test_the_automatic_limit(core):

@@ -1091,13 +1091,20 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
     {
       throw py::type_error(fn + ": field must be None or a shadowless.core.Field, got " + reprOf(field));
     }
-    // A field belongs to one volume geometry: its grid covers the volume's cell box.
+    // A field belongs to one volume geometry: its grid is a box of the cells of a grid
+    // that covers the volume's cell box (all of them, or the crop, docs/core.md).
     const Box fb = f->grid().box();
     const Box vb = vol.view.cellBox();
     const double tol = 1e-4 * glm::length(vb.size());
-    const glm::dvec3 d0 = glm::abs(fb.min - vb.min);
-    const glm::dvec3 d1 = glm::abs(fb.max - vb.max);
-    if (std::max({ d0.x, d0.y, d0.z, d1.x, d1.y, d1.z }) > tol)
+    bool fits = true;
+    for (int a = 0; a < 3; ++a)
+    {
+      const double h = f->grid().spacing[a];
+      const double first = (fb.min[a] - vb.min[a]) / h, cells = (vb.max[a] - vb.min[a]) / h;
+      fits = fits && fb.min[a] >= vb.min[a] - tol && fb.max[a] <= vb.max[a] + tol &&
+        std::abs(first - std::round(first)) <= 1e-3 && std::abs(cells - std::round(cells)) <= 1e-3;
+    }
+    if (!fits)
     {
       std::ostringstream s;
       s << fn << ": field was computed for another volume geometry: its box is [" << fb.min.x

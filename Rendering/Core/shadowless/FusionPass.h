@@ -135,6 +135,8 @@ enum class TexelFormat
 {
   R32F,    ///< float data
   R16F,    ///< float data, stored as half floats
+  RG32F,   ///< float data, 2 per texel
+  RG16F,   ///< float data, 2 per texel, stored as half floats
   RGBA32F, ///< float data, 4 per texel
   R8,      ///< bytes, normalised (255 reads as 1)
   Depth    ///< window depth: float data, or filled by the host (data == nullptr)
@@ -151,7 +153,26 @@ struct FusionTexture
   bool linear = false;
   const void* data = nullptr; ///< x fastest; nullptr only for a Depth filled by the host
   unsigned long version = 0;  ///< changes whenever the texels change (FusionPassScene)
+  /// `data` holds one float V per texel of an RG texture whose texels are (V m, m),
+  /// m = V > DefaultZeroThreshold: the host uploads uploadTexels() (the field of masked
+  /// trilinear interpolation, which the linear filter then computes in one fetch).
+  bool maskedPairs = false;
 };
+
+/// Channels per texel of a format (1, 2 or 4; a Depth texel is 1).
+int texelComponents(TexelFormat f);
+
+/**
+ * The ambient field's texels for masked trilinear interpolation in one filtered fetch:
+ * (V m, m) per cell, m = 1 where V > zeroThreshold (the corners Interpolation.h counts as
+ * valid), else 0 with V m = 0. Linear filtering gives sum w V m and sum w m, whose ratio
+ * is interpolateMaskedTrilinear (docs/mapper.md, "The fusion pass").
+ */
+std::vector<float> maskedFieldTexels(const float* values, std::size_t count, float zeroThreshold);
+
+/// What a host passes to glTexImage for `t`: t.data, or for maskedPairs the texels of
+/// maskedFieldTexels, made in `scratch` (free it after the upload).
+const void* uploadTexels(const FusionTexture& t, std::vector<float>& scratch);
 
 /// Everything the fusion pass sets for one frame. Owns the texels it converted (the
 /// interleaved table, the occupancy bytes), so it moves but does not copy.

@@ -5,8 +5,9 @@
 // mirrors shadowless::renderFusion (Rendering/Core/FusionRayCaster.cpp) step for step:
 // rays through pixel centres in dataset coordinates, the first sample one step inside
 // the box, post-classification through the step-corrected TF table, the ambient field
-// (Eq 13 or masked trilinear), the headlight 1 - A (Eq 14), the fusion (Eq 15) and
-// premultiplied front-to-back compositing with early termination (Eq 16).
+// (Eq 13, or masked trilinear in one filtered fetch), the headlight 1 - A (Eq 14), the
+// fusion (Eq 15) and premultiplied front-to-back compositing with early termination
+// (Eq 16).
 //
 // main() is one loop over the samples of a ray; each step it calls the hooks below,
 // each with the uniforms it reads: entryExit, emptySteps, classify, shade (ambientAt,
@@ -177,7 +178,10 @@ bool classify(vec3 p, out vec4 tf)
 }
 
 // ---- Ambient lookup: Eq 13 and its alternatives on the 8 cell-centre corners -------
-uniform sampler3D in_field;      // ambient field V, read with texelFetch
+// in_field holds V (R, nearest, read with texelFetch) for AMBIENT_INVERSE_DISTANCE and
+// AMBIENT_TRILINEAR; for AMBIENT_MASKED_TRILINEAR it holds (V m, m), m = V > eps_z
+// (RG, linear: shadowless::maskedFieldTexels), whose filtered ratio is masked trilinear.
+uniform sampler3D in_field;      // ambient field, as above
 uniform vec3 in_fieldOrigin;     // min corner of the field grid
 uniform vec3 in_fieldSpacing;
 uniform vec3 in_fieldDimsF;      // cells per axis (as float: VTK has no ivec3 setter)
@@ -225,68 +229,69 @@ float inverseDistanceAt(float L[8], vec3 f)
   return den > 0.0 ? num / den : 0.0;
 }
 
-// Trilinear weights over the non-zero corners, renormalised.
-float maskedTrilinearAt(float L[8], vec3 f)
+// The Eq 13 limit on the face of the lattice cell opposite every non-zero corner, where
+// their trilinear weights vanish (L: the corners' V m, zero where m is 0).
+float faceLimitAt(float L[8], vec3 f)
 {
   float num = 0.0;
   float den = 0.0;
-  bool anyNonZero = false;
   for (int q = 0; q < 8; ++q)
   {
-    if (!(L[q] > in_zeroThreshold))
+    if (L[q] > in_zeroThreshold)
     {
-      continue;
-    }
-    vec3 w3 = mix(1.0 - f, f, cornerOffset(q));
-    float tw = w3.x * w3.y * w3.z;
-    anyNonZero = true;
-    num += tw * L[q];
-    den += tw;
-  }
-  if (!anyNonZero)
-  {
-    return 0.0;
-  }
-  if (den <= 1e-12)
-  {
-    // On the face opposite every non-zero corner: the Eq 13 limit.
-    num = 0.0;
-    den = 0.0;
-    for (int q = 0; q < 8; ++q)
-    {
-      if (L[q] > in_zeroThreshold)
-      {
-        float d = max(length((cornerOffset(q) - f) * in_fieldSpacing), 1e-12);
-        num += L[q] / d;
-        den += 1.0 / d;
-      }
+      float d = max(length((cornerOffset(q) - f) * in_fieldSpacing), 1e-12);
+      num += L[q] / d;
+      den += 1.0 / d;
     }
   }
   return den > 0.0 ? num / den : 0.0;
+}
+
+// The 8 cell centres around continuous cell index g (clamped to the grid), channel r.
+void cornersAt(vec3 g, out float L[8], out vec3 f)
+{
+  vec3 g0 = floor(g);
+  f = g - g0;
+  ivec3 i0 = ivec3(g0);
+  for (int q = 0; q < 8; ++q)
+  {
+    ivec3 idx = clamp(i0 + ivec3(cornerOffset(q)), ivec3(0), ivec3(in_fieldDimsF + 0.5) - 1);
+    L[q] = texelFetch(in_field, idx, 0).r;
+  }
+}
+
+// Trilinear weights over the non-zero corners, renormalised: one linear fetch of
+// (V m, m), the texture unit's weights (texel centres at (g + 0.5) / dims, clamped to
+// the edge as cornersAt clamps), num / den; on the opposite face (den 0) the Eq 13 limit.
+float maskedTrilinearAt(vec3 p, vec3 g)
+{
+  vec2 vm = texture(in_field, (p - in_fieldOrigin) / (in_fieldSpacing * in_fieldDimsF)).rg;
+  if (vm.g > 1e-12)
+  {
+    return vm.r / vm.g;
+  }
+  float L[8];
+  vec3 f;
+  cornersAt(g, L, f);
+  return faceLimitAt(L, f);
 }
 
 // V at dataset point p, from the 8 cell centres around it (clamped to the grid).
 float ambientAt(vec3 p)
 {
   vec3 g = (p - in_fieldOrigin) / in_fieldSpacing - 0.5;
-  vec3 g0 = floor(g);
-  vec3 f = g - g0;
-  ivec3 i0 = ivec3(g0);
-  float L[8];
-  for (int q = 0; q < 8; ++q)
+  if (in_interpolation == AMBIENT_MASKED_TRILINEAR)
   {
-    ivec3 idx = clamp(i0 + ivec3(cornerOffset(q)), ivec3(0), ivec3(in_fieldDimsF + 0.5) - 1);
-    L[q] = texelFetch(in_field, idx, 0).r;
+    return maskedTrilinearAt(p, g);
   }
+  float L[8];
+  vec3 f;
+  cornersAt(g, L, f);
   if (in_interpolation == AMBIENT_TRILINEAR)
   {
     return trilinearAt(L, f);
   }
-  if (in_interpolation == AMBIENT_INVERSE_DISTANCE)
-  {
-    return inverseDistanceAt(L, f);
-  }
-  return maskedTrilinearAt(L, f);
+  return inverseDistanceAt(L, f);
 }
 
 // ---- Shading: the fusion of the ambient and the transmitted light (Eqs 13 to 15) ----
