@@ -108,7 +108,9 @@ def section(rows, args, info):
          "(whole and crop alternating), peak MiB as above; VTK = the median "
          f"{args.size}x{args.size} frame of VTK's unshaded ray caster (vtkGPUVolumeRayCastMapper, bench_frame.py's "
          f"configuration, {args.frames} frames, {rows[0]['gl'] if rows else ''}) in the same run, the precompute "
-         "time over it in the last column. Timings on a shared machine: compare the ratios, not the times.", "",
+         "time over it in the last column. Timings on a shared machine: compare the ratios, not the times. "
+         "`compute_field` crops by default since this section was added; the main table above is the whole "
+         "grid's unless re-run.", "",
          "| volume | preset | field | field dims (of whole) | cells kept | precompute s | classify s | "
          "field MiB | peak MiB | estimate MiB | VTK frame ms | precompute / VTK frame |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -145,6 +147,7 @@ def main():
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--out", default=str(ROOT / "docs"))
     ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--report", metavar="JSON", help="only rewrite the section from a previous run's JSON")
     args = ap.parse_args()
     if args.child:
         kind, cfg = args.child[0], json.loads(args.child[1])
@@ -153,23 +156,29 @@ def main():
     from shadowless import scene
 
     try:
-        scene.require_display()
+        if not args.report:
+            scene.require_display()
     except scene.NoDisplayError as e:
         if os.environ.get("DISPLAY", "").strip() or not shutil.which("xvfb-run"):
             sys.exit(f"bench_crop.py: {e}")
         os.execvp("xvfb-run", ["xvfb-run", "-a", sys.executable, *sys.argv])
     if "lung1" in args.volumes and not os.path.exists(args.ct):
         sys.exit(f"bench_crop.py: {args.ct} not found (scripts/setup.sh fetches it)")
-    t0, load0 = time.perf_counter(), os.getloadavg()[0]
-    rows = measure(args)
-    info = dict(cores=os.cpu_count(), cpu=bp.platform.processor() or "", seconds=time.perf_counter() - t0,
-                load=(load0, os.getloadavg()[0]))
-    try:
-        info["cpu"] = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
     out = pathlib.Path(args.out)
-    (out / "bench-precompute-crop.json").write_text(json.dumps(dict(rows=rows, info=info), indent=1) + "\n")
+    if args.report:
+        saved = json.loads(pathlib.Path(args.report).read_text())
+        rows, info = saved["rows"], saved["info"]
+    else:
+        t0, load0 = time.perf_counter(), os.getloadavg()[0]
+        rows = measure(args)
+        info = dict(cores=os.cpu_count(), cpu=bp.platform.processor() or "", seconds=time.perf_counter() - t0,
+                    load=(load0, os.getloadavg()[0]))
+        try:
+            info["cpu"] = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                               if l.startswith("model name"))
+        except (OSError, StopIteration):
+            pass
+        (out / "bench-precompute-crop.json").write_text(json.dumps(dict(rows=rows, info=info), indent=1) + "\n")
     doc = out / "bench-precompute.md"
     text = doc.read_text() if doc.exists() else "# Ambient-field precompute benchmark\n"
     new = "\n".join(section(rows, args, info))

@@ -100,16 +100,16 @@ def compare(old_path, new_path, md):
             line["cpu_old_max"] = 255 * np.abs(a - cpu).max()
             line["cpu_new_max"] = 255 * np.abs(b - cpu).max()
         rows.append(line)
-        print(f"{key:36s} new - old: max {line['max']:.2f}/255 mean {line['mean']:.4f}/255"
-              + (f"; mean |GPU - CPU| old {line['cpu_old']:.3f} new {line['cpu_new']:.3f}/255, max old "
-                 f"{line['cpu_old_max']:.1f} new {line['cpu_new_max']:.1f}" if "cpu_old" in line else ""))
+        print(f"{key:36s} new - old: max {line['max']:.2e}/255 mean {line['mean']:.2e}/255"
+              + (f"; mean |GPU - CPU| old {line['cpu_old']:.2e} new {line['cpu_new']:.2e}/255, max old "
+                 f"{line['cpu_old_max']:.2e} new {line['cpu_new_max']:.2e}" if "cpu_old" in line else ""))
     if md:
         L = ["| image | new - old max (1/255) | new - old mean (1/255) | mean / max GPU - CPU, old (1/255) | "
              "mean / max GPU - CPU, new (1/255) |", "|---|---|---|---|---|"]
         for r in rows:
-            cpu = (f"{r['cpu_old']:.3f} / {r['cpu_old_max']:.1f} | {r['cpu_new']:.3f} / {r['cpu_new_max']:.1f}"
+            cpu = (f"{r['cpu_old']:.2e} / {r['cpu_old_max']:.2e} | {r['cpu_new']:.2e} / {r['cpu_new_max']:.2e}"
                    if "cpu_old" in r else "- | -")
-            L.append(f"| {r['key']} | {r['max']:.2f} | {r['mean']:.4f} | {cpu} |")
+            L.append(f"| {r['key']} | {r['max']:.2e} | {r['mean']:.2e} | {cpu} |")
         pathlib.Path(md).write_text("\n".join(L) + "\n")
 
 

@@ -94,12 +94,15 @@ inline shadowless::TransferTable stepTable(double threshold, double alpha, doubl
   return shadowless::TransferTable(tf, 0.0, 1.0);
 }
 
+/// The whole grid (crop off): the physics tests index the field as the volume's grid;
+/// TestFieldCrop compares the crop with it.
 inline shadowless::AmbientFieldParams fieldParams(int lights, int divisor = 1)
 {
   shadowless::AmbientFieldParams p;
   p.numberOfLights = lights;
   p.resolutionDivisor = divisor;
   p.f0 = 0.0;
+  p.crop = false;
   return p;
 }
 

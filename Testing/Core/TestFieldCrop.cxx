@@ -102,7 +102,7 @@ CellRange expectedCrop(const Phantom& p, const TransferTable& t, const AmbientFi
 
 void checkCase(const char* name, const Phantom& p, const TransferTable& t, AmbientFieldParams params)
 {
-  params.crop = false;
+  params.crop = false; // fieldParams' default
   const AmbientField whole = computeAmbientField(p.view, t, params);
   params.crop = true;
   const AmbientField crop = computeAmbientField(p.view, t, params);
@@ -169,6 +169,7 @@ void rimKeepsTheWholeGrid()
 {
   const Phantom ball = ballPhantom(32, 6.0);
   AmbientFieldParams p = fieldParams(12);
+  p.crop = true;
   p.discRadiusScale = 0.8;
   const AmbientField f = computeAmbientField(ball.view, stepTable(0.5, 0.8), p);
   check(f.grid().dims == f.wholeGrid.dims && f.grid().origin == f.wholeGrid.origin,
@@ -180,7 +181,9 @@ void transparentGivesOneZeroCell()
 {
   const Phantom ball = ballPhantom(24, 6.0);
   const TransferTable t = constantTable(0.0); // no opacity anywhere
-  const AmbientField f = computeAmbientField(ball.view, t, fieldParams(12));
+  AmbientFieldParams p = fieldParams(12);
+  p.crop = true;
+  const AmbientField f = computeAmbientField(ball.view, t, p);
   check(f.grid().cellCount() == 1 && f.at(0) == 0.0f && f.voxelLightUpdates == 12,
     fmt("a transparent TF: a field of one zero cell (%dx%dx%d)", f.grid().dims[0], f.grid().dims[1], f.grid().dims[2]));
 }
