@@ -278,9 +278,14 @@ void checkCase(const FuzzCase& c, Verdict& v)
     "threads: the field differs between 1 and 2 threads (the second run without the audit)");
   if (p.f0 > 0.0)
   {
-    p.f0 = 0.0;
+    // Cell by cell on one grid: the whole one (a crop with F0 > 0 is aligned to the
+    // tracer's blocks, one with F0 = 0 is not; TestFieldCrop compares crops with it).
     p.threads = 1;
-    checkReflectedShare(c, one, computeAmbientField(c.volume.view, table, p), v);
+    p.crop = false;
+    p.energyAudit = true; // the bound on the reflected share is the audit's
+    const AmbientField withF0 = computeAmbientField(c.volume.view, table, p);
+    p.f0 = 0.0;
+    checkReflectedShare(c, withF0, computeAmbientField(c.volume.view, table, p), v);
   }
   checkRender(c, table, one, v);
 }
