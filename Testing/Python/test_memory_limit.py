@@ -49,7 +49,9 @@ def test_check_field_memory_is_compute_fields_estimate(core):
         assert check["need_bytes"] == whole.peak_working_bytes, kw
         # The crop's need is its own, under the whole grid's (the bound checked first).
         crop = core.compute_field(vol, opacity=OPACITY, **kw)
-        assert crop.peak_working_bytes < check["need_bytes"], kw
+        # (equal when the reflected rays' budget, the whole grid's, is most of it)
+        assert crop.peak_working_bytes <= check["need_bytes"], kw
+        assert crop.peak_working_bytes < check["need_bytes"] or kw.get("f0"), kw
 
 
 def test_compute_field_refuses_over_the_limit(core):
