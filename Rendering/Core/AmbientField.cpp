@@ -1,5 +1,6 @@
 #include "shadowless/AmbientField.h"
 #include "shadowless/Enums.h"
+#include "shadowless/FieldCrop.h"
 #include "shadowless/GradientOpacity.h"
 
 #include "Parallel.h"
@@ -357,9 +358,13 @@ double fieldWorkingBytes(const FieldGrid& g, const AmbientFieldParams& params)
 }
 } // namespace detail
 
-double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+namespace
 {
-  const FieldGrid g = FieldGrid::forVolume(volume, params.resolutionDivisor);
+/// The precompute's bytes on grid `g` of `volume`, its ray budget sized by `budgetCells`
+/// (0: g's).
+double gridPrecomputeBytes(
+  const VolumeView& volume, const FieldGrid& g, const AmbientFieldParams& params, std::size_t budgetCells)
+{
   double bytes = detail::fieldWorkingBytes(g, params);
   if (params.gradientOpacity)
   {
@@ -367,9 +372,49 @@ double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParam
   }
   if (params.f0 > 0.0)
   {
-    bytes += detail::reflectedRayBytes(detail::reflectedRayBudget(g, params), params.reflectionGenerations);
+    bytes += detail::reflectedRayBytes(
+      detail::reflectedRayBudget(g, params, budgetCells), params.reflectionGenerations);
   }
   return bytes;
+}
+
+/// The medium the sweep runs on: classified on the whole grid, or with `crop` on the
+/// cells possiblyOpaqueCells bounds and then cut to fieldCrop of its mask. `need` gets
+/// the estimate of that precompute (the larger of the two grids).
+ClassifiedMedium classifyDomain(const VolumeView& volume, const TransferTable& table,
+  const AmbientFieldParams& params, const FieldGrid& whole, bool crop, int threads, double& need)
+{
+  // Classification sub-samples per cell edge (AmbientFieldParams::subsamples).
+  const int d = params.subsamples > 0 ? params.subsamples : params.resolutionDivisor;
+  if (!crop)
+  {
+    need = gridPrecomputeBytes(volume, whole, params, 0);
+    return classifyMedium(volume, table, whole, d, threads, &params.cut);
+  }
+  const CellRange bound = possiblyOpaqueCells(volume, table, whole, threads);
+  ClassifiedMedium bounded;
+  CellRange mask;
+  if (!bound.empty())
+  {
+    bounded = classifyMedium(volume, table, subGrid(whole, bound), d, threads, &params.cut);
+    mask = maskBounds(bounded.mask, bounded.grid.dims);
+    for (int a = 0; mask.hi[0] > mask.lo[0] && a < 3; ++a)
+    {
+      mask.lo[a] += bound.lo[a];
+      mask.hi[a] += bound.lo[a];
+    }
+  }
+  ClassifiedMedium out = cropMedium(bounded, bound, whole, fieldCrop(mask, whole, params.f0 > 0.0));
+  out.budgetCells = whole.cellCount();
+  const FieldGrid& larger = bounded.grid.cellCount() > out.grid.cellCount() ? bounded.grid : out.grid;
+  need = gridPrecomputeBytes(volume, larger, params, out.budgetCells);
+  return out;
+}
+} // namespace
+
+double estimatePrecomputeBytes(const VolumeView& volume, const AmbientFieldParams& params)
+{
+  return gridPrecomputeBytes(volume, FieldGrid::forVolume(volume, params.resolutionDivisor), params, 0);
 }
 
 
@@ -406,13 +451,17 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   }
   AmbientFieldParams checked = params;
   checked.gradientOpacity = table.gradientOpacity().enabled();
-  const double need = checkPrecomputeMemory(volume, checked);
+  checkPrecomputeMemory(volume, checked); // the whole grid's need: a bound for any crop
   const int threads = detail::resolveThreads(params.threads);
-  const FieldGrid grid = FieldGrid::forVolume(volume, params.resolutionDivisor);
-  const int subsamples = params.subsamples > 0 ? params.subsamples : params.resolutionDivisor;
-  ClassifiedMedium medium = classifyMedium(volume, table, grid, subsamples, threads, &params.cut);
+  const FieldGrid whole = FieldGrid::forVolume(volume, params.resolutionDivisor);
+  // The discs sit on the sphere around the whole volume, whatever the crop, fixed to the
+  // world through the direction matrix.
+  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, whole.box(), volume.direction);
+  const bool rim = detail::discsHaveRim(rig);
+  double need = 0.0;
+  const ClassifiedMedium medium = classifyDomain(volume, table, checked, whole, checked.crop && !rim, threads, need);
+  const FieldGrid& grid = medium.grid;
   const auto classified = std::chrono::steady_clock::now();
-  const LightRig rig(params.numberOfLights, params.lightSet, params.discRadiusScale, grid.box(), volume.direction);
 
   detail::InterfaceField interfaces;
   std::vector<std::int64_t> fluence;
@@ -449,6 +498,7 @@ AmbientField computeAmbientField(const VolumeView& volume, const TransferTable& 
   field.voxelLightUpdates = static_cast<std::uint64_t>(grid.cellCount()) * rig.count();
   field.audit = audit;
   field.peakWorkingBytes = need;
+  field.wholeGrid = whole;
   field.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   field.classifySeconds = std::chrono::duration<double>(classified - start).count();
   field.sweepSeconds = std::chrono::duration<double>(swept - sweepStart).count();

@@ -18,6 +18,7 @@ add_library(shadowless_core SHARED
   FusionPass.cpp
   SubField.cpp
   ErrorBudget.cpp
+  FieldCrop.cpp
 )
 add_library(Shadowless::Core ALIAS shadowless_core)
 target_include_directories(shadowless_core PUBLIC

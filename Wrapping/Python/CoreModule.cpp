@@ -633,7 +633,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   py::object opacity, py::object color, double unitDistance, py::object scalarRange, int lights,
   const std::string& lightSet, double radiusScale, double fieldScale, const std::string& precision,
   const std::string& sampling, double f0, double epsilon, double spawnEpsilon, int generations, int threads,
-  bool audit, py::object progress, double memoryLimitGiB, py::object gradientOpacity)
+  bool audit, py::object progress, double memoryLimitGiB, py::object gradientOpacity, bool crop)
 {
   const std::string fn = "compute_field";
   VolumeArg vol = volumeArg(fn, volume, spacing, origin, direction);
@@ -666,6 +666,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   params.sampling = choiceArg(fn, "sampling", sampling, Samplings);
   params.threads = threads;
   params.energyAudit = audit;
+  params.crop = crop;
   params.memoryLimitBytes = memoryLimitBytes(memoryLimitGiB); // 0: automatic
   prefixed(fn, [&] { params.validate(); });
 
@@ -716,6 +717,7 @@ FieldHandle computeField(py::object volume, py::object spacing, py::object origi
   p["threads"] = threads;
   p["audit"] = audit;
   p["direction"] = directionTuple(h.direction);
+  p["crop"] = crop;
   return h;
 }
 
@@ -1146,8 +1148,9 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
     {
       throw py::type_error(fn + ": field must be None or a shadowless.core.Field, got " + reprOf(field));
     }
-    // A field belongs to one volume geometry: its grid covers the volume's cell box, and
-    // its lights were fixed to the world by the volume's direction matrix.
+    // A field belongs to one volume geometry: its grid is a box of the cells of a grid
+    // that covers the volume's cell box (all of them, or the crop, docs/core.md), and its
+    // lights were fixed to the world by the volume's direction matrix.
     if (fieldDirection != vol.view.direction)
     {
       valueError(fn + ": field was computed for another direction matrix, " + reprOf(directionTuple(fieldDirection)) +
@@ -1156,9 +1159,15 @@ py::tuple render(py::object volume, py::object spacing, py::object origin, py::o
     const Box fb = f->grid().box();
     const Box vb = vol.view.cellBox();
     const double tol = 1e-4 * glm::length(vb.size());
-    const glm::dvec3 d0 = glm::abs(fb.min - vb.min);
-    const glm::dvec3 d1 = glm::abs(fb.max - vb.max);
-    if (std::max({ d0.x, d0.y, d0.z, d1.x, d1.y, d1.z }) > tol)
+    bool fits = true;
+    for (int a = 0; a < 3; ++a)
+    {
+      const double h = f->grid().spacing[a];
+      const double first = (fb.min[a] - vb.min[a]) / h, cells = (vb.max[a] - vb.min[a]) / h;
+      fits = fits && fb.min[a] >= vb.min[a] - tol && fb.max[a] <= vb.max[a] + tol &&
+        std::abs(first - std::round(first)) <= 1e-3 && std::abs(cells - std::round(cells)) <= 1e-3;
+    }
+    if (!fits)
     {
       std::ostringstream s;
       s << fn << ": field was computed for another volume geometry: its box is [" << fb.min.x
@@ -1608,7 +1617,11 @@ progress: None or callable(fraction) returning None/True to go on, False to canc
   Cancelled); Ctrl-C cancels too (raises KeyboardInterrupt).
 memory_limit_gib: refuse (ValueError) a precompute that would need more memory; 0 is the
   automatic limit (automatic_memory_limit_gib()). check_field_memory() makes the same check
-  from a shape alone.
+  from a shape alone (the whole grid's need, a bound for any crop).
+crop: cut the field's grid and the sweep to the cells the opacity makes non-transparent,
+  padded by one cell (docs/core.md "The field's crop"); it equals the whole grid's field
+  wherever render() reads it. Field.dims and origin are the crop's, Field.whole_dims the
+  whole grid's. Ignored when radius_scale < 1. False: the whole grid.
 
 A bad value raises ValueError naming the argument, the value and the limit; a wrong type,
 or any argument but the volume given by position, raises TypeError.)doc";
@@ -1630,7 +1643,7 @@ void defineComputeField(py::module_& m)
     py::arg("generations") = limits::ReflectionGenerationsDefault, py::arg("threads") = d.threads,
     py::arg("audit") = d.energyAudit, py::arg("progress") = py::none(),
     py::arg("memory_limit_gib") = limits::MemoryLimitGiBDefault, py::arg("gradient_opacity") = py::none(),
-    ComputeFieldDoc);
+    py::arg("crop") = d.crop, ComputeFieldDoc);
 }
 
 const char* const RenderDoc = R"doc(Render a volume (Eqs 13-16); returns (image, stats).
@@ -1835,6 +1848,13 @@ PYBIND11_MODULE(core, m)
         return py::make_tuple(d[0], d[1], d[2]);
       },
       "Cells per axis (x, y, z).")
+    .def_property_readonly("whole_dims",
+      [](const FieldHandle& h) {
+        const auto& d = h.field.wholeGrid.dims;
+        return py::make_tuple(d[0], d[1], d[2]);
+      },
+      "Cells per axis of the whole volume's grid, of which dims is a box (the crop); "
+      "(0, 0, 0) for a field made with from_values.")
     .def_property_readonly("spacing",
       [](const FieldHandle& h) { return tuple3(h.field.grid().spacing); }, "Cell size (x, y, z).")
     .def_property_readonly("origin", [](const FieldHandle& h) { return tuple3(h.field.grid().origin); },
