@@ -67,6 +67,7 @@ struct CellBox
   std::array<int, 3> lo{ std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
     std::numeric_limits<int>::max() };
   std::array<int, 3> hi{ -1, -1, -1 };
+  bool nonFinite = false; ///< a NaN or an infinity was seen: the scan bounds nothing
   bool empty() const { return this->hi[0] < this->lo[0]; }
   void add(int x0, int x1, int j, int k)
   {
@@ -75,6 +76,7 @@ struct CellBox
   }
   void merge(const CellBox& o)
   {
+    this->nonFinite = this->nonFinite || o.nonFinite;
     if (!o.empty())
     {
       this->add(o.lo[0], o.hi[0], o.lo[1], o.lo[2]);
@@ -114,6 +116,10 @@ CellBox scanCells(const VolumeView& v, const T* data, const OpaqueValues& values
             {
               a = std::min(a, s);
               z = std::max(z, s);
+            }
+            else
+            {
+              local.nonFinite = true;
             }
           }
           lo[x] = a;
@@ -157,6 +163,15 @@ CellRange possiblyOpaqueCells(const VolumeView& volume, const TransferTable& tab
   }
   const CellBox cells =
     dispatchScalars(volume, [&](const auto* data) { return scanCells(volume, data, values, threads); });
+  if (cells.nonFinite)
+  {
+    // Non-finite samples: the fuzz run (seed 1, cases 2341 and 9497) found crops whose
+    // cells differ from the whole grid's classification there, so such volumes keep the
+    // whole grid.
+    CellRange all;
+    all.hi = whole.dims;
+    return all;
+  }
   if (cells.empty())
   {
     return CellRange{};

@@ -189,18 +189,30 @@ bool sameBits(const AmbientField& a, const AmbientField& b)
 // (the incident light of Eq 11 is a mean of transmittances, AmbientField.h).
 void checkFieldValues(const FuzzCase& c, const TransferTable& table, const AmbientField& f, Verdict& v)
 {
-  const ClassifiedMedium medium =
-    classifyMedium(c.volume.view, table, f.grid(), c.field.resolutionDivisor, 1);
+  // Classified on the whole grid (the field may be its crop, FieldCrop.h): a crop grid's
+  // own origin rounds its sub-sample positions differently, which flips cells of
+  // degenerate tables (a one-point range) and is not what the field promises.
+  const FieldGrid& whole = f.wholeGrid;
+  const ClassifiedMedium medium = classifyMedium(c.volume.view, table, whole, c.field.resolutionDivisor, 1);
+  std::array<int, 3> offset{};
+  for (int a = 0; a < 3; ++a)
+  {
+    offset[a] = static_cast<int>(std::lround((f.grid().origin[a] - whole.origin[a]) / whole.spacing[a]));
+  }
   const std::vector<float> values = f.toFloat32();
+  const std::array<int, 3> d = f.grid().dims;
   std::size_t bad = 0, unmasked = 0, above = 0;
   float vmax = 0.0f;
   for (std::size_t i = 0; i < values.size(); ++i)
   {
-    const float x = values[i];
-    bad += !(std::isfinite(x) && x >= 0.0f);
-    unmasked += !medium.mask[i] && x != 0.0f;
-    above += c.field.f0 == 0.0 && x > 1.0f;
-    vmax = std::isfinite(x) && x > vmax ? x : vmax;
+    const int x = static_cast<int>(i % d[0]) + offset[0], y = static_cast<int>(i / d[0] % d[1]) + offset[1],
+              z = static_cast<int>(i / d[0] / d[1]) + offset[2];
+    const std::size_t w = (static_cast<std::size_t>(z) * whole.dims[1] + y) * whole.dims[0] + x;
+    const float value = values[i];
+    bad += !(std::isfinite(value) && value >= 0.0f);
+    unmasked += !medium.mask[w] && value != 0.0f;
+    above += c.field.f0 == 0.0 && value > 1.0f;
+    vmax = std::isfinite(value) && value > vmax ? value : vmax;
   }
   v.expect(bad == 0, "field: " + std::to_string(bad) + " values NaN, Inf or negative");
   v.expect(unmasked == 0, "field: " + std::to_string(unmasked) + " non-zero values where the opacity is 0");
