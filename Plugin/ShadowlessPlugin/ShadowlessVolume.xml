@@ -99,7 +99,7 @@
       <IntVectorProperty name="FieldSampling"
                             command="SetFieldSampling"
                             number_of_elements="1"
-                            default_values="0" panel_visibility="advanced">
+                            default_values="1" panel_visibility="advanced">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Slab entry" />
           <Entry value="1" text="Entry-exit mean" />

@@ -150,6 +150,7 @@ ShadowVolume computeShadowVolume(const ClassifiedMedium& medium, const glm::dvec
   AmbientFieldParams params;
   params.numberOfLights = 1;
   params.f0 = 0.0;
+  params.sampling = FieldSampling::SlabEntry; // the rule below, whatever the field's default
   s.transmittance.assign(medium.grid.cellCount(), 0.0f);
   EnergyAudit audit;
   // The sweep records the light entering each cell (T_up at its upstream face), not at its

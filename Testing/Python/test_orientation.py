@@ -361,10 +361,12 @@ def test_fusion_of_an_oblique_file_is_the_identity_file_turned():
     """The same anatomy sampled on an axial grid and on one turned by OBLIQUE (a rotation of
     30 and 20 degrees) renders the same from one world camera. DVR differs by trilinear
     sampling alone (max 1/255); fusion adds the field grid's own sampling of the turned
-    box (max 6/255, mean 0.06/255 measured): the tolerance, max 8 and mean 0.1, sits
-    above both. With 8 lights the rig's orientation shows: fixed to the index axes (the
-    rule before, direction not given) the field differs by a turn of the rig, max 22/255
-    and mean 0.19/255, three times the world rig's mean."""
+    box (max 9/255, mean 0.13/255 measured with the entry-exit-mean rule, whose segment
+    through a cell depends on the cell's orientation to the light; 6 and 0.06 with
+    slab-entry): the tolerance, max 10 and mean 0.15, sits above both. With 8 lights the
+    rig's orientation shows: fixed to the index axes (the rule before, direction not
+    given) the field differs by a turn of the rig, max 24/255 and mean 0.32/255, more
+    than twice the world rig's mean."""
     size = (80, 72)
     axial, oblique = sampled_image(np.eye(3)), sampled_image(OBLIQUE)
     dvr = np.abs(core_render(axial, "dvr", size, axial.direction) -
@@ -376,7 +378,7 @@ def test_fusion_of_an_oblique_file_is_the_identity_file_turned():
           f"world: max {world.max()} mean {world.mean():.3f}; rig on the index axes: max {index.max()} "
           f"mean {index.mean():.3f} (/255)")
     assert base.max() > 150 and dvr.max() <= 1
-    assert world.max() <= 8 and world.mean() < 0.1, (world.max(), world.mean())
+    assert world.max() <= 10 and world.mean() < 0.15, (world.max(), world.mean())
     assert index.mean() > 2.0 * world.mean(), "the test sees the rig's orientation"
 
 
@@ -416,7 +418,7 @@ def test_mapper_fusion_of_an_oblique_image_is_the_identity_image_turned():
     cpu = np.abs(b - core_render(oblique, "fusion", size, oblique.direction))
     print(f"mapper, oblique vs axial, 8 lights: max {diff.max()} mean {diff.mean():.3f}; "
           f"mapper vs core on the oblique image: max {cpu.max()} mean {cpu.mean():.3f} (/255)")
-    assert a.max() > 150 and diff.max() <= 8 and diff.mean() < 0.1, (diff.max(), diff.mean())
+    assert a.max() > 150 and diff.max() <= 10 and diff.mean() < 0.15, (diff.max(), diff.mean())
     assert cpu.max() <= 3 and cpu.mean() < 0.2, (cpu.max(), cpu.mean())
 
 

@@ -118,7 +118,7 @@ struct AmbientFieldParams
   int reflectionGenerations = limits::ReflectionGenerationsDefault;
   int resolutionDivisor = limits::FieldResolutionDivisorDefault;
   FieldPrecision precision = FieldPrecision::Float32;
-  FieldSampling sampling = FieldSampling::SlabEntry; ///< what a cell records (FieldSampling)
+  FieldSampling sampling = FieldSampling::EntryExitMean; ///< what a cell records (FieldSampling)
   /// Classification sub-samples per cell edge (1 to FieldResolutionDivisorMax); 0 (the
   /// default) takes resolutionDivisor, i.e. the Eq 7 grid's samples averaged per cell.
   /// Fewer is the coarse stage of progressive refinement (coarseStage(), Limits.h).
