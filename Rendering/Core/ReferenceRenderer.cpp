@@ -57,32 +57,6 @@ namespace
 {
 constexpr double Infinity = std::numeric_limits<double>::infinity();
 
-/// Entry and exit distances of the ray o + t d through box b; false on a miss.
-bool clipToBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1)
-{
-  t0 = -Infinity;
-  t1 = Infinity;
-  for (int a = 0; a < 3; ++a)
-  {
-    if (d[a] == 0.0)
-    {
-      if (o[a] < b.min[a] || o[a] > b.max[a])
-      {
-        return false;
-      }
-      continue;
-    }
-    double ta = (b.min[a] - o[a]) / d[a], tb = (b.max[a] - o[a]) / d[a];
-    if (ta > tb)
-    {
-      std::swap(ta, tb);
-    }
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t1 > t0;
-}
-
 /**
  * Empty space for shadow rays, two levels over the data's cells (cell i along an axis
  * spans points i and i + 1, where a sample at continuous point index q in [i, i + 1)
@@ -280,7 +254,7 @@ private:
   double march(const glm::dvec3& p, const glm::dvec3& w, std::uint64_t& samples) const
   {
     double t0, t1;
-    if (!clipToBox(this->Domain, p, w, t0, t1) || t1 <= 0.0)
+    if (!clipRayToBox(this->Domain, p, w, t0, t1) || t1 <= 0.0)
     {
       return 1.0;
     }

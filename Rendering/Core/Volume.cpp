@@ -219,4 +219,28 @@ Box VolumeView::cellBox() const
   }
   return b;
 }
+bool clipRayToBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1)
+{
+  t0 = -std::numeric_limits<double>::infinity();
+  t1 = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a)
+  {
+    if (d[a] == 0.0)
+    {
+      if (o[a] < b.min[a] || o[a] > b.max[a])
+      {
+        return false;
+      }
+      continue;
+    }
+    double ta = (b.min[a] - o[a]) / d[a], tb = (b.max[a] - o[a]) / d[a];
+    if (ta > tb)
+    {
+      std::swap(ta, tb);
+    }
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t1 > t0;
+}
 } // namespace shadowless

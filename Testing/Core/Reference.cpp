@@ -33,30 +33,6 @@ double extinction(const VolumeView& volume, const TransferTable& table, const Bo
   return -std::log1p(-a) / table.unitDistance();
 }
 
-bool clipToBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1)
-{
-  t0 = -std::numeric_limits<double>::infinity();
-  t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a)
-  {
-    if (std::abs(d[a]) < 1e-300)
-    {
-      if (o[a] < b.min[a] || o[a] > b.max[a])
-      {
-        return false;
-      }
-      continue;
-    }
-    double ta = (b.min[a] - o[a]) / d[a], tb = (b.max[a] - o[a]) / d[a];
-    if (ta > tb)
-    {
-      std::swap(ta, tb);
-    }
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t1 > t0;
-}
 // Optical depth of the continuous medium from `start` along w, over at most `maxLen`
 // (clipped to the box), midpoint rule with steps of at most `step`.
 double opticalDepth(const VolumeView& volume, const TransferTable& table, const Box& box, const glm::dvec3& start,
@@ -64,7 +40,7 @@ double opticalDepth(const VolumeView& volume, const TransferTable& table, const 
 {
   double t0, t1;
   double tau = 0.0;
-  if (clipToBox(box, start, w, t0, t1) && t1 > 0.0)
+  if (clipRayToBox(box, start, w, t0, t1) && t1 > 0.0)
   {
     const double b = std::max(t0, 0.0);
     const double len = std::min(t1, maxLen) - b;
@@ -193,7 +169,7 @@ ReferenceResult shootingReference(const VolumeView& volume, const TransferTable&
         }
         const glm::dvec3 q = L.position + a * L.u + b * L.v;
         double t0, t1;
-        if (!clipToBox(box, q, L.direction, t0, t1))
+        if (!clipRayToBox(box, q, L.direction, t0, t1))
         {
           continue; // misses the grid: emitted flux that never enters is not counted
         }

@@ -18,31 +18,6 @@ namespace shadowless_test
 {
 namespace
 {
-bool intersect(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1)
-{
-  t0 = -std::numeric_limits<double>::infinity();
-  t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a)
-  {
-    if (std::abs(d[a]) < 1e-300)
-    {
-      if (o[a] < b.min[a] || o[a] > b.max[a])
-      {
-        return false;
-      }
-      continue;
-    }
-    double ta = (b.min[a] - o[a]) / d[a], tb = (b.max[a] - o[a]) / d[a];
-    if (ta > tb)
-    {
-      std::swap(ta, tb);
-    }
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t1 > t0;
-}
-
 // The core's reference gather (docs/reference.md) at every point: the mean over
 // `directions` Fibonacci directions of the exact transmittance from the point to the cell
 // box, shadow step half the smallest spacing, cut off at T = 1e-6.
@@ -117,7 +92,7 @@ std::vector<WeightedSample> visibleSamples(const VolumeView& volume, const Trans
       const glm::dvec3 a = unproject(nx, ny, -1.0), b = unproject(nx, ny, 1.0);
       const glm::dvec3 d = glm::normalize(b - a);
       double t0, t1;
-      if (!intersect(box, a, d, t0, t1) || t1 <= 0.0)
+      if (!clipRayToBox(box, a, d, t0, t1) || t1 <= 0.0)
       {
         continue;
       }

@@ -34,6 +34,10 @@ struct Box
   double radius() const;
 };
 
+/// Entry and exit distances t0 < t1 of the ray o + t d through box b (t may be negative:
+/// the caller clamps to its own start); false when the ray misses it.
+bool clipRayToBox(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1);
+
 /**
  * A view of a single-component scalar volume: dims, anisotropic spacing and origin, as
  * vtkImageData point data (x fastest). The data are not copied and must outlive the view.
